@@ -1,0 +1,30 @@
+"""``python -m derive [--out DIR]``: regenerate generated/ from the symbolic model."""
+
+import argparse
+import os
+import sys
+import time
+from pathlib import Path
+
+
+def main() -> int:
+    # SymPy's common-subexpression elimination iterates over sets; a fixed hash
+    # seed makes the emitted files byte-identical from run to run.
+    if os.environ.get("PYTHONHASHSEED") != "0":
+        env = dict(os.environ, PYTHONHASHSEED="0")
+        os.execve(sys.executable, [sys.executable, "-m", "derive", *sys.argv[1:]], env)
+    parser = argparse.ArgumentParser(prog="python -m derive", description=__doc__)
+    default_out = Path(__file__).resolve().parent.parent / "generated"
+    parser.add_argument("--out", type=Path, default=default_out, help="output folder (default: generated/)")
+    args = parser.parse_args()
+    from derive import emit
+
+    start = time.perf_counter()
+    for path in emit.write_all(args.out):
+        print(f"wrote {path}")
+    print(f"derive: done in {time.perf_counter() - start:.1f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,37 @@
+"""Checks shared by the dataclasses and functions that take user input."""
+
+from __future__ import annotations
+
+import math
+from numbers import Real
+
+import numpy as np
+
+
+def real_number(owner: str, name: str, value: object) -> float:
+    """Return ``value`` as a finite float, or raise ValueError naming ``owner.name``."""
+    if isinstance(value, bool) or not isinstance(value, (Real, np.floating, np.integer)):
+        raise ValueError(f"{owner}.{name} must be a real number, got {value!r}")
+    value = float(value)
+    if not math.isfinite(value):
+        raise ValueError(f"{owner}.{name} must be finite, got {value!r}")
+    return value
+
+
+def finite_array(name: str, value: object, shape_hint: str) -> np.ndarray:
+    """Return ``value`` as a float array, or raise ValueError if it is not finite real data."""
+    try:
+        array = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as error:
+        raise ValueError(f"{name} must be an array of real numbers {shape_hint}: {error}") from None
+    if not np.all(np.isfinite(array)):
+        raise ValueError(f"{name} contains NaN or infinite values")
+    return array
+
+
+def vector_or_batch(name: str, value: object, size: int) -> np.ndarray:
+    """``value`` as a finite (size,) or (B, size) array, else ValueError naming the shape."""
+    array = finite_array(name, value, f"of shape ({size},) or (B, {size})")
+    if array.ndim not in (1, 2) or array.shape[-1] != size or (array.ndim == 2 and array.shape[0] == 0):
+        raise ValueError(f"{name} must have shape ({size},) or (B, {size}) with B >= 1, got {array.shape}")
+    return array

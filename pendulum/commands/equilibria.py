@@ -1,0 +1,53 @@
+"""``pendulum equilibria``: eigenvalues of the closed loop at the up and down equilibria."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+from pendulum.commands._options import parse_assignments
+from pendulum.controller import GAIN_NAMES, Unified
+from pendulum.params import PARAM_NAMES, Params
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "equilibria",
+        help="eigenvalues of the linearised closed loop at the up and down equilibria",
+        description="Linearise the closed loop of law (9) at theta = 0 (up) and theta = pi (down) "
+        "and report the eigenvalues and whether each equilibrium is locally asymptotically stable.",
+    )
+    parser.add_argument("--params", default="", help="plant, e.g. M=1,m=1,l=0.3 (default: the paper's)")
+    parser.add_argument("--gains", default="", help="gains, e.g. k1=2,k2=140,k3=6,k4=60 (default: the paper's)")
+    parser.add_argument("--json", action="store_true", help="print JSON instead of text")
+    parser.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from pendulum.functions import evaluate
+
+    params = Params(**parse_assignments(args.params, PARAM_NAMES, "--params"))
+    controller = Unified(**parse_assignments(args.gains, GAIN_NAMES, "--gains"))
+    report = {}
+    for which in ("up", "down"):
+        (A,) = evaluate(f"A_{which}", controller.vector(), params.vector())
+        eig = np.linalg.eigvals(A)
+        eig = eig[np.lexsort((eig.imag, eig.real))]
+        report[which] = {
+            "eigenvalues": [[float(e.real), float(e.imag)] for e in eig],
+            "max_real_part": float(eig.real.max()),
+            "stable": bool(eig.real.max() < 0),
+        }
+    if args.json:
+        print(json.dumps({"params": params.__dict__, "gains": controller.__dict__, "equilibria": report}, indent=2))
+        return 0
+    print(f"plant: {params}")
+    print(f"gains: {controller}")
+    for which, rep in report.items():
+        verdict = "locally asymptotically stable" if rep["stable"] else "unstable (eigenvalue with Re >= 0)"
+        print(f"\n{which} equilibrium ({'theta = 0' if which == 'up' else 'theta = pi'}): {verdict}")
+        for re, im in rep["eigenvalues"]:
+            print(f"  {re:+12.6f} {im:+12.6f}j")
+    return 0
