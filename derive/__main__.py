@@ -17,9 +17,13 @@ def main() -> int:
     default_out = Path(__file__).resolve().parent.parent / "generated"
     parser.add_argument("--out", type=Path, default=default_out, help="output folder (default: generated/)")
     args = parser.parse_args()
-    from derive import emit
+    from derive import emit, proofs
 
     start = time.perf_counter()
+    failed = [name for name, holds in proofs.check_all().items() if not holds]
+    if failed:
+        print(f"derive: refusing to emit, these identities no longer hold: {'; '.join(failed)}", file=sys.stderr)
+        return 1
     for path in emit.write_all(args.out):
         print(f"wrote {path}")
     print(f"derive: done in {time.perf_counter() - start:.1f} s")

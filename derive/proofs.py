@@ -1,0 +1,140 @@
+"""The identities the paper states, proved symbolically.
+
+Each ``prove_*`` function returns the residual(s) that must be identically
+zero (or, for the equilibrium sets, the solved set to compare with).  The
+tests assert them, and ``python -m derive`` refuses to emit code if any fails.
+"""
+
+from __future__ import annotations
+
+import sympy as sp
+
+from derive import control, model
+from derive.model import qddot, qdot, trig_cancel
+from derive.symbols import PAPER_ASSUMPTIONS, F, J, M, beta, g, k1, k2, l, m, theta, thetadot, x, x_ref, xdot
+
+
+def _is_zero(expr) -> bool:
+    exprs = expr if isinstance(expr, sp.MatrixBase) else [expr]
+    return all(trig_cancel(e) == 0 for e in exprs)
+
+
+def prove_D_symmetric() -> sp.Matrix:
+    D = model.matrix_form()["D"]
+    return D - D.T
+
+
+def prove_det_D() -> tuple[sp.Expr, sp.Expr]:
+    """det D against both of the paper's forms: (M+m)(J+ml^2) - (ml cos)^2 = M m l^2 + (M+m) J + m^2 l^2 sin^2."""
+    det = model.matrix_form()["D"].det()
+    first = (M + m) * (J + m * l**2) - (m * l * sp.cos(theta)) ** 2
+    second = M * m * l**2 + (M + m) * J + m**2 * l**2 * sp.sin(theta) ** 2
+    return det - first, det - second
+
+
+def prove_skew_symmetry() -> sp.Matrix:
+    """N = Ddot - 2C is skew-symmetric: N + N^T = 0."""
+    mf = model.matrix_form()
+    D, C = mf["D"], mf["C"]
+    Ddot = sum((D.diff(qi) * qdi for qi, qdi in zip(model.q, qdot, strict=True)), sp.zeros(2, 2))
+    N = Ddot - 2 * C
+    return N + N.T
+
+
+def prove_potential_gradient() -> tuple[sp.Expr, sp.Expr]:
+    """dP/dtheta = -m g l sin(theta), and it is the second entry of v(q)."""
+    dP = model.potential_energy().diff(theta)
+    return dP + m * g * l * sp.sin(theta), model.matrix_form()["v"][1] - dP
+
+
+def prove_matrix_form() -> sp.Matrix:
+    """Eq. (3) built from D, C, R, v, f reproduces the Euler-Lagrange residuals."""
+    mf = model.matrix_form()
+    eq3 = mf["D"] * qddot + mf["C"] * qdot + mf["R"] * qdot + mf["v"] - mf["f"]
+    return eq3 - model.euler_lagrange()
+
+
+def paper_equations_1_2() -> sp.Matrix:
+    """Eqs. (1)-(2) as printed, written as residuals (left side minus right side)."""
+    xdd, thdd = qddot
+    return sp.Matrix(
+        [
+            (M + m) * xdd + m * l * sp.cos(theta) * thdd + beta * xdot - m * l * sp.sin(theta) * thetadot**2 - F,
+            m * l * sp.cos(theta) * xdd + (J + m * l**2) * thdd - m * g * l * sp.sin(theta),
+        ]
+    )
+
+
+def prove_equations_1_2() -> sp.Matrix:
+    return model.euler_lagrange() - paper_equations_1_2()
+
+
+def state_space_differences() -> dict[str, sp.Expr]:
+    """Derived eq. (4) (J = m l^2/3) minus the printed eq. (4), per term; only non-zero entries."""
+    f0, b = model.drift_and_input()
+    paper_f0, paper_b = model.paper_state_space()
+    out = {}
+    for name, derived, printed in (("drift", f0, paper_f0), ("input", b, paper_b)):
+        for i in range(4):
+            diff = trig_cancel(model.with_rod_inertia(derived[i]) - printed[i])
+            if diff != 0:
+                out[f"{name}[x{i + 1}]"] = diff
+    return out
+
+
+def equilibrium_set(law: str) -> tuple[sp.Set, sp.Expr]:
+    """Solve the equilibrium conditions: the set of theta, and x as a function of theta.
+
+    For law (7) this gives theta in pi Z and x = -k2 theta / k1 (eq. (8));
+    for law (9) theta in pi Z and x = x_ref (eq. (10)), because sin(p pi) = 0.
+    """
+    u = control.law_linear() if law == "linear" else control.law_unified()
+    force, gravity = control.equilibrium_conditions(u)
+    thetas = sp.solveset(gravity, theta, sp.S.Reals)
+    # On that set sin(theta) = 0, which the unified law's k2 sin(theta) term meets.
+    force_on_set = force.subs(sp.sin(theta), 0) if law == "unified" else force
+    (x_star,) = sp.solve(force_on_set, x)
+    return thetas, x_star
+
+
+def prove_equilibria(law: str) -> sp.Matrix:
+    """The closed loop vanishes on the paper's equilibrium family, for every integer p."""
+    p = sp.Symbol("p", integer=True)
+    u = control.law_linear() if law == "linear" else control.law_unified()
+    return sp.simplify(control.closed_loop(u).subs(control.equilibrium(p, law)))
+
+
+def prove_paper_A(which: str) -> sp.Matrix:
+    """The general Jacobian at ``which`` equilibrium, under beta = c = 0, J = m l^2/3, minus eq. (11)."""
+    i = {"up": 1, "down": 2}[which]
+    return sp.simplify(control.jacobian_at(which).subs(PAPER_ASSUMPTIONS) - control.paper_A(i))
+
+
+def prove_energy_rate() -> sp.Expr:
+    """dE/dt = F xdot - beta xdot^2 along the open-loop flow."""
+    return model.energy_rate() - (F * xdot - beta * xdot**2)
+
+
+def check_all() -> dict[str, bool]:
+    """Run every proof; name -> whether it holds."""
+    thetas, x_lin = equilibrium_set("linear")
+    _, x_uni = equilibrium_set("unified")
+    n = sp.Symbol("n", integer=True)
+    # solveset returns pi Z as the even multiples (up copies) and the odd ones (down copies).
+    families = {piece.lamda.expr.subs(piece.lamda.variables[0], n) for piece in thetas.args}
+    return {
+        "D symmetric": _is_zero(prove_D_symmetric()),
+        "det D as printed": all(_is_zero(r) for r in prove_det_D()),
+        "Ddot - 2C skew-symmetric": _is_zero(prove_skew_symmetry()),
+        "dP/dtheta = -m g l sin(theta)": all(_is_zero(r) for r in prove_potential_gradient()),
+        "eq. (3) = Euler-Lagrange": _is_zero(prove_matrix_form()),
+        "Euler-Lagrange = eqs. (1)-(2)": _is_zero(prove_equations_1_2()),
+        "equilibria theta in pi Z": families == {2 * sp.pi * n, 2 * sp.pi * n + sp.pi},
+        "eq. (8) x* = -k2 theta*/k1": sp.simplify(x_lin + k2 * theta / k1) == 0,
+        "eq. (10) x* = x_ref": x_uni == x_ref,
+        "closed loop (7) vanishes on eq. (8)": _is_zero(prove_equilibria("linear")),
+        "closed loop (9) vanishes on eq. (10)": _is_zero(prove_equilibria("unified")),
+        "A_up = A_1 of eq. (11)": _is_zero(prove_paper_A("up")),
+        "A_down = A_2 of eq. (11)": _is_zero(prove_paper_A("down")),
+        "dE/dt = u xdot - beta xdot^2": _is_zero(prove_energy_rate()),
+    }

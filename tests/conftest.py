@@ -1,0 +1,9 @@
+"""Shared fixtures: random parameter sets and states drawn reproducibly."""
+
+import numpy as np
+import pytest
+
+
+@pytest.fixture
+def rng() -> np.random.Generator:
+    return np.random.default_rng(20261213)

@@ -1,0 +1,76 @@
+"""An independent, hand-written numpy model of eqs. (1)-(2), for tests only.
+
+Written from the printed equations, not from derive/: the mass matrix system
+D(q) qddot = rhs is assembled and solved with numpy.linalg.solve.  It accepts
+complex states, so complex-step differentiation gives exact Jacobians.
+"""
+
+import numpy as np
+
+
+def accelerations(state, force, params):
+    """[xddot, thetaddot] from eqs. (1)-(2); state (B, 4), force (B,), params (B, 6)."""
+    _, th, xd, thd = np.moveaxis(np.asarray(state), -1, 0)
+    M, m, l, g, beta, J = np.moveaxis(np.asarray(params, dtype=float), -1, 0)
+    D = np.empty((*np.broadcast(th, M).shape, 2, 2), dtype=np.result_type(state, float))
+    D[..., 0, 0] = M + m
+    D[..., 0, 1] = D[..., 1, 0] = m * l * np.cos(th)
+    D[..., 1, 1] = J + m * l**2
+    rhs = np.stack([force - beta * xd + m * l * np.sin(th) * thd**2, m * g * l * np.sin(th) + 0 * th], axis=-1)
+    return np.linalg.solve(D, rhs[..., None])[..., 0]
+
+
+def unified_force(state, gains):
+    """Law (9) with x_ref: k1 (x - x_ref) + k2 sin(theta) + (k3 - c thetadot^2) xdot + k4 thetadot."""
+    x, th, xd, thd = np.moveaxis(np.asarray(state), -1, 0)
+    k1, k2, k3, k4, c, x_ref = np.moveaxis(np.asarray(gains, dtype=float), -1, 0)
+    return k1 * (x - x_ref) + k2 * np.sin(th) + (k3 - c * thd**2) * xd + k4 * thd
+
+
+def open_loop(state, force, params):
+    state = np.asarray(state)
+    return np.concatenate([state[..., 2:4], accelerations(state, force, params)], axis=-1)
+
+
+def closed_loop(state, gains, params):
+    return open_loop(state, unified_force(state, gains), params)
+
+
+def closed_loop_jacobian(state, gains, params, h=1e-30):
+    """Complex-step Jacobian of :func:`closed_loop`: exact to rounding, no subtraction error."""
+    state = np.asarray(state, dtype=float)
+    columns = []
+    for j in range(4):
+        step = np.zeros(4, dtype=complex)
+        step[j] = 1j * h
+        columns.append(closed_loop(state + step, gains, params).imag / h)
+    return np.stack(columns, axis=-1)
+
+
+def energy(state, params):
+    """T + m g l (cos(theta) - 1) with the pendulum centre of mass at (x + l sin, l cos)."""
+    _, th, xd, thd = np.moveaxis(np.asarray(state), -1, 0)
+    M, m, l, g, _, J = np.moveaxis(np.asarray(params, dtype=float), -1, 0)
+    vx, vy = xd + l * np.cos(th) * thd, -l * np.sin(th) * thd
+    return 0.5 * M * xd**2 + 0.5 * m * (vx**2 + vy**2) + 0.5 * J * thd**2 + m * g * l * (np.cos(th) - 1)
+
+
+def random_params(rng, n):
+    """Plausible plants: masses 0.1-5 kg, l 0.05-2 m, g 1-20, beta 0-1, J 0-m l^2."""
+    M = rng.uniform(0.1, 5, n)
+    m = rng.uniform(0.1, 5, n)
+    l = rng.uniform(0.05, 2, n)
+    return np.column_stack([M, m, l, rng.uniform(1, 20, n), rng.uniform(0, 1, n), rng.uniform(0, 1, n) * m * l**2])
+
+
+def random_states(rng, n):
+    return np.column_stack(
+        [rng.uniform(-3, 3, n), rng.uniform(-2 * np.pi, 2 * np.pi, n), rng.uniform(-5, 5, n), rng.uniform(-10, 10, n)]
+    )
+
+
+def random_gains(rng, n):
+    return np.column_stack(
+        [rng.uniform(0, 10, n), rng.uniform(0, 300, n), rng.uniform(0, 20, n), rng.uniform(0, 100, n),
+         rng.uniform(0, 5, n), rng.uniform(-3, 3, n)]
+    )
