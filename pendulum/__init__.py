@@ -5,8 +5,12 @@ A symbolic model (``derive/``, SymPy) is emitted as CasADi source
 Importing it never imports SymPy.
 """
 
+from pendulum.admissible import admissible_intervals, is_admissible
 from pendulum.controller import GAIN_NAMES, Unified
+from pendulum.descartes import DescartesResult, descartes
 from pendulum.functions import casadi_function
+from pendulum.hurwitz import HurwitzResult, hurwitz
+from pendulum.linearize import charpoly, eigenvalues, linearize
 from pendulum.model import (
     STATE_NAMES,
     closed_loop,
@@ -22,15 +26,24 @@ __all__ = [
     "GAIN_NAMES",
     "PARAM_NAMES",
     "STATE_NAMES",
+    "DescartesResult",
+    "HurwitzResult",
     "Params",
     "Unified",
+    "admissible_intervals",
     "casadi_function",
+    "charpoly",
     "closed_loop",
     "closed_loop_jacobian",
     "control_force",
+    "descartes",
     "dynamics",
+    "eigenvalues",
     "energy",
     "energy_rate",
+    "hurwitz",
+    "is_admissible",
+    "linearize",
 ]
 
 __version__ = "0.1.0"

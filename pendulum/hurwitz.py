@@ -1,0 +1,126 @@
+"""The Routh-Hurwitz criterion: exact stability of a polynomial from its coefficients.
+
+For p(s) = s^n + a1 s^(n-1) + ... + an, all roots have negative real parts if
+and only if every leading principal minor Delta_1, ..., Delta_n of the Hurwitz
+matrix is positive.  For the quartics of this model these are
+
+    Delta1 = a1,  Delta2 = a1 a2 - a3,  Delta3 = a3 Delta2 - a1^2 a4,  Delta4 = a4 Delta3,
+
+the same closed forms ``derive/`` emits as ``hurwitz_up``/``hurwitz_down``.
+Unlike Descartes' rule (:mod:`pendulum.descartes`), this is both necessary and
+sufficient.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from pendulum._validate import finite_array
+
+__all__ = ["HurwitzResult", "hurwitz", "hurwitz_determinants"]
+
+
+@dataclass(frozen=True)
+class HurwitzResult:
+    """Routh-Hurwitz verdict for one polynomial or a batch.
+
+    Attributes
+    ----------
+    stable : numpy.ndarray of bool, shape () or (B,)
+        Every Hurwitz determinant is positive: all roots have Re < 0.
+    unstable : numpy.ndarray of bool, shape () or (B,)
+        A coefficient or a Hurwitz determinant is negative: some root has
+        Re > 0 (a polynomial with all roots in the closed left half-plane has
+        no negative coefficient or determinant).  Where neither ``stable`` nor
+        ``unstable`` holds the polynomial is on the boundary: no negative
+        determinant but some zero one (e.g. a root at 0 or a pair on the
+        imaginary axis).
+    determinants : numpy.ndarray, shape (n,) or (B, n)
+        Delta_1 ... Delta_n of the monic polynomial.
+    first_failure : numpy.ndarray of int, shape () or (B,)
+        The index k of the first Delta_k <= 0, which decides against
+        stability; 0 where stable.
+    """
+
+    stable: np.ndarray
+    unstable: np.ndarray
+    determinants: np.ndarray
+    first_failure: np.ndarray
+
+
+def hurwitz_determinants(coeffs: np.ndarray) -> np.ndarray:
+    """Hurwitz determinants (B, n) of monic (B, n + 1) coefficients, unvalidated.
+
+    Closed forms up to degree 4 (plain numpy over the batch); batched
+    determinants of the Hurwitz matrix above that.
+    """
+    n = coeffs.shape[1] - 1
+    if n <= 4:
+        a = np.zeros((coeffs.shape[0], 5))
+        a[:, : n + 1] = coeffs
+        d1 = a[:, 1]
+        d2 = a[:, 1] * a[:, 2] - a[:, 3]
+        d3 = a[:, 3] * d2 - a[:, 1] ** 2 * a[:, 4]
+        return np.stack([d1, d2, d3, a[:, 4] * d3], axis=1)[:, :n]
+    padded = np.concatenate([coeffs, np.zeros((coeffs.shape[0], 2 * n))], axis=1)
+    i, j = np.indices((n, n))
+    index = 2 * (j + 1) - (i + 1)  # H[i, j] = a_{2j - i}, one-based, zero outside 0..n
+    H = np.where(index >= 0, padded[:, np.clip(index, 0, None)], 0.0)
+    return np.stack([np.linalg.det(H[:, :k, :k]) for k in range(1, n + 1)], axis=1)
+
+
+def hurwitz(coeffs) -> HurwitzResult:
+    """Routh-Hurwitz stability of polynomials given by their coefficients, vectorised.
+
+    Parameters
+    ----------
+    coeffs : array_like, shape (n + 1,) or (B, n + 1)
+        Real coefficients, highest power first (as :func:`pendulum.charpoly`
+        returns them); each row is divided by its leading coefficient, which
+        must be nonzero.
+
+    Returns
+    -------
+    HurwitzResult
+        Verdict, determinants, and which determinant decided.
+
+    Raises
+    ------
+    ValueError
+        If the coefficients are not finite real numbers, the degree is below
+        one, or a leading coefficient is zero.
+
+    Examples
+    --------
+    The upright equilibrium at the paper's gains is stable:
+
+    >>> from pendulum import charpoly
+    >>> r = hurwitz(charpoly("up"))
+    >>> bool(r.stable), int(r.first_failure)
+    (True, 0)
+
+    (s^2 + 1)(s + 1)(s + 2) = s^4 + 3 s^3 + 3 s^2 + 3 s + 2 has roots +-j on the
+    imaginary axis: Delta3 = 0 exactly, neither stable nor unstable.
+
+    >>> r = hurwitz([1, 3, 3, 3, 2])
+    >>> r.determinants, bool(r.stable), bool(r.unstable), int(r.first_failure)
+    (array([3., 6., 0., 0.]), False, False, 3)
+    """
+    a = finite_array("coeffs", coeffs, "of shape (n + 1,) or (B, n + 1)")
+    if a.ndim not in (1, 2) or a.shape[-1] < 2 or a.size == 0:
+        raise ValueError(f"coeffs must have shape (n + 1,) or (B, n + 1) with degree n >= 1, got {a.shape}")
+    batched = a.ndim == 2
+    a = np.atleast_2d(a)
+    if np.any(a[:, 0] == 0):
+        raise ValueError("coeffs: the leading coefficient must be nonzero (drop leading zeros)")
+    a = a / a[:, :1]
+    deltas = hurwitz_determinants(a)
+    positive = deltas > 0
+    stable = positive.all(axis=1)
+    unstable = (deltas < 0).any(axis=1) | (a < 0).any(axis=1)
+    first_failure = np.where(stable, 0, np.argmin(positive, axis=1) + 1)
+    if not batched:
+        stable, unstable, deltas, first_failure = stable[0], unstable[0], deltas[0], first_failure[0]
+    return HurwitzResult(stable=stable, unstable=unstable, determinants=deltas, first_failure=first_failure)
