@@ -6,11 +6,15 @@ Importing it never imports SymPy.
 """
 
 from pendulum.admissible import admissible_intervals, is_admissible
+from pendulum.batch import STATUSES, BatchResult, Tolerance, simulate_batch
+from pendulum.cases import CASES, Case, paper_case
 from pendulum.controller import GAIN_NAMES, Unified
 from pendulum.descartes import DescartesResult, descartes
+from pendulum.errors import PendulumError, SimulationError
 from pendulum.functions import casadi_function
 from pendulum.hurwitz import HurwitzResult, hurwitz
 from pendulum.linearize import charpoly, eigenvalues, linearize
+from pendulum.metrics import Metrics
 from pendulum.model import (
     STATE_NAMES,
     closed_loop,
@@ -21,14 +25,24 @@ from pendulum.model import (
     energy_rate,
 )
 from pendulum.params import PARAM_NAMES, Params
+from pendulum.simulate import Trajectory, simulate, wrap_angle
 
 __all__ = [
+    "CASES",
     "GAIN_NAMES",
     "PARAM_NAMES",
     "STATE_NAMES",
+    "STATUSES",
+    "BatchResult",
+    "Case",
     "DescartesResult",
     "HurwitzResult",
+    "Metrics",
     "Params",
+    "PendulumError",
+    "SimulationError",
+    "Tolerance",
+    "Trajectory",
     "Unified",
     "admissible_intervals",
     "casadi_function",
@@ -44,6 +58,10 @@ __all__ = [
     "hurwitz",
     "is_admissible",
     "linearize",
+    "paper_case",
+    "simulate",
+    "simulate_batch",
+    "wrap_angle",
 ]
 
 __version__ = "0.1.0"

@@ -1,0 +1,345 @@
+"""Many runs at once: :func:`simulate_batch` and :class:`BatchResult`.
+
+The runs are integrated by fixed-step RK4 in compiled C (see
+:mod:`pendulum.compiled`), mapped over the batch on all cores with CasADi's
+``map(..., "thread")``; there is no Python loop over runs.  Initial states,
+gains and plant parameters can each be shared or given per run.
+"""
+
+from __future__ import annotations
+
+import os
+import warnings
+from dataclasses import dataclass
+from functools import cache
+
+import casadi as ca
+import numpy as np
+
+from pendulum import compiled
+from pendulum._validate import finite_array, real_number
+from pendulum.controller import GAIN_NAMES, Unified
+from pendulum.functions import numpy_expressions
+from pendulum.metrics import _INTEGER, Metrics, metric_arrays
+from pendulum.params import PARAM_NAMES, Params
+from pendulum.simulate import Trajectory, rk4_grid, wrap_angle
+
+__all__ = ["BATCH_METHODS", "STATUSES", "BatchResult", "Tolerance", "simulate_batch"]
+
+#: Integration back ends of :func:`simulate_batch`.
+BATCH_METHODS = ("compiled", "numpy")
+
+#: Possible values of :attr:`BatchResult.status`.
+STATUSES = ("converged", "unsettled", "diverged", "non-finite")
+
+
+@dataclass(frozen=True)
+class Tolerance:
+    """Thresholds that classify the final state of a run (see :attr:`BatchResult.status`).
+
+    Parameters
+    ----------
+    x : float
+        ``|x - x_ref|`` at most this for "converged", m.
+    theta : float
+        ``|wrap(theta)|`` at most this for "converged", rad.
+    xdot, thetadot : float
+        ``|xdot|`` (m/s) and ``|thetadot|`` (rad/s) at most these for "converged".
+    runaway : float
+        ``|x - x_ref|`` (m) or ``|xdot|`` (m/s) above this is "diverged".
+
+    Examples
+    --------
+    >>> Tolerance().x
+    0.5
+    """
+
+    x: float = 0.5
+    theta: float = 0.05
+    xdot: float = 0.5
+    thetadot: float = 0.5
+    runaway: float = 100.0
+
+    def __post_init__(self) -> None:
+        for name in ("x", "theta", "xdot", "thetadot", "runaway"):
+            value = real_number("Tolerance", name, getattr(self, name))
+            if value <= 0:
+                raise ValueError(f"Tolerance.{name} must be positive, got {value!r}")
+            object.__setattr__(self, name, value)
+
+
+@dataclass(frozen=True)
+class BatchResult:
+    """The outcome of :func:`simulate_batch`.
+
+    Attributes
+    ----------
+    final : numpy.ndarray, shape (B, 4)
+        State at ``t_final`` of every run (theta not wrapped); NaN/inf for non-finite runs.
+    status : numpy.ndarray of str, shape (B,)
+        Per run, from the final state with the :class:`Tolerance` used:
+        ``"non-finite"`` (the state overflowed to inf/NaN),
+        ``"diverged"`` (finite, but ``|x - x_ref|`` or ``|xdot|`` above ``runaway``),
+        ``"converged"`` (within the tolerances of the upright equilibrium at ``x_ref``),
+        ``"unsettled"`` (anything else: still moving at ``t_final``).
+    x0, gains, params : numpy.ndarray, shapes (B, 4), (B, 6), (B, 6)
+        The inputs of every run, broadcast (gains ``[k1, k2, k3, k4, c, x_ref]``,
+        params ``[M, m, l, g, beta, J]``).
+    t_final, dt : float
+        End time and the RK4 step actually used, s.
+    method : str
+        ``"compiled"`` or ``"numpy"``.
+    t : numpy.ndarray, shape (N,) or None
+        Output times when trajectories were requested.
+    states : numpy.ndarray, shape (B, N, 4) or None
+        Trajectories when requested.
+    """
+
+    final: np.ndarray
+    status: np.ndarray
+    x0: np.ndarray
+    gains: np.ndarray
+    params: np.ndarray
+    t_final: float
+    dt: float
+    method: str
+    t: np.ndarray | None = None
+    states: np.ndarray | None = None
+
+    def __len__(self) -> int:
+        return self.final.shape[0]
+
+    @property
+    def converged(self) -> np.ndarray:
+        """Boolean mask (B,) of the runs whose status is "converged"."""
+        return self.status == "converged"
+
+    def counts(self) -> dict[str, int]:
+        """Number of runs of each status, in the order of :data:`STATUSES`."""
+        return {name: int(np.count_nonzero(self.status == name)) for name in STATUSES}
+
+    @property
+    def u(self) -> np.ndarray:
+        """Control force (B, N) along the saved trajectories, N."""
+        states = self._require_states()
+        (u,) = numpy_expressions("u_unified")(np.moveaxis(states, 2, 0), self.gains.T[:, :, None], np)
+        return np.broadcast_to(np.asarray(u[0], dtype=float), states.shape[:2]).copy()
+
+    def _require_states(self) -> np.ndarray:
+        if self.states is None:
+            raise ValueError("trajectories were not saved: call simulate_batch(..., n_points=N) to keep them")
+        return self.states
+
+    def metrics(self, threshold: float = np.pi / 180) -> dict[str, np.ndarray]:
+        """Metrics of every run (definitions in :mod:`pendulum.metrics`), one (B,) array per name.
+
+        Needs the trajectories (``n_points`` given to :func:`simulate_batch`);
+        computed on that output grid.  Non-finite runs give NaN (or -1 for
+        the integer metrics) where their states are not finite.
+        """
+        states = self._require_states()
+        with np.errstate(invalid="ignore", over="ignore"):
+            return metric_arrays(self.t, states, self.u, self.gains[:, 5], threshold=threshold)
+
+    def metrics_of(self, i: int) -> Metrics:
+        """The :class:`~pendulum.metrics.Metrics` of run ``i``."""
+        arrays = self.metrics()
+        return Metrics(**{k: int(v[i]) if k in _INTEGER else float(v[i]) for k, v in arrays.items()})
+
+    def trajectory(self, i: int) -> Trajectory:
+        """Run ``i`` as a :class:`~pendulum.simulate.Trajectory` (needs saved trajectories)."""
+        states = self._require_states()[i]
+        params = Params(**dict(zip(PARAM_NAMES, self.params[i], strict=True)))
+        controller = Unified(**dict(zip(GAIN_NAMES, self.gains[i], strict=True)))
+        return Trajectory(t=self.t, states=states, u=self.u[i], params=params, controller=controller,
+                          method=f"rk4 ({self.method})", info={"h": self.dt})
+
+
+def _rows(name: str, value, size: int, names: tuple[str, ...]) -> np.ndarray:
+    array = finite_array(name, value, f"of shape ({size},) or (B, {size})")
+    if array.ndim == 1:
+        array = array[None, :]
+    if array.ndim != 2 or array.shape[1] != size or array.shape[0] == 0:
+        raise ValueError(f"{name} must have shape ({size},) or (B, {size}) ordered [{', '.join(names)}], "
+                         f"got {np.shape(value)}")
+    return array
+
+
+def _gains(controller: Unified, gains) -> np.ndarray:
+    if not isinstance(controller, Unified):
+        raise ValueError(f"controller must be a pendulum.Unified, got {type(controller).__name__}")
+    if gains is None:
+        return controller.vector()[None, :]
+    array = finite_array("gains", gains, "of shape (B, 6) or (B, 4)")
+    if array.ndim == 1:
+        array = array[None, :]
+    if array.ndim != 2 or array.shape[1] not in (4, 6) or array.shape[0] == 0:
+        raise ValueError(f"gains must have shape (B, 6) [k1, k2, k3, k4, c, x_ref] or (B, 4) [k1, k2, k3, k4] "
+                         f"(c and x_ref then come from controller), got {np.shape(gains)}")
+    if array.shape[1] == 4:
+        rest = np.broadcast_to(controller.vector()[4:], (array.shape[0], 2))
+        array = np.concatenate([array, rest], axis=1)
+    return array
+
+
+def _params(params: Params, plants) -> np.ndarray:
+    if not isinstance(params, Params):
+        raise ValueError(f"params must be a pendulum.Params, got {type(params).__name__}")
+    if plants is None:
+        return params.vector()[None, :]
+    array = _rows("plants", plants, 6, PARAM_NAMES)
+    for k, name in enumerate(PARAM_NAMES):
+        bad = array[:, k] <= 0 if name in ("M", "m", "l", "g") else array[:, k] < 0
+        if bad.any():
+            row = int(np.argmax(bad))
+            kind = "positive" if name in ("M", "m", "l", "g") else "non-negative"
+            raise ValueError(f"plants[{row}] {name} must be {kind}, got {array[row, k]!r}")
+    return array
+
+
+def _batch_size(**arrays: np.ndarray) -> int:
+    sizes = {name: a.shape[0] for name, a in arrays.items() if a.shape[0] != 1}
+    if len(set(sizes.values())) > 1:
+        raise ValueError("batch sizes differ: " + ", ".join(f"{k} has {v} rows" for k, v in sizes.items()))
+    return next(iter(sizes.values()), 1)
+
+
+def _threads() -> int:
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+
+
+@cache
+def _mapped(function: ca.Function, batch: int, threads: int) -> ca.Function:
+    return function.map(batch, "thread", threads) if threads > 1 else function.map(batch, "serial")
+
+
+def _classify(final: np.ndarray, x_ref: np.ndarray, tol: Tolerance) -> np.ndarray:
+    finite = np.isfinite(final).all(axis=1)
+    with np.errstate(invalid="ignore"):
+        ex = np.abs(final[:, 0] - x_ref)
+        runaway = (ex > tol.runaway) | (np.abs(final[:, 2]) > tol.runaway)
+        near = ((ex <= tol.x) & (np.abs(wrap_angle(final[:, 1])) <= tol.theta) & (np.abs(final[:, 2]) <= tol.xdot)
+                & (np.abs(final[:, 3]) <= tol.thetadot))
+    status = np.full(final.shape[0], "unsettled", dtype="<U10")
+    status[near] = "converged"
+    status[runaway] = "diverged"
+    status[~finite] = "non-finite"
+    return status
+
+
+def simulate_batch(
+    x0,
+    t_final: float,
+    *,
+    dt: float = 1e-3,
+    params: Params = Params(),
+    controller: Unified = Unified(),
+    gains=None,
+    plants=None,
+    n_points: int | None = None,
+    method: str = "compiled",
+    threads: int | None = None,
+    tolerance: Tolerance = Tolerance(),
+) -> BatchResult:
+    """Simulate many runs of the closed loop at once, with fixed-step RK4 in compiled C.
+
+    Parameters
+    ----------
+    x0 : array_like, shape (B, 4) or (4,)
+        Initial states ``[x, theta, xdot, thetadot]``; one row shared by all
+        runs if 1-D.
+    t_final : float
+        End time, s (> 0).
+    dt : float
+        RK4 step, s (> 0); the step used is ``dt`` or slightly less (see
+        :func:`pendulum.simulate.rk4_grid`).
+    params : Params
+        The plant shared by all runs (unless ``plants`` is given).
+    controller : Unified
+        The gains shared by all runs (unless ``gains`` is given).
+    gains : array_like, shape (B, 6) or (B, 4), optional
+        Per-run gains ``[k1, k2, k3, k4, c, x_ref]``, or ``[k1, k2, k3, k4]``
+        with ``c`` and ``x_ref`` from ``controller``.
+    plants : array_like, shape (B, 6), optional
+        Per-run plant parameters ``[M, m, l, g, beta, J]``.
+    n_points : int, optional
+        Keep the trajectories on ``n_points`` evenly spaced times over
+        [0, t_final] (memory: B * n_points * 32 bytes); default: final states only.
+    method : {"compiled", "numpy"}
+        ``"compiled"`` (default) uses CasADi-generated C compiled with the
+        system C compiler, cached on disk; if no compiler is found it warns
+        once per call and uses ``"numpy"``, the numpy-vectorised RK4.
+    threads : int, optional
+        Threads of the compiled map (default: the CPUs available to the process).
+    tolerance : Tolerance
+        Thresholds of the per-run status.
+
+    Returns
+    -------
+    BatchResult
+        Final states, per-run status, and trajectories if requested.  A run
+        that diverges is marked in ``status``; it never makes the batch fail.
+
+    Raises
+    ------
+    ValueError
+        On bad shapes, non-finite inputs, ``t_final <= 0``, ``dt <= 0``,
+        ``n_points < 2``, an unknown method or mismatched batch sizes.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> x0 = np.zeros((3, 4)); x0[:, 0] = 0.01; x0[:, 1] = [np.pi, 0.5, -0.5]
+    >>> result = simulate_batch(x0, 10.0)
+    >>> result.final.shape, result.status.tolist()
+    ((3, 4), ['converged', 'converged', 'converged'])
+    >>> sweep = simulate_batch([0.01, np.pi, 0, 0], 5.0, gains=[[2, 140, 6, 60], [2, 100, 6, 60]])
+    >>> len(sweep)
+    2
+    """
+    if method not in BATCH_METHODS:
+        raise ValueError(f"unknown method {method!r}; expected one of {', '.join(BATCH_METHODS)}")
+    states0 = _rows("x0", x0, 4, ("x", "theta", "xdot", "thetadot"))
+    t_final = real_number("simulate_batch", "t_final", t_final)
+    if t_final <= 0:
+        raise ValueError(f"t_final must be positive, got {t_final!r}")
+    dt = real_number("simulate_batch", "dt", dt)
+    if dt <= 0:
+        raise ValueError(f"dt must be positive, got {dt!r}")
+    if n_points is not None and (isinstance(n_points, bool) or not isinstance(n_points, (int, np.integer))
+                                 or n_points < 2):
+        raise ValueError(f"n_points must be an integer >= 2 or None, got {n_points!r}")
+    if not isinstance(tolerance, Tolerance):
+        raise ValueError(f"tolerance must be a pendulum.Tolerance, got {type(tolerance).__name__}")
+    gain_rows, param_rows = _gains(controller, gains), _params(params, plants)
+    batch = _batch_size(x0=states0, gains=gain_rows, plants=param_rows)
+    n_out = 1 if n_points is None else int(n_points) - 1
+    steps, h = rk4_grid(t_final, n_out + 1, dt)
+
+    if method == "compiled":
+        compiler = compiled.find_compiler()
+        if compiler is None:
+            warnings.warn("pendulum: no C compiler (gcc or cc) found; simulate_batch uses the slower numpy RK4",
+                          RuntimeWarning, stacklevel=2)
+            method = "numpy"
+    if method == "compiled":
+        function = compiled.rk4_compiled(steps, n_out, compiler)
+        mapped = _mapped(function, batch, threads or _threads())
+        # inputs with one column are shared by every run (CasADi map broadcasts them)
+        out = np.asarray(mapped(states0.T, gain_rows.T, param_rows.T, h))
+        traj = out.reshape(4, batch, n_out).transpose(1, 2, 0)
+    else:
+        traj = compiled.rk4_numpy(np.broadcast_to(states0.T, (4, batch)), gain_rows.T, param_rows.T, h, steps,
+                                  n_out).transpose(2, 1, 0)
+
+    final = traj[:, -1, :].copy()
+    x0_all = np.broadcast_to(states0, (batch, 4)).copy()
+    gains_all = np.broadcast_to(gain_rows, (batch, 6)).copy()
+    status = _classify(final, gains_all[:, 5], tolerance)
+    t = states = None
+    if n_points is not None:
+        t = np.linspace(0.0, t_final, int(n_points))
+        states = np.concatenate([x0_all[:, None, :], traj], axis=1)
+    return BatchResult(final=final, status=status, x0=x0_all, gains=gains_all,
+                       params=np.broadcast_to(param_rows, (batch, 6)).copy(), t_final=t_final, dt=h, method=method,
+                       t=t, states=states)

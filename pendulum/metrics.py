@@ -1,0 +1,239 @@
+"""Metrics of a simulated run: swing-up time, oscillations, overshoot, settling, peaks, final error.
+
+All metrics are computed on the output grid of the run (so their time
+resolution is the output spacing), vectorised over a batch of runs.  The
+wrapped angle ``phi = wrap(theta)`` lies in [-pi, pi) and is 0 upright.
+
+Definitions (T is the final time, ``e_x = x - x_ref``):
+
+``swing_up_time``
+    The first output time after which ``|phi| < pi/2`` at every later output
+    time (the pendulum stays in the upper half-plane); 0 if it always was,
+    NaN if ``|phi(T)| >= pi/2``.
+``oscillations``
+    After swing-up, the number of times ``phi`` changes sign (passes
+    upright) and then swings at least ``threshold`` (default 1 degree) to the
+    other side before changing sign again.  Smaller ripples are not counted.
+``swing_reversals``
+    Before swing-up, the number of times the angular velocity changes sign
+    (the pumping swings of the swing-up).
+``overshoot``
+    How far past ``x_ref`` the cart goes after swing-up, in the direction in
+    which it approaches: with ``s = sign(x_ref - x(t_swing))``,
+    ``max(0, max over t >= t_swing of s * e_x)``, m.
+``peak_deviation``
+    ``max |e_x|`` after swing-up, m (includes motion away from ``x_ref``).
+``settling_time_x``, ``settling_time_theta``
+    2 % settling: the first output time after which ``|e_x|`` (resp.
+    ``|phi|``) stays within 2 % of its largest value over the run until T;
+    NaN if the last sample is outside the band.  Relative to the simulated
+    horizon: a longer run can only move it later.
+``peak_u``, ``peak_x``, ``peak_xdot``, ``peak_thetadot``
+    Largest ``|u|`` (N), ``|x|`` (m), ``|xdot|`` (m/s), ``|thetadot|`` (rad/s).
+``final_x_error``, ``final_theta_error``
+    ``e_x(T)`` (m) and ``phi(T)`` (rad).
+``final_error``
+    ``max(|e_x|, |phi|, |xdot|, |thetadot|)`` at T: the distance (mixed
+    units, max norm) from the upright equilibrium at ``x_ref``.
+``turns``
+    Net number of full turns of the pendulum, ``round((theta(T) - phi(T)) / (2 pi))``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+
+import numpy as np
+
+__all__ = ["METRIC_NAMES", "Metrics", "compute_metrics", "metric_arrays"]
+
+_DEG = math.pi / 180
+
+
+@dataclass(frozen=True)
+class Metrics:
+    """Metrics of one run; each field is defined in :mod:`pendulum.metrics`.
+
+    Times in s, lengths in m, angles in rad, force in N.  NaN marks a metric
+    that does not exist for the run (e.g. no swing-up).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from pendulum import simulate
+    >>> m = simulate([0.01, np.pi, 0, 0], 20.0).metrics()
+    >>> m.turns in (-1, 1), bool(m.peak_u > 100)
+    (True, True)
+    """
+
+    swing_up_time: float
+    oscillations: int
+    swing_reversals: int
+    overshoot: float
+    peak_deviation: float
+    settling_time_x: float
+    settling_time_theta: float
+    peak_u: float
+    peak_x: float
+    peak_xdot: float
+    peak_thetadot: float
+    final_x_error: float
+    final_theta_error: float
+    final_error: float
+    turns: int
+
+    def as_dict(self) -> dict[str, float | int]:
+        """The metrics as a plain dict (JSON-ready; NaN stays NaN)."""
+        return {f.name: getattr(self, f.name) for f in fields(self)}
+
+
+#: Field names of :class:`Metrics`, in order.
+METRIC_NAMES: tuple[str, ...] = tuple(f.name for f in fields(Metrics))
+_INTEGER = ("oscillations", "swing_reversals", "turns")
+
+
+def _first_time_after_last(t: np.ndarray, outside: np.ndarray) -> np.ndarray:
+    """Per row: the output time after the last True of ``outside``; 0 if none, NaN if the last is True."""
+    n = outside.shape[1]
+    any_outside = outside.any(axis=1)
+    last = n - 1 - np.argmax(outside[:, ::-1], axis=1)
+    index = np.where(any_outside, last + 1, 0)
+    return np.where(index < n, t[np.minimum(index, n - 1)], np.nan)
+
+
+def metric_arrays(t, states, u, x_ref, *, threshold: float = _DEG) -> dict[str, np.ndarray]:
+    """The metrics of a batch of runs on a common output grid, as arrays.
+
+    Parameters
+    ----------
+    t : array_like, shape (N,)
+        Output times, s, increasing.
+    states : array_like, shape (B, N, 4)
+        ``[x, theta, xdot, thetadot]`` of each run (theta not wrapped).
+    u : array_like, shape (B, N)
+        Control force, N.
+    x_ref : float or array_like, shape (B,)
+        Commanded cart position of each run, m.
+    threshold : float
+        Smallest swing, rad, counted by ``oscillations`` (default 1 degree).
+
+    Returns
+    -------
+    dict of str to numpy.ndarray
+        One (B,) array per name in :data:`METRIC_NAMES`; integer metrics as
+        int arrays (-1 where undefined).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> t = np.linspace(0, 1, 3)
+    >>> states = np.zeros((1, 3, 4)); states[0, :, 1] = [3.0, 1.0, 0.0]
+    >>> metric_arrays(t, states, np.zeros((1, 3)), 0.0)["swing_up_time"]
+    array([0.5])
+    """
+    t = np.asarray(t, dtype=float)
+    states = np.asarray(states, dtype=float)
+    u = np.asarray(u, dtype=float)
+    batch, n, _ = states.shape
+    x_ref = np.broadcast_to(np.asarray(x_ref, dtype=float), (batch,))
+    x, theta, xdot, thetadot = (states[:, :, k] for k in range(4))
+    phi = np.mod(theta + np.pi, 2 * np.pi) - np.pi
+    ex = x - x_ref[:, None]
+    rows = np.arange(batch)
+
+    swing = _first_time_after_last(t, np.abs(phi) >= np.pi / 2)
+    swung = np.isfinite(swing)
+    i_swing = np.where(swung, np.searchsorted(t, np.nan_to_num(swing, nan=t[-1])), n - 1)
+    after = np.arange(n)[None, :] >= i_swing[:, None]
+
+    # oscillations: sign changes of phi after swing-up followed by a swing of at least `threshold`.
+    positive = phi >= 0
+    change = after[:, 1:] & (positive[:, 1:] != positive[:, :-1])
+    lobe = np.concatenate([np.zeros((batch, 1), dtype=int), np.cumsum(change, axis=1)], axis=1)
+    peaks = np.zeros(batch * n)
+    flat = (rows[:, None] * n + lobe)[after]
+    np.maximum.at(peaks, flat, np.abs(phi)[after])
+    peaks = peaks.reshape(batch, n)
+    oscillations = np.count_nonzero((np.arange(n)[None, :] >= 1) & (peaks >= threshold), axis=1)
+
+    reversals = np.count_nonzero(~after[:, 1:] & (np.sign(thetadot[:, 1:]) * np.sign(thetadot[:, :-1]) < 0), axis=1)
+
+    x_swing = ex[rows, i_swing]
+    direction = np.sign(-x_swing)
+    masked = np.where(after, ex, np.nan)
+    with np.errstate(invalid="ignore"):
+        beyond = np.where(direction[:, None] == 0, np.abs(masked), direction[:, None] * masked)
+    overshoot = np.maximum(0.0, np.nanmax(np.where(after, beyond, -np.inf), axis=1))
+    deviation = np.max(np.where(after, np.abs(ex), -np.inf), axis=1)
+
+    band_x = 0.02 * np.max(np.abs(ex), axis=1)
+    band_theta = 0.02 * np.max(np.abs(phi), axis=1)
+    settle_x = _first_time_after_last(t, np.abs(ex) > band_x[:, None])
+    settle_theta = _first_time_after_last(t, np.abs(phi) > band_theta[:, None])
+
+    final = np.stack([ex[:, -1], phi[:, -1], xdot[:, -1], thetadot[:, -1]], axis=1)
+    result = {
+        "swing_up_time": swing,
+        "oscillations": np.where(swung, oscillations, -1),
+        "swing_reversals": reversals.astype(int),
+        "overshoot": np.where(swung, overshoot, np.nan),
+        "peak_deviation": np.where(swung, deviation, np.nan),
+        "settling_time_x": settle_x,
+        "settling_time_theta": settle_theta,
+        "peak_u": np.max(np.abs(u), axis=1),
+        "peak_x": np.max(np.abs(x), axis=1),
+        "peak_xdot": np.max(np.abs(xdot), axis=1),
+        "peak_thetadot": np.max(np.abs(thetadot), axis=1),
+        "final_x_error": ex[:, -1],
+        "final_theta_error": phi[:, -1],
+        "final_error": np.max(np.abs(final), axis=1),
+        "turns": np.rint((theta[:, -1] - phi[:, -1]) / (2 * np.pi)).astype(int),
+    }
+    assert tuple(result) == METRIC_NAMES
+    return result
+
+
+def compute_metrics(t, states, u, *, x_ref: float = 0.0, threshold: float = _DEG) -> Metrics:
+    """The :class:`Metrics` of one run (definitions in :mod:`pendulum.metrics`).
+
+    Parameters
+    ----------
+    t : array_like, shape (N,)
+        Output times, s.
+    states : array_like, shape (N, 4)
+        ``[x, theta, xdot, thetadot]`` (theta not wrapped).
+    u : array_like, shape (N,)
+        Control force, N.
+    x_ref : float
+        Commanded cart position, m.
+    threshold : float
+        Smallest swing counted by ``oscillations``, rad (default 1 degree).
+
+    Returns
+    -------
+    Metrics
+
+    Raises
+    ------
+    ValueError
+        If the shapes do not match or fewer than two samples are given.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> t = np.linspace(0.0, 2.0, 5)
+    >>> states = np.zeros((5, 4)); states[:, 0] = [1.0, 0.5, 0.1, 0.0, 0.0]
+    >>> m = compute_metrics(t, states, np.zeros(5))
+    >>> m.swing_up_time, m.settling_time_x, m.peak_x
+    (0.0, 1.5, 1.0)
+    """
+    t = np.asarray(t, dtype=float)
+    states = np.asarray(states, dtype=float)
+    u = np.asarray(u, dtype=float)
+    if t.ndim != 1 or t.size < 2 or states.shape != (t.size, 4) or u.shape != t.shape:
+        raise ValueError(
+            f"expected t (N,), states (N, 4), u (N,) with N >= 2; got {t.shape}, {states.shape}, {u.shape}"
+        )
+    arrays = metric_arrays(t, states[None], u[None], x_ref, threshold=threshold)
+    return Metrics(**{k: int(v[0]) if k in _INTEGER else float(v[0]) for k, v in arrays.items()})
