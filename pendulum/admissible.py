@@ -16,8 +16,8 @@ import numpy as np
 from numpy.polynomial import Polynomial
 
 from pendulum.controller import GAIN_NAMES, Unified
-from pendulum.hurwitz import hurwitz_determinants
-from pendulum.linearize import _coefficients, _params, gain_batch
+from pendulum.hurwitz import _quartic_rows
+from pendulum.linearize import _coefficient_rows, _coefficients, _params, gain_batch
 from pendulum.params import Params
 
 __all__ = ["admissible_intervals", "is_admissible"]
@@ -26,10 +26,12 @@ _LINEAR_GAINS = GAIN_NAMES[:4]  # c and x_ref do not enter the linearisation at 
 
 
 def _verdict(gains: np.ndarray, p: np.ndarray) -> np.ndarray:
-    up = _coefficients("up", gains, p)
-    down = _coefficients("down", gains, p)
-    up_stable = (hurwitz_determinants(up) > 0).all(axis=1)
-    down_unstable = (down < 0).any(axis=1) | (hurwitz_determinants(down) < 0).any(axis=1)
+    """(B,) admissible for (B, 6) gains; works on contiguous (k, B) rows for speed."""
+    columns = np.ascontiguousarray(gains.T)
+    up = _coefficient_rows("up", columns, p)
+    down = _coefficient_rows("down", columns, p)
+    up_stable = np.logical_and.reduce(_quartic_rows(up) > 0, axis=0)
+    down_unstable = np.logical_or.reduce(down < 0, axis=0) | np.logical_or.reduce(_quartic_rows(down) < 0, axis=0)
     return up_stable & down_unstable
 
 

@@ -58,17 +58,21 @@ def hurwitz_determinants(coeffs: np.ndarray) -> np.ndarray:
     """
     n = coeffs.shape[1] - 1
     if n <= 4:
-        a = np.zeros((coeffs.shape[0], 5))
-        a[:, : n + 1] = coeffs
-        d1 = a[:, 1]
-        d2 = a[:, 1] * a[:, 2] - a[:, 3]
-        d3 = a[:, 3] * d2 - a[:, 1] ** 2 * a[:, 4]
-        return np.stack([d1, d2, d3, a[:, 4] * d3], axis=1)[:, :n]
+        return _quartic_rows(coeffs.T).T
     padded = np.concatenate([coeffs, np.zeros((coeffs.shape[0], 2 * n))], axis=1)
     i, j = np.indices((n, n))
     index = 2 * (j + 1) - (i + 1)  # H[i, j] = a_{2j - i}, one-based, zero outside 0..n
     H = np.where(index >= 0, padded[:, np.clip(index, 0, None)], 0.0)
     return np.stack([np.linalg.det(H[:, :k, :k]) for k in range(1, n + 1)], axis=1)
+
+
+def _quartic_rows(rows: np.ndarray) -> np.ndarray:
+    """Delta_1..Delta_n (n, B) from monic coefficient rows (n + 1, B), n <= 4."""
+    n = rows.shape[0] - 1
+    a1, a2, a3, a4 = (rows[k] if k <= n else 0.0 for k in range(1, 5))
+    d2 = a1 * a2 - a3
+    d3 = a3 * d2 - a1 * a1 * a4
+    return np.stack(np.broadcast_arrays(a1, d2, d3, a4 * d3)[:n])
 
 
 def hurwitz(coeffs) -> HurwitzResult:

@@ -89,14 +89,18 @@ def _equilibrium(equilibrium) -> str | np.ndarray:
     return vector_or_batch("equilibrium state", equilibrium, 4)
 
 
-def _coefficients(equilibrium: str, gains: np.ndarray, params: np.ndarray) -> np.ndarray:
-    """Monic coefficients (B, 5) at ``"up"``/``"down"`` for a (B, 6) gain array, from the generated code.
+def _coefficient_rows(equilibrium: str, columns: np.ndarray, params: np.ndarray) -> np.ndarray:
+    """Monic coefficients (5, B) at ``"up"``/``"down"`` for gains given as (6, B) rows, unvalidated.
 
-    Vectorised numpy evaluation of ``charpoly_up``/``charpoly_down``; no
-    validation (the public :func:`charpoly` validates).
+    Vectorised numpy evaluation of the generated ``charpoly_up``/``charpoly_down``.
     """
-    rows = numpy_expressions(f"charpoly_{equilibrium}")(gains.T, params, np)[0]
-    return np.stack(np.broadcast_arrays(*rows, gains[:, 0]), axis=-1)[:, :5].astype(float)
+    rows = numpy_expressions(f"charpoly_{equilibrium}")(columns, params, np)[0]
+    return np.stack(np.broadcast_arrays(*rows, columns[0])[:5]).astype(float, copy=False)
+
+
+def _coefficients(equilibrium: str, gains: np.ndarray, params: np.ndarray) -> np.ndarray:
+    """Monic coefficients (B, 5) for a (B, 6) gain array (see :func:`_coefficient_rows`)."""
+    return _coefficient_rows(equilibrium, np.ascontiguousarray(gains.T), params).T
 
 
 def linearize(equilibrium, params: Params = Params(), controller=Unified()) -> np.ndarray:
