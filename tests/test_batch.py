@@ -1,0 +1,207 @@
+"""pendulum.simulate_batch: accuracy against simulate, compiled code and its cache, fallback, statuses, sweeps."""
+
+import importlib
+import math
+import os
+
+import numpy as np
+import pytest
+
+import pendulum
+from pendulum import compiled
+
+batch_module = importlib.import_module("pendulum.batch")
+
+
+@pytest.fixture(autouse=True)
+def private_cache(tmp_path_factory, monkeypatch):
+    """Compiled libraries go to a directory of this test session, not the user's cache."""
+    monkeypatch.setenv("PENDULUM_CACHE_DIR", str(tmp_path_factory.getbasetemp() / "pendulum-cache"))
+
+
+def random_states(rng, n):
+    return np.column_stack([rng.uniform(-0.5, 0.5, n), rng.uniform(-np.pi, np.pi, n), rng.uniform(-0.5, 0.5, n),
+                            rng.uniform(-1.0, 1.0, n)])
+
+
+@pytest.mark.slow
+def test_batch_at_dt_1e3_agrees_with_simulate_on_100_random_states_within_the_rk4_error_estimate(rng):
+    # The bound: RK4 is fourth order, so its global error at step h is
+    # e(h) ~ C h^4 and X_h - X_{h/2} = (15/16) e(h) + O(h^5) (Richardson).  We assert, per run and
+    # over every state and output time, |batch(h) - CVODES| <= 1.5 * (16/15) |batch(h) - batch(h/2)|
+    # + 1e-8 (the CVODES reference at 1e-12 is good to ~1e-9 here); and, as a plain number,
+    # at most 1e-3 relative to the run's largest |state| (RK4 at 1e-3 on this fast swing-up).
+    x0 = random_states(rng, 100)
+    coarse = pendulum.simulate_batch(x0, 10.0, dt=1e-3, n_points=101)
+    fine = pendulum.simulate_batch(x0, 10.0, dt=5e-4, n_points=101)
+    estimate = np.abs(coarse.states - fine.states).max(axis=(1, 2)) * 16 / 15
+    compared = 0
+    for i in range(len(x0)):  # the reference, one run at a time, is the test's loop (not the library's)
+        if coarse.status[i] == "non-finite":
+            with pytest.raises(pendulum.SimulationError):
+                pendulum.simulate(x0[i], 10.0, rtol=1e-12, atol=1e-12, n_points=101)
+            continue
+        reference = pendulum.simulate(x0[i], 10.0, rtol=1e-12, atol=1e-12, n_points=101).states
+        error = np.abs(coarse.states[i] - reference).max()
+        assert error <= 1.5 * estimate[i] + 1e-8, (i, error, estimate[i])
+        assert error <= 1e-3 * np.abs(reference).max(), (i, error)
+        compared += 1
+    assert compared >= 95
+
+
+def test_compiled_batch_reproduces_the_casadi_graph_of_simulate_rk4(rng):
+    x0 = random_states(rng, 5)
+    batch = pendulum.simulate_batch(x0, 2.0, dt=1e-3, n_points=21)
+    for i in range(5):
+        single = pendulum.simulate(x0[i], 2.0, method="rk4", dt=1e-3, n_points=21)
+        np.testing.assert_allclose(batch.states[i], single.states, rtol=0, atol=1e-12)
+    assert batch.method == "compiled"
+
+
+def test_first_call_compiles_into_the_cache_dir_and_later_calls_reuse_the_library(tmp_path, monkeypatch):
+    monkeypatch.setenv("PENDULUM_CACHE_DIR", str(tmp_path))
+    result = pendulum.simulate_batch([0.01, math.pi, 0, 0], 0.7, dt=1e-3, n_points=8)
+    libraries = list(tmp_path.glob("pendulum_rk4_100x7_*.so"))
+    assert len(libraries) == 1 and result.method == "compiled"
+    stamp = libraries[0].stat().st_mtime_ns
+
+    def must_not_compile(*args):
+        raise AssertionError("recompiled although the library is cached")
+
+    monkeypatch.setattr(compiled, "_compile", must_not_compile)
+    compiled._load.cache_clear()  # a fresh process: only the disk cache is left
+    again = pendulum.simulate_batch([0.01, math.pi, 0, 0], 0.7, dt=1e-3, n_points=8)
+    np.testing.assert_array_equal(again.states, result.states)
+    assert libraries[0].stat().st_mtime_ns == stamp
+
+
+def test_cache_key_changes_with_the_generated_source_and_the_compiler():
+    path_a, source_a = compiled.library_path(50, 3, "gcc")
+    path_b, source_b = compiled.library_path(51, 3, "gcc")
+    path_c, _ = compiled.library_path(50, 3, "/usr/bin/cc")
+    assert source_a != source_b and len({path_a, path_b, path_c}) == 3
+
+
+def test_cache_dir_honours_pendulum_cache_dir_then_xdg(monkeypatch, tmp_path):
+    monkeypatch.setenv("PENDULUM_CACHE_DIR", str(tmp_path / "a"))
+    assert compiled.cache_dir() == tmp_path / "a"
+    monkeypatch.delenv("PENDULUM_CACHE_DIR")
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    assert compiled.cache_dir() == tmp_path / "xdg" / "pendulum"
+
+
+def test_compiler_failure_is_a_clear_compiler_error(tmp_path, monkeypatch):
+    monkeypatch.setenv("PENDULUM_CACHE_DIR", str(tmp_path))
+    with pytest.raises(compiled.CompilerError, match="failed on the generated RK4 code"):
+        compiled.rk4_compiled(3, 2, "/bin/false")
+    assert not list(tmp_path.glob("*.so"))
+
+
+def test_without_a_compiler_the_batch_warns_once_and_falls_back_to_numpy(monkeypatch, rng):
+    x0 = random_states(rng, 4)
+    expected = pendulum.simulate_batch(x0, 1.0, n_points=11)
+    monkeypatch.setattr(compiled, "find_compiler", lambda: None)
+    with pytest.warns(RuntimeWarning, match="no C compiler") as record:
+        fallback = pendulum.simulate_batch(x0, 1.0, n_points=11)
+    assert len(record) == 1 and "\n" not in str(record[0].message)
+    assert fallback.method == "numpy"
+    np.testing.assert_allclose(fallback.states, expected.states, rtol=0, atol=1e-10)
+
+
+def test_divergent_runs_are_marked_per_run_and_do_not_spoil_the_others():
+    # theta0 = -2.414 lies in one of the narrow bands where the cart runs away (found by a sweep)
+    x0 = np.array([[0.01, math.pi, 0, 0], [0.01, -2.414, 0, 0], [0.0, 0.3, 0, 0]])
+    result = pendulum.simulate_batch(x0, 10.0)
+    assert result.status.tolist() == ["converged", "non-finite", "converged"]
+    assert np.isfinite(result.final[[0, 2]]).all() and not np.isfinite(result.final[1]).all()
+    alone = pendulum.simulate_batch(x0[[0, 2]], 10.0)
+    np.testing.assert_array_equal(alone.final, result.final[[0, 2]])
+    assert result.counts() == {"converged": 2, "unsettled": 0, "diverged": 0, "non-finite": 1}
+
+
+def test_status_follows_the_documented_tolerances():
+    final = np.array([[0.1, 2 * np.pi + 0.01, 0.0, 0.0],  # upright after a turn: converged
+                      [0.9, 0.0, 0.0, 0.0],  # 0.9 m from x_ref: unsettled
+                      [150.0, 1.0, 3.0, 0.0],  # ran away
+                      [np.nan, 0, 0, 0]])
+    status = batch_module._classify(final, np.zeros(4), pendulum.Tolerance())
+    assert status.tolist() == ["converged", "unsettled", "diverged", "non-finite"]
+
+
+def test_swing_up_sweep_over_10000_initial_angles_flags_about_one_percent():
+    x0 = np.zeros((10_000, 4))
+    x0[:, 0], x0[:, 1] = 0.01, np.linspace(-np.pi, np.pi, 10_000)
+    result = pendulum.simulate_batch(x0, 10.0, dt=2e-3)
+    counts = result.counts()
+    bad = counts["non-finite"] + counts["diverged"]
+    assert 0.002 < bad / 10_000 < 0.03, counts
+    assert counts["converged"] > 3000
+
+
+def test_per_run_gains_and_plants_match_separate_single_runs():
+    gains = np.array([[2.0, 140.0, 6.0, 60.0, 3.0, 0.0], [3.0, 120.0, 5.0, 50.0, 2.0, 1.0]])
+    plants = np.array([[1.0, 1.0, 0.3, 9.81, 1e-4, 0.03], [2.0, 0.5, 0.4, 9.81, 0.0, 0.02]])
+    batch = pendulum.simulate_batch([0.0, 0.4, 0.0, 0.0], 3.0, gains=gains, plants=plants, n_points=31)
+    for i in range(2):
+        single = pendulum.simulate([0.0, 0.4, 0.0, 0.0], 3.0, method="rk4", n_points=31,
+                                   controller=pendulum.Unified(*gains[i]), params=pendulum.Params(*plants[i]))
+        np.testing.assert_allclose(batch.states[i], single.states, rtol=0, atol=1e-12)
+
+
+def test_four_column_gains_take_c_and_x_ref_from_the_controller():
+    batch = pendulum.simulate_batch([0.0, 0.4, 0.0, 0.0], 1.0, gains=[[2, 140, 6, 60], [2, 100, 6, 60]],
+                                    controller=pendulum.Unified(c=1.0, x_ref=2.0))
+    np.testing.assert_array_equal(batch.gains[:, 4:], [[1.0, 2.0], [1.0, 2.0]])
+    single = pendulum.simulate([0.0, 0.4, 0.0, 0.0], 1.0, method="rk4", n_points=2,
+                               controller=pendulum.Unified(2, 100, 6, 60, 1.0, 2.0))
+    np.testing.assert_allclose(batch.final[1], single.states[-1], rtol=0, atol=1e-12)
+
+
+def test_batch_metrics_equal_the_metrics_of_each_trajectory(rng):
+    batch = pendulum.simulate_batch(random_states(rng, 3), 5.0, n_points=251)
+    arrays = batch.metrics()
+    for i in range(3):
+        single = batch.trajectory(i).metrics()
+        np.testing.assert_equal(single.as_dict(), batch.metrics_of(i).as_dict())  # NaN == NaN here
+        assert single.peak_u == arrays["peak_u"][i]
+    x, th, xd, thd = batch.states[1].T
+    np.testing.assert_allclose(batch.u[1], 2 * x + 140 * np.sin(th) + (6 - 3 * thd**2) * xd + 60 * thd, atol=1e-9)
+
+
+def test_metrics_without_saved_trajectories_say_how_to_get_them():
+    with pytest.raises(ValueError, match="n_points"):
+        pendulum.simulate_batch([0.0, 0.3, 0, 0], 1.0).metrics()
+
+
+def test_the_thread_map_is_built_once_per_batch_size():
+    batch_module._mapped.cache_clear()
+    for _ in range(3):
+        pendulum.simulate_batch(np.zeros((7, 4)), 0.5)
+    assert batch_module._mapped.cache_info().misses == 1
+
+
+@pytest.mark.parametrize(
+    ("args", "kwargs", "message"),
+    [
+        ((np.zeros((3, 3)), 1.0), {}, r"x0 must have shape \(4,\) or \(B, 4\)"),
+        ((np.zeros((0, 4)), 1.0), {}, r"x0 must have shape"),
+        (([0, np.nan, 0, 0], 1.0), {}, "x0 contains NaN"),
+        ((np.zeros(4), 0.0), {}, "t_final must be positive"),
+        ((np.zeros(4), 1.0), dict(dt=0.0), "dt must be positive"),
+        ((np.zeros(4), 1.0), dict(n_points=1), "n_points must be an integer >= 2"),
+        ((np.zeros(4), 1.0), dict(method="gpu"), "unknown method 'gpu'"),
+        ((np.zeros((3, 4)), 1.0), dict(gains=np.ones((2, 6))), "batch sizes differ"),
+        ((np.zeros(4), 1.0), dict(gains=np.ones((2, 5))), r"gains must have shape \(B, 6\)"),
+        ((np.zeros(4), 1.0), dict(plants=[[1, 1, 0.3, 9.81, 0, 0], [1, -1, 0.3, 9.81, 0, 0]]),
+         r"plants\[1\] m must be positive"),
+        ((np.zeros(4), 1.0), dict(plants=[[1, 1, 0.3, 9.81, -1, 0]]), r"plants\[0\] beta must be non-negative"),
+    ],
+)
+def test_bad_batch_input_raises_value_error_naming_the_problem(args, kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        pendulum.simulate_batch(*args, **kwargs)
+
+
+def test_thread_count_defaults_to_the_cpus_available():
+    expected = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    assert batch_module._threads() == expected

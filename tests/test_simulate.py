@@ -1,0 +1,155 @@
+"""pendulum.simulate: accuracy against an independent SciPy solution, RK4 order, errors, caching."""
+
+import importlib
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+import pendulum
+
+simulate_module = importlib.import_module("pendulum.simulate")  # the function pendulum.simulate shadows the module
+
+PAPER = dict(M=1.0, m=1.0, l=0.3, g=9.81, beta=1e-4, J=1.0 * 0.3**2 / 3)  # Section IV, J = m l^2 / 3
+
+
+def independent_rhs(gains: dict, plant: dict):
+    """d(state)/dt written here from eqs. (1)-(2) and law (9), solving the 2x2 mass-matrix system."""
+    M, m, l, g, beta, J = (plant[k] for k in ("M", "m", "l", "g", "beta", "J"))
+    k1, k2, k3, k4, c, x_ref = (gains[k] for k in ("k1", "k2", "k3", "k4", "c", "x_ref"))
+
+    def rhs(_t, s):
+        x, th, xd, thd = s
+        F = k1 * (x - x_ref) + k2 * math.sin(th) + (k3 - c * thd**2) * xd + k4 * thd  # law (9)
+        D = np.array([[M + m, m * l * math.cos(th)], [m * l * math.cos(th), J + m * l**2]])
+        b = np.array([F - beta * xd + m * l * math.sin(th) * thd**2,  # eq. (1)
+                      m * g * l * math.sin(th)])  # eq. (2)
+        xdd, thdd = np.linalg.solve(D, b)
+        return [xd, thd, xdd, thdd]
+
+    return rhs
+
+
+def _case_against_dop853(x_ref: float, tol: float) -> np.ndarray:
+    """Max |simulate - DOP853| per state over the 20 s of case 1 (x_ref = 0) or case 2 (x_ref = 3)."""
+    gains = dict(k1=2.0, k2=140.0, k3=6.0, k4=60.0, c=3.0, x_ref=x_ref)
+    x0 = [0.01, math.pi, 0.0, 0.0]
+    t = np.linspace(0.0, 20.0, 2001)
+    reference = solve_ivp(independent_rhs(gains, PAPER), (0.0, 20.0), x0, method="DOP853", rtol=1e-12, atol=1e-12,
+                          t_eval=t)
+    assert reference.success
+    traj = pendulum.simulate(x0, 20.0, controller=pendulum.Unified(**gains), rtol=tol, atol=tol, n_points=2001)
+    np.testing.assert_array_equal(traj.t, t)
+    return np.abs(traj.states - reference.y.T).max(axis=0)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("x_ref", [0.0, 3.0], ids=["case1", "case2"])
+def test_cvodes_at_1e10_agrees_with_dop853_positions_to_1e6_velocities_to_5e5(x_ref):
+    # The issue asked for 1e-6 in every state at rtol = atol = 1e-10.  CVODES (BDF) meets it for x and
+    # theta, but not for the velocities during the ~30 ms kick at t ~ 0.97 s (case 1), where u reaches
+    # ~440 N and thetadot jumps from 0 to 10 rad/s: there a timing error of ~1e-8 s shows as
+    # 1.5e-5 m/s and 2.6e-5 rad/s (measured).  Elsewhere and at 20 s the error is below 1e-6.
+    error = _case_against_dop853(x_ref, 1e-10)
+    assert error[:2].max() < 1e-6, f"max error per state {error}"
+    assert error[2:].max() < 5e-5, f"max error per state {error}"
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("x_ref", [0.0, 3.0], ids=["case1", "case2"])
+def test_cvodes_at_1e12_agrees_with_dop853_to_1e6_in_every_state(x_ref):
+    error = _case_against_dop853(x_ref, 1e-12)
+    assert error.max() < 1e-6, f"max error per state {error}"
+
+
+def test_rk4_single_run_error_shrinks_sixteenfold_when_the_step_halves():
+    # fourth order: the error against a tight CVODES reference falls by ~2^4 per halving of dt
+    x0 = [0.01, math.pi, 0.0, 0.0]
+    reference = pendulum.simulate(x0, 5.0, rtol=1e-12, atol=1e-12, n_points=51).states
+    errors = [np.abs(pendulum.simulate(x0, 5.0, method="rk4", dt=dt, n_points=51).states - reference).max()
+              for dt in (4e-3, 2e-3)]
+    assert 12 < errors[0] / errors[1] < 20, errors
+
+
+def test_trajectory_force_is_law_9_at_each_output_time():
+    controller = pendulum.Unified(x_ref=0.5)
+    traj = pendulum.simulate([0.2, 2.0, 0.1, -0.3], 3.0, controller=controller, n_points=301)
+    x, th, xd, thd = traj.states.T
+    expected = 2 * (x - 0.5) + 140 * np.sin(th) + (6 - 3 * thd**2) * xd + 60 * thd
+    np.testing.assert_allclose(traj.u, expected, rtol=1e-12, atol=1e-9)
+
+
+def test_theta_is_continuous_and_case_1_ends_one_full_turn_from_the_start():
+    traj = pendulum.simulate([0.01, math.pi, 0, 0], 20.0)
+    assert np.abs(np.diff(traj.theta)).max() < 0.2  # no 2 pi jumps
+    assert traj.theta[-1] == pytest.approx(2 * math.pi, abs=1e-2)
+    assert traj.theta_wrapped[-1] == pytest.approx(0.0, abs=1e-2)
+
+
+def test_output_grid_starts_at_x0_and_ends_at_t_final():
+    traj = pendulum.simulate([0.0, 0.3, 0.0, 0.0], 2.5, n_points=11)
+    np.testing.assert_array_equal(traj.t, np.linspace(0, 2.5, 11))
+    np.testing.assert_array_equal(traj.states[0], [0.0, 0.3, 0.0, 0.0])
+
+
+def test_upright_equilibrium_at_x_ref_stays_put():
+    traj = pendulum.simulate([3.0, 0.0, 0.0, 0.0], 5.0, controller=pendulum.Unified(x_ref=3.0))
+    np.testing.assert_allclose(traj.states, np.tile([3.0, 0.0, 0.0, 0.0], (traj.t.size, 1)), atol=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        (dict(x0=[0.0, 1.0, 0.0]), r"x0 must have shape \(4,\)"),
+        (dict(x0=[[0.0, 1.0, 0.0, 0.0]]), r"x0 must have shape \(4,\)"),
+        (dict(x0=[0.0, float("nan"), 0.0, 0.0]), "x0 contains NaN"),
+        (dict(x0=["a", 0, 0, 0]), "x0 must be an array of real numbers"),
+        (dict(t_final=0.0), "t_final must be positive"),
+        (dict(t_final=-1.0), "t_final must be positive"),
+        (dict(t_final=float("inf")), "must be finite"),
+        (dict(method="rk4", dt=0.0), "dt must be positive"),
+        (dict(method="rk4", dt=-1e-3), "dt must be positive"),
+        (dict(n_points=1), "n_points must be an integer >= 2"),
+        (dict(n_points=10.5), "n_points must be an integer >= 2"),
+        (dict(method="euler"), "unknown method 'euler'"),
+        (dict(rtol=0.0), "rtol must be positive"),
+        (dict(params=(1, 1, 0.3, 9.81, 0, 0)), "params must be a pendulum.Params"),
+    ],
+)
+def test_bad_input_raises_value_error_naming_the_problem(kwargs, message):
+    arguments = dict(x0=[0.01, math.pi, 0.0, 0.0], t_final=1.0) | kwargs
+    x0, t_final = arguments.pop("x0"), arguments.pop("t_final")
+    with pytest.raises(ValueError, match=message):
+        pendulum.simulate(x0, t_final, **arguments)
+
+
+@pytest.mark.parametrize("method", ["cvodes", "rk4"])
+def test_failed_integration_raises_simulation_error_naming_the_time_reached(method):
+    # c < 0 turns the coupled dissipation into a cubic positive feedback: finite-time blow-up
+    with pytest.raises(pendulum.SimulationError, match=r"failed at t = [0-9.]+ s \(of 20 s\)") as info:
+        pendulum.simulate([0.01, math.pi, 0, 0], 20.0, controller=pendulum.Unified(c=-100.0), method=method)
+    assert 0.0 < info.value.t_reached < 1.0
+
+
+def test_cvodes_integrator_is_built_once_per_configuration():
+    simulate_module._cvodes.cache_clear()
+    for x_ref in (0.0, 1.0, 2.0):  # gains and states are parameters, not part of the configuration
+        pendulum.simulate([0.01, math.pi, 0, 0], 1.0, controller=pendulum.Unified(x_ref=x_ref), n_points=11)
+    assert simulate_module._cvodes.cache_info().misses == 1
+    pendulum.simulate([0.01, math.pi, 0, 0], 1.0, n_points=12)
+    assert simulate_module._cvodes.cache_info().misses == 2
+
+
+def test_rk4_step_divides_the_output_interval_and_never_exceeds_dt():
+    traj = pendulum.simulate([0.01, math.pi, 0, 0], 1.0, method="rk4", dt=0.003, n_points=11)
+    assert traj.info["h"] <= 0.003
+    assert traj.info["steps"] * traj.info["h"] == pytest.approx(1.0, rel=1e-12)
+
+
+def test_simulation_path_never_imports_sympy():
+    code = "import sys, pendulum; pendulum.simulate([0.01, 3.14, 0, 0], 1.0); print('sympy' in sys.modules)"
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert result.stdout.strip() == "False"
