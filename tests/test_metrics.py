@@ -1,0 +1,102 @@
+"""pendulum.metrics on hand-made signals whose metrics are known in closed form."""
+
+import math
+
+import numpy as np
+import pytest
+
+from pendulum.metrics import METRIC_NAMES, Metrics, compute_metrics, metric_arrays
+
+
+def run(t, x=None, theta=None, xdot=None, thetadot=None, u=None, x_ref=0.0, **options):
+    zero = np.zeros_like(t)
+    states = np.column_stack([zero if v is None else v for v in (x, theta, xdot, thetadot)])
+    return compute_metrics(t, states, zero if u is None else u, x_ref=x_ref, **options)
+
+
+def test_swing_up_time_is_the_first_time_after_which_the_angle_stays_in_the_upper_half_plane():
+    t = np.linspace(0.0, 10.0, 10_001)
+    theta = np.pi * np.exp(-t / 2)  # |theta| < pi/2 from t = 2 ln 2 on
+    assert run(t, theta=theta).swing_up_time == pytest.approx(2 * math.log(2), abs=1e-3)
+
+
+def test_swing_up_time_uses_the_wrapped_angle_so_full_turns_do_not_matter():
+    t = np.linspace(0.0, 1.0, 101)
+    theta = 2 * np.pi + np.where(t < 0.5, 3.0, 0.1)  # 3 rad past a full turn, then 0.1 rad
+    metrics = run(t, theta=theta)
+    assert metrics.swing_up_time == pytest.approx(0.5)
+    assert metrics.turns == 1
+
+
+def test_no_swing_up_gives_nan_and_undefined_counts():
+    t = np.linspace(0.0, 1.0, 11)
+    metrics = run(t, theta=np.full_like(t, np.pi))
+    assert math.isnan(metrics.swing_up_time) and math.isnan(metrics.overshoot)
+    assert metrics.oscillations == -1
+
+
+def test_oscillations_count_swings_through_upright_larger_than_the_threshold():
+    t = np.linspace(0.0, 10.0, 100_001)
+    theta = 0.5 * np.exp(-0.5 * t) * np.cos(np.pi * t)  # crosses 0 at t = 0.5, 1.5, ...
+    # swing after the k-th crossing peaks near 0.5 exp(-0.5 k): above 1 degree for k = 1..6
+    peaks = 0.5 * np.exp(-0.5 * np.arange(1, 10))
+    assert run(t, theta=theta).oscillations == np.count_nonzero(peaks >= math.radians(1))
+    assert run(t, theta=theta, threshold=0.1).oscillations == np.count_nonzero(peaks >= 0.1)
+
+
+def test_swing_reversals_count_the_sign_changes_of_thetadot_before_swing_up():
+    t = np.linspace(0.0, 3.0, 3001)
+    theta = np.where(t < 2.0, np.pi, 0.0)
+    thetadot = np.sin(2 * np.pi * t + 0.1)  # sign changes at 6 times in (0, 3); 4 of them before t = 2
+    assert run(t, theta=theta, thetadot=thetadot).swing_reversals == 4
+
+
+def test_overshoot_is_the_excursion_past_x_ref_in_the_direction_of_approach():
+    t = np.linspace(0.0, 10.0, 1001)
+    x = 3.0 - 3.0 * np.exp(-t) * np.cos(t)  # approaches 3 from below; x - 3 peaks where tan t = -1
+    metrics = run(t, x=x, x_ref=3.0)
+    assert metrics.overshoot == pytest.approx(3.0 * math.exp(-3 * math.pi / 4) * math.sqrt(0.5), rel=1e-4)
+    assert metrics.peak_deviation == pytest.approx(3.0)
+    assert metrics.final_x_error == pytest.approx(x[-1] - 3.0)
+
+
+def test_settling_time_is_where_the_error_enters_the_2_percent_band_for_good():
+    t = np.linspace(0.0, 10.0, 100_001)
+    metrics = run(t, x=np.exp(-t), theta=0.5 * np.exp(-2 * t))
+    assert metrics.settling_time_x == pytest.approx(math.log(50), abs=1e-4)
+    assert metrics.settling_time_theta == pytest.approx(math.log(50) / 2, abs=1e-4)
+
+
+def test_settling_time_is_nan_when_the_band_is_not_reached_within_the_horizon():
+    t = np.linspace(0.0, 1.0, 11)
+    assert math.isnan(run(t, x=1 + t).settling_time_x)
+
+
+def test_peaks_and_final_error():
+    t = np.linspace(0.0, 1.0, 5)
+    metrics = run(t, x=np.array([0.0, -2.0, 1.0, 0.5, 0.2]), xdot=np.array([0, 3.0, -4.0, 0, 0.1]),
+                  thetadot=np.array([0, 0, -7.0, 1, 0.0]), u=np.array([0, -300.0, 200, 0, 0]))
+    assert (metrics.peak_x, metrics.peak_xdot, metrics.peak_thetadot, metrics.peak_u) == (2.0, 4.0, 7.0, 300.0)
+    assert metrics.final_error == pytest.approx(0.2)
+
+
+def test_batch_arrays_equal_single_run_metrics():
+    t = np.linspace(0.0, 5.0, 501)
+    states = np.zeros((2, t.size, 4))
+    states[0, :, 1] = np.pi * np.exp(-t)
+    states[1, :, 0] = 1 + np.exp(-t)
+    arrays = metric_arrays(t, states, np.zeros((2, t.size)), [0.0, 1.0])
+    assert tuple(arrays) == METRIC_NAMES
+    for i in range(2):
+        single = compute_metrics(t, states[i], np.zeros(t.size), x_ref=[0.0, 1.0][i])
+        np.testing.assert_equal(single.as_dict(), {k: v[i] for k, v in arrays.items()})
+
+
+def test_metrics_is_frozen_and_validates_shapes():
+    t = np.linspace(0.0, 1.0, 3)
+    metrics = run(t)
+    assert isinstance(metrics, Metrics)
+    with pytest.raises(AttributeError):
+        metrics.peak_u = 1.0
+    with pytest.raises(ValueError, match=r"states \(N, 4\)"):
+        compute_metrics(t, np.zeros((3, 3)), np.zeros(3))
