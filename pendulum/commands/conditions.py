@@ -1,0 +1,303 @@
+"""``pendulum conditions``: the exact stability conditions of both equilibria, symbolically.
+
+Reads what ``derive/`` emitted (``pendulum.generated.conditions``) and never
+re-derives: SymPy is imported only to parse, substitute and print those
+strings.  ``--params`` substitutes a plant (unspecified values take the
+paper's: M = m = 1, l = 0.3, g = 9.81, beta = 1e-4, J = m l^2/3), ``--gains``
+also evaluates every condition and prints the eigenvalues.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import re
+
+from pendulum.commands._options import parse_assignments
+from pendulum.controller import GAIN_NAMES
+from pendulum.params import PARAM_NAMES
+
+_WHERE = {"up": "upright equilibrium (theta = 0, x = x_ref, at rest)",
+          "down": "hanging equilibrium (theta = pi, x = x_ref, at rest)"}
+_LABELS = {"a1": "a1 > 0", "a2": "a2 > 0", "a3": "a3 > 0", "a4": "a4 > 0",
+           "Delta2": "Delta2 > 0", "Delta3": "Delta3 > 0"}
+
+
+_CONCLUSION = ("the hanging equilibrium is unstable for every k1 > 0, and k1 > 0 is one of the upright "
+               "conditions, so the admissible gains (up stable, down unstable) are exactly the gains that "
+               "satisfy the upright conditions.")
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "conditions",
+        help="exact Routh-Hurwitz and Descartes conditions of the up and down equilibria",
+        description="Print the characteristic polynomials of the linearised closed loop at theta = 0 and "
+        "theta = pi, their Descartes sign patterns and the Routh-Hurwitz conditions reduced to bounds on "
+        "the gains, as emitted by derive/.  --params substitutes a plant (unspecified values: the paper's, "
+        "beta = 1e-4, J = m l^2/3); --gains also evaluates each condition and prints the eigenvalues.",
+    )
+    parser.add_argument("--equilibrium", choices=("up", "down", "both"), default="both")
+    parser.add_argument("--form", choices=("general", "paper"), default="general",
+                        help="general: any J and beta (default); paper: beta = 0, c = 0, J = m l^2/3 as in eq. (11)")
+    parser.add_argument("--params", default=None, help="plant, e.g. M=1,m=1,l=0.3,g=9.81 (default: symbolic)")
+    parser.add_argument("--gains", default=None, help="gains to evaluate, e.g. k1=2,k2=140,k3=6,k4=60")
+    parser.add_argument("--format", choices=("text", "latex", "json"), default="text")
+    parser.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    import sympy
+
+    from pendulum.generated.conditions import CONDITIONS, SYMBOLS
+
+    symbols = {name: sympy.Symbol(name) for name in SYMBOLS}
+    given = parse_assignments(args.params, PARAM_NAMES, "--params") if args.params is not None else None
+    gains = parse_assignments(args.gains, GAIN_NAMES[:4], "--gains") if args.gains is not None else None
+    params = _plant(args.form, given, gains)
+    subs = {symbols[name]: value for name, value in zip(PARAM_NAMES, params.vector(), strict=True)} if params else {}
+    which = ("up", "down") if args.equilibrium == "both" else (args.equilibrium,)
+    report = {eq: _analyse(CONDITIONS[args.form][eq], symbols, subs) for eq in which}
+    if gains is not None:
+        from pendulum import Unified
+
+        controller = Unified(**gains)
+        for eq in which:
+            gain_subs = {symbols[k]: getattr(controller, k) for k in GAIN_NAMES[:4]}
+            _evaluate(report[eq], eq, gain_subs, params, controller)
+    render = {"text": _text, "latex": _latex, "json": _json}[args.format]
+    print(render(report, args.form, params, gains))
+    return 0
+
+
+def _plant(form: str, given: dict | None, gains: dict | None):
+    """The Params to substitute, or None to stay symbolic."""
+    if given is None and gains is None:
+        return None
+    from pendulum import Params
+
+    given = dict(given or {})
+    if form == "paper":
+        if {"beta", "J"} & set(given):
+            raise ValueError("--params: --form paper fixes beta = 0 and J = m l^2/3; drop them or use --form general")
+        given["beta"] = 0.0
+    return Params(**given)
+
+
+def _analyse(emitted: dict, symbols: dict, subs: dict) -> dict:
+    """SymPy objects for one equilibrium: coefficients, conditions, bounds, Descartes pattern."""
+    import sympy
+
+    def parse(text: str):
+        expr = sympy.sympify(text, locals=symbols)
+        return expr.subs(subs) if subs else expr
+
+    coeffs = [parse(t) for t in emitted["charpoly"]]
+    hurwitz = {name: parse(t) for name, t in emitted["hurwitz"].items()}
+    explicit = {name: _factored(parse(t)) for name, t in emitted["explicit"].items()}
+    pattern = [sympy.sympify(sign + "1", locals=symbols) * parse(decider) for sign, decider in emitted["descartes"]]
+    report = {"coeffs": coeffs, "hurwitz": hurwitz, "explicit": explicit, "descartes": pattern}
+    a1, a2, a3, a4 = (hurwitz[k] for k in ("a1", "a2", "a3", "a4"))
+    k2 = symbols["k2"]
+    slope = sympy.diff(a2, k2)
+    if slope != 0 and sympy.diff(slope, k2) == 0:  # a2 affine in k2, a1, a3, a4 free of it: Delta3 bounds k2
+        rest = sympy.expand(a2 - slope * k2)
+        report["k2_bound"] = [_fraction(-rest / slope), _fraction(a3 / (a1 * slope)), _fraction(a1 * a4 / (a3 * slope))]
+    return report
+
+
+def _fraction(expr) -> tuple:
+    """(numerator, denominator), factored, with the denominator's leading sign positive."""
+    import sympy
+
+    numerator, denominator = sympy.fraction(sympy.factor(expr))
+    if denominator.could_extract_minus_sign():
+        numerator, denominator = -numerator, -denominator
+    return sympy.factor(numerator), sympy.factor(denominator)
+
+
+def _fraction_text(pair: tuple, render) -> str:
+    numerator, denominator = pair
+    if denominator == 1:
+        return render(numerator)
+    return f"({render(numerator)})/({render(denominator)})"
+
+
+def _factored(relation):
+    """``lhs > rhs`` with rhs factored, when symbolic (``k4 > (J + l**2*m)*(k3 - beta)/(l*m)``)."""
+    import sympy
+
+    if isinstance(relation, sympy.core.relational.Relational) and not relation.atoms(sympy.Float):
+        factored = sympy.factor(relation.rhs)
+        if len(str(factored)) < len(str(relation.rhs)):
+            return relation.func(relation.lhs, factored)
+    return relation
+
+
+def _evaluate(report: dict, which: str, gain_subs: dict, params, controller) -> None:
+    import pendulum
+
+    values = {name: float(expr.subs(gain_subs)) for name, expr in report["hurwitz"].items()}
+    coeffs = pendulum.charpoly(which, params, controller)
+    eig = pendulum.eigenvalues(which, params, controller)
+    verdict = pendulum.hurwitz(coeffs)
+    report["evaluation"] = {
+        "values": values,
+        "holds": {name: value > 0 for name, value in values.items()},
+        "coefficients": [float(c) for c in coeffs],
+        "signs": ["+" if c > 0 else "-" if c < 0 else "0" for c in coeffs],
+        "eigenvalues": [[float(e.real), float(e.imag)] for e in eig],
+        "stable": bool(verdict.stable),
+        "unstable": bool(verdict.unstable),
+    }
+    if which == "up":
+        report["evaluation"]["admissible"] = bool(pendulum.is_admissible(params, controller))
+        report["evaluation"]["intervals"] = {
+            gain: _containing(pendulum.admissible_intervals(gain, params, controller), getattr(controller, gain))
+            for gain in GAIN_NAMES[:4]
+        }
+
+
+def _containing(intervals: tuple, value: float):
+    for lo, hi in intervals:
+        if lo < value < hi:
+            return [lo, hi]
+    return None
+
+
+def _short(expr) -> str:
+    import sympy
+
+    return sympy.sstr(sympy.N(expr, 6) if expr.atoms(sympy.Float) else expr, full_prec=False)
+
+
+def _k1_statement(pattern_last) -> str | None:
+    """What the sign of a4 alone proves, when it is the sign of +-k1."""
+    import sympy
+
+    k1 = sympy.Symbol("k1")
+    if sympy.simplify(pattern_last + k1) == 0:
+        return ("a4 has the sign of -k1: for every k1 > 0, p(0) = a4 < 0 < p(+inf), an odd number of sign "
+                "changes (Descartes), so p has a real root s > 0 and this equilibrium is unstable whatever "
+                "k2, k3, k4 are.")
+    if sympy.simplify(pattern_last - k1) == 0:
+        return "a4 has the sign of k1: k1 > 0 is necessary; for k1 < 0, p(0) < 0 gives a real root s > 0."
+    return None
+
+
+def _text(report: dict, form: str, params, gains) -> str:
+    lines = ["Stability conditions of the unified closed loop, law (9), linearised as in eq. (11).",
+             f"form: {form} ({'any J and beta' if form == 'general' else 'beta = 0, c = 0, J = m l^2/3'}); "
+             "c and x_ref do not enter the linearisation at rest.",
+             f"plant: {_plant_text(params)}"]
+    if gains is not None:
+        lines.append("gains: " + ", ".join(f"{k}={v:g}" for k, v in gains.items()) + " (others: the paper's)")
+    for which, rep in report.items():
+        evaluation = rep.get("evaluation")
+        lines += ["", f"== {_WHERE[which]}", "characteristic polynomial p(s) = s^4 + a1 s^3 + a2 s^2 + a3 s + a4:"]
+        lines += [f"  a{i} = {_short(c)}" for i, c in enumerate(rep["coeffs"][1:], start=1)]
+        pattern = ", ".join("+" if p == 1 else f"sign({_short(p)})" for p in rep["descartes"])
+        lines.append(f"Descartes sign pattern (s^4 ... s^0): [{pattern}]")
+        if evaluation:
+            lines.append(f"  at these gains: [{', '.join(evaluation['signs'])}]")
+        statement = _k1_statement(rep["descartes"][-1])
+        if statement:
+            lines.append(f"  {statement}")
+        lines.append("Routh-Hurwitz: locally asymptotically stable if and only if all of")
+        for name, relation in rep["explicit"].items():
+            text = _short(relation) if name in ("a1", "a2", "a3", "a4") else f"{_short(rep['hurwitz'][name])} > 0"
+            if name == "Delta3" and which == "up" and "k2_bound" in rep:
+                bound = " + ".join(_fraction_text(t, _short) for t in rep["k2_bound"])
+                text = f"a2 > a3/a1 + a1 a4/a3 (given a1, a3 > 0), i.e. k2 > {bound}"
+            line = f"  {_LABELS[name]:<11} <=>  {text}"
+            if name == "Delta2":
+                line += "   [implied by the others: Delta3 = a3 Delta2 - a1^2 a4]"
+            if evaluation:
+                value = evaluation["values"][name]
+                line += f"   [{value:.6g}: {'holds' if value > 0 else 'fails'}]"
+            lines.append(line)
+        lines.append("  (Delta4 = a4 Delta3 adds nothing; Lienard-Chipart: a1, a3, a4 > 0 and Delta3 > 0 suffice.)")
+        if evaluation:
+            lines.append("eigenvalues of the linearisation:")
+            lines += [f"  {re:+.6f} {im:+.6f}j" for re, im in evaluation["eigenvalues"]]
+            state = "stable" if evaluation["stable"] else "unstable" if evaluation["unstable"] else "on the boundary"
+            lines.append(f"verdict: {state}")
+            if which == "up":
+                lines.append(f"admissible (up stable and down unstable): {'yes' if evaluation['admissible'] else 'no'}")
+                for gain, interval in evaluation["intervals"].items():
+                    if interval:
+                        lines.append(f"  {gain} alone may range over ({interval[0]:.6g}, {interval[1]:.6g})")
+    if set(report) == {"up", "down"}:
+        lines += ["", "What follows: " + _CONCLUSION]
+    return "\n".join(lines)
+
+
+def _latex_text(text: str) -> str:
+    """A plain-text statement with its formulas set in math mode."""
+    text = text.replace("p(0) = a4 < 0 < p(+inf)", r"$p(0) = a_4 < 0 < p(+\infty)$").replace("p(0) < 0", "$p(0) < 0$")
+    text = text.replace("-k1", "$-k_1$")
+    return re.sub(r"\b(k1 > 0|k1 < 0|s > 0|a4|k1|k2|k3|k4)(?![^$]*\$ )",
+                  lambda m: "$" + re.sub(r"([ak])(\d)", r"\1_\2", m.group(0)) + "$", text)
+
+
+def _plant_text(params) -> str:
+    if params is None:
+        return "symbolic (M, m, l, g, beta, J)"
+    return ", ".join(f"{name}={value:g}" for name, value in zip(PARAM_NAMES, params.vector(), strict=True))
+
+
+def _json(report: dict, form: str, params, gains) -> str:
+    out = {}
+    for which, rep in report.items():
+        out[which] = {
+            "charpoly": [str(c) for c in rep["coeffs"]],
+            "hurwitz": [str(expr) for expr in rep["hurwitz"].values()],
+            "descartes": [str(p) for p in rep["descartes"]],
+        }
+        if "evaluation" in rep:
+            out[which]["evaluation"] = rep["evaluation"]
+    return json.dumps(out, indent=2)
+
+
+def _latex(report: dict, form: str, params, gains) -> str:
+    import sympy
+
+    beta = r"$\beta$"
+
+    def tex(expr) -> str:
+        return sympy.latex(sympy.N(expr, 6) if expr.atoms(sympy.Float) else expr)
+
+    body = [r"\documentclass{article}", r"\usepackage{amsmath}", r"\allowdisplaybreaks",
+            r"\begin{document}", r"\section*{Stability conditions of the unified closed loop}",
+            f"Form: {form}. Plant: {_plant_text(params).replace('beta', beta)}."]
+    for which, rep in report.items():
+        theta = "0" if which == "up" else r"\pi"
+        body.append(rf"\subsection*{{{'Upright' if which == 'up' else 'Hanging'} equilibrium ($\theta = {theta}$)}}")
+        body.append(r"$p(s) = s^4 + a_1 s^3 + a_2 s^2 + a_3 s + a_4$ with")
+        body.append(r"\begin{align*}")
+        body.append(r" \\ ".join(rf"a_{i} &= {tex(c)}" for i, c in enumerate(rep["coeffs"][1:], start=1)))
+        body.append(r"\end{align*}")
+        signs = ", ".join("+" if p == 1 else rf"\operatorname{{sign}}\left({tex(p)}\right)" for p in rep["descartes"])
+        body.append(rf"Descartes sign pattern: $\left[{signs}\right]$.")
+        body.append(r"Routh--Hurwitz: locally asymptotically stable if and only if")
+        body.append(r"\begin{align*}")
+        rows = []
+        for name, relation in rep["explicit"].items():
+            lhs = {"Delta2": r"\Delta_2", "Delta3": r"\Delta_3"}.get(name, f"a_{name[1]}")
+            rhs = tex(relation) if name.startswith("a") else rf"{tex(rep['hurwitz'][name])} > 0"
+            if name == "Delta3" and which == "up" and "k2_bound" in rep:
+                bound = " + ".join(tex(n) if d == 1 else rf"\frac{{{tex(n)}}}{{{tex(d)}}}" for n, d in rep["k2_bound"])
+                rhs = (r"a_2 > \frac{a_3}{a_1} + \frac{a_1 a_4}{a_3} \text{ (given $a_1, a_3 > 0$)} \\ \iff{}& "
+                       rf"k_2 > {bound}")
+            rows.append(rf"{lhs} > 0 \iff{{}}& {rhs}")
+        body.append(r" \\ ".join(rows))
+        body.append(r"\end{align*}")
+        body.append(r"$\Delta_2 > 0$ is implied by the others ($\Delta_3 = a_3 \Delta_2 - a_1^2 a_4$), and "
+                    r"$\Delta_4 = a_4 \Delta_3$ adds nothing.")
+        statement = _k1_statement(rep["descartes"][-1])
+        if statement:
+            body.append(r"\par " + _latex_text(statement))
+    if set(report) == {"up", "down"}:
+        body.append(r"\paragraph{What follows.} " + _latex_text(_CONCLUSION))
+    body.append(r"\end{document}")
+    return "\n".join(body)
