@@ -1,0 +1,123 @@
+"""``pendulum simulate``: one run of the closed loop, its metrics, and the paper's 4-panel figure.
+
+``pendulum simulate --case 1 --plot fig2.png`` reproduces Fig. 2 (``--case 2``:
+Fig. 3); any run is possible with ``--x0``, ``--t-final``, the gain options
+and ``--params``.  Options given explicitly override those of ``--case``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+
+from pendulum.commands._options import parse_assignments
+from pendulum.controller import GAIN_NAMES
+from pendulum.params import PARAM_NAMES
+
+_UNITS = {
+    "swing_up_time": "s", "oscillations": "", "swing_reversals": "", "overshoot": "m", "peak_deviation": "m",
+    "settling_time_x": "s", "settling_time_theta": "s", "peak_u": "N", "peak_x": "m", "peak_xdot": "m/s",
+    "peak_thetadot": "rad/s", "final_x_error": "m", "final_theta_error": "rad", "final_error": "", "turns": "",
+}
+
+
+def _x0(text: str) -> list[float]:
+    pieces = [p.strip() for p in text.split(",") if p.strip()]
+    if len(pieces) != 4:
+        raise ValueError(f"--x0: expected 4 comma-separated numbers x,theta,xdot,thetadot, got {text!r}")
+    values = []
+    for piece in pieces:
+        try:
+            value = float(piece)
+        except ValueError:
+            raise ValueError(f"--x0: {piece!r} is not a number") from None
+        if not math.isfinite(value):
+            raise ValueError(f"--x0: {piece!r} is not finite")
+        values.append(value)
+    return values
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "simulate",
+        help="simulate the closed loop; print metrics, draw the 4-panel figure",
+        description="Simulate the cart-pole under the unified controller (law (9)) and print the metrics of the run. "
+        "--case 1/2 are the paper's cases (Figs. 2 and 3); other options override the case's values.",
+    )
+    parser.add_argument("--case", type=int, choices=(1, 2), help="the paper's case 1 (x_ref = 0) or 2 (x_ref = 3 m)")
+    parser.add_argument("--x0", help="initial state x,theta,xdot,thetadot (m, rad, m/s, rad/s), default "
+                        "0.01,pi,0,0; write --x0=-1,... when the first value is negative")
+    parser.add_argument("--t-final", type=float, help="end time, s (default 30)")
+    for name in GAIN_NAMES:
+        parser.add_argument(f"--{name.replace('_', '-')}", dest=name, type=float, help=f"gain {name} (default: paper)")
+    parser.add_argument("--params", default="", help="plant, e.g. M=1,m=1,l=0.3 (default: the paper's)")
+    parser.add_argument("--method", choices=("cvodes", "rk4"), default="cvodes", help="integrator (default cvodes)")
+    parser.add_argument("--rtol", type=float, default=1e-10, help="CVODES relative tolerance (default 1e-10)")
+    parser.add_argument("--atol", type=float, default=1e-10, help="CVODES absolute tolerance (default 1e-10)")
+    parser.add_argument("--dt", type=float, default=1e-3, help="RK4 step, s (default 1e-3)")
+    parser.add_argument("--n-points", type=int, help="output times (default: 200 per second, plus one)")
+    parser.add_argument("--plot", metavar="FILE", help="write the 4-panel figure (x, theta, xdot, thetadot) to FILE")
+    parser.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    parser.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from dataclasses import replace
+
+    from pendulum.cases import paper_case
+    from pendulum.params import Params
+    from pendulum.simulate import simulate
+
+    case = paper_case(args.case or 1)
+    x0 = _x0(args.x0) if args.x0 is not None else list(case.x0)
+    t_final = args.t_final if args.t_final is not None else case.t_final
+    overrides = {name: getattr(args, name) for name in GAIN_NAMES if getattr(args, name) is not None}
+    controller = replace(case.controller, **overrides)
+    params = Params(**parse_assignments(args.params, PARAM_NAMES, "--params")) if args.params else case.params
+    if not (isinstance(t_final, float) and math.isfinite(t_final) and t_final > 0):
+        raise ValueError(f"--t-final must be a positive number of seconds, got {t_final!r}")
+    n_points = args.n_points if args.n_points is not None else max(2, math.ceil(200 * t_final) + 1)
+    traj = simulate(x0, t_final, params=params, controller=controller, method=args.method, rtol=args.rtol,
+                    atol=args.atol, dt=args.dt, n_points=n_points)
+    metrics = traj.metrics()
+    if args.plot:
+        from pendulum.figures import response_figure
+
+        title = (f"Case {args.case} (Fig. {case.figure}): " if args.case else "") + (
+            f"x0 = [{', '.join(f'{v:g}' for v in x0)}], k = ({controller.k1:g}, {controller.k2:g}, "
+            f"{controller.k3:g}, {controller.k4:g}), c = {controller.c:g}, x_ref = {controller.x_ref:g} m")
+        try:
+            response_figure(traj, title=title).savefig(args.plot, dpi=120)
+        except OSError as error:
+            raise ValueError(f"--plot: cannot write {args.plot!r}: {error.strerror or error}") from None
+    final = traj.states[-1]
+    if args.json:
+        report = {
+            "case": args.case,
+            "x0": x0,
+            "t_final": t_final,
+            "method": args.method,
+            "params": params.__dict__,
+            "gains": controller.__dict__,
+            "final_state": dict(zip(("x", "theta", "xdot", "thetadot"), map(float, final), strict=True)),
+            "metrics": {k: (None if isinstance(v, float) and math.isnan(v) else v)
+                        for k, v in metrics.as_dict().items()},
+            "plot": args.plot,
+        }
+        print(json.dumps(report, indent=2))
+        return 0
+    heading = f"case {args.case} of the paper (Fig. {case.figure})" if args.case else "simulation"
+    print(f"{heading}: x0 = {x0}, t_final = {t_final:g} s, {args.method}")
+    print(f"plant: {params}")
+    print(f"gains: {controller}")
+    print(f"final state: x = {final[0]:.6g} m, theta = {final[1]:.6g} rad, xdot = {final[2]:.3g} m/s, "
+          f"thetadot = {final[3]:.3g} rad/s")
+    print("metrics (definitions: pendulum.metrics):")
+    for name, value in metrics.as_dict().items():
+        text = "n/a" if isinstance(value, float) and math.isnan(value) else (
+            f"{value:.4g}" if isinstance(value, float) else str(value))
+        print(f"  {name:<20} {text:>12} {_UNITS[name]}")
+    if args.plot:
+        print(f"figure written to {args.plot}")
+    return 0

@@ -1,0 +1,67 @@
+"""Figures of simulated runs (matplotlib, Agg canvas; no pyplot, no display needed)."""
+
+from __future__ import annotations
+
+import math
+
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+from pendulum.simulate import Trajectory
+
+__all__ = ["response_figure"]
+
+
+def response_figure(traj: Trajectory, title: str | None = None) -> Figure:
+    """The paper's 4-panel response figure (as Figs. 2 and 3): x, theta, xdot, thetadot versus time.
+
+    Panels: (a) cart position with the command ``x_ref`` dashed, (b) pendulum
+    angle (not wrapped, so full turns show) with the upright angles
+    ``2 pi k`` dotted, (c) cart velocity, (d) angular velocity.
+
+    Parameters
+    ----------
+    traj : Trajectory
+        A simulated run.
+    title : str, optional
+        Figure title (default: the gains and x_ref).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Attached to an Agg canvas; save it with ``fig.savefig(path)``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from pendulum import simulate
+    >>> fig = response_figure(simulate([0.01, np.pi, 0, 0], 5.0))
+    >>> [ax.get_ylabel() for ax in fig.axes]
+    ['cart position x (m)', 'pendulum angle θ (rad)', 'cart velocity ẋ (m/s)', 'angular velocity θ̇ (rad/s)']
+    """
+    fig = Figure(figsize=(10, 7), layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(2, 2, sharex=True)
+    c = traj.controller
+    panels = [
+        (axes[0, 0], traj.x, "cart position x (m)", "(a) carrier's position"),
+        (axes[0, 1], traj.theta, "pendulum angle θ (rad)", "(b) pendulum's angle"),
+        (axes[1, 0], traj.xdot, "cart velocity ẋ (m/s)", "(c) carrier's velocity"),
+        (axes[1, 1], traj.thetadot, "angular velocity θ̇ (rad/s)", "(d) pendulum's angular velocity"),
+    ]
+    for ax, values, label, name in panels:
+        ax.plot(traj.t, values, lw=1.2)
+        ax.set_ylabel(label)
+        ax.set_title(name, loc="left", fontsize=10)
+        ax.grid(alpha=0.3)
+    for ax in axes[1]:
+        ax.set_xlabel("time t (s)")
+    axes[0, 0].axhline(c.x_ref, color="k", ls="--", lw=0.8, label=f"x_ref = {c.x_ref:g} m")
+    axes[0, 0].legend(loc="best", fontsize=8)
+    low = math.ceil((traj.theta.min() - 0.5) / (2 * math.pi))
+    high = math.floor((traj.theta.max() + 0.5) / (2 * math.pi))
+    for k in range(low, high + 1):  # the upright angles within the plotted range
+        axes[0, 1].axhline(2 * math.pi * k, color="k", ls=":", lw=0.8)
+    fig.suptitle(title or f"k1={c.k1:g}, k2={c.k2:g}, k3={c.k3:g}, k4={c.k4:g}, c={c.c:g}, x_ref={c.x_ref:g} m "
+                          f"({traj.method})")
+    return fig
