@@ -12,6 +12,7 @@ from pendulum.controller import GAIN_NAMES, Unified
 from pendulum.descartes import DescartesResult, descartes
 from pendulum.errors import PendulumError, SimulationError
 from pendulum.functions import casadi_function
+from pendulum.gains import GainSearch, search_gains
 from pendulum.hurwitz import HurwitzResult, hurwitz
 from pendulum.linearize import charpoly, eigenvalues, linearize
 from pendulum.metrics import Metrics
@@ -36,6 +37,7 @@ __all__ = [
     "BatchResult",
     "Case",
     "DescartesResult",
+    "GainSearch",
     "HurwitzResult",
     "Metrics",
     "Params",
@@ -59,6 +61,7 @@ __all__ = [
     "is_admissible",
     "linearize",
     "paper_case",
+    "search_gains",
     "simulate",
     "simulate_batch",
     "wrap_angle",

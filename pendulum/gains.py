@@ -1,0 +1,181 @@
+"""Gain search: the paper's "algorithmic procedure" (Section IV), done exactly.
+
+Sample the gain box uniformly, keep the admissible gains (upright equilibrium
+stable, hanging one unstable, decided by Routh-Hurwitz), and optionally rank
+them: by the decay rate of the upright linearisation, or by simulated swing-up
+performance through :func:`pendulum.simulate_batch`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from pendulum.admissible import is_admissible
+from pendulum.controller import GAIN_NAMES, Unified
+from pendulum.linearize import eigenvalues
+from pendulum.params import Params
+
+__all__ = ["DEFAULT_RANGES", "RANK_BY", "GainSearch", "search_gains"]
+
+#: The box searched by default: around the paper's gains (2, 140, 6, 60); c and x_ref fixed at theirs.
+DEFAULT_RANGES: dict[str, tuple[float, float]] = {"k1": (0.0, 20.0), "k2": (0.0, 300.0),
+                                                  "k3": (0.0, 20.0), "k4": (0.0, 150.0)}
+
+#: Ranking criteria of :func:`search_gains`, each sorted ascending (best first).
+#: "decay_rate" ranks by -max Re(eigenvalue) of the upright linearisation (larger is better);
+#: the others simulate the swing-up from ``x0`` and use :mod:`pendulum.metrics`
+#: ("peak_force" is peak |u|, "settling_time" the later of the x and theta settling times).
+RANK_BY = ("decay_rate", "swing_up_time", "peak_force", "settling_time")
+
+
+@dataclass(frozen=True)
+class GainSearch:
+    """Admissible gains found by :func:`search_gains`, best first when ranked.
+
+    Attributes
+    ----------
+    gains : numpy.ndarray, shape (K, 6)
+        Admissible gain sets ``[k1, k2, k3, k4, c, x_ref]``.
+    decay_rate : numpy.ndarray, shape (K,)
+        ``-max Re`` of the upright eigenvalues, 1/s (positive: admissible).
+    score : numpy.ndarray, shape (K,) or None
+        The ranking criterion (lower is better; ``inf`` for a simulated run
+        that did not converge); None when unranked.
+    rank_by : str or None
+        The criterion, one of :data:`RANK_BY`.
+    n_sampled : int
+        How many gain sets were drawn.
+    ranges : dict
+        The box: gain name -> (low, high); names absent were fixed.
+    """
+
+    gains: np.ndarray
+    decay_rate: np.ndarray
+    score: np.ndarray | None
+    rank_by: str | None
+    n_sampled: int
+    ranges: dict
+
+    def __len__(self) -> int:
+        return self.gains.shape[0]
+
+    @property
+    def fraction(self) -> float:
+        """Admissible fraction of the sampled box."""
+        return len(self) / self.n_sampled
+
+    def controllers(self) -> list[Unified]:
+        """The admissible gain sets as :class:`Unified` controllers, in order."""
+        return [Unified(**dict(zip(GAIN_NAMES, row, strict=True))) for row in self.gains]
+
+
+def _box(ranges: Mapping | None) -> dict[str, tuple[float, float]]:
+    ranges = DEFAULT_RANGES if ranges is None else ranges
+    if not isinstance(ranges, Mapping) or not ranges:
+        raise ValueError("ranges must be a non-empty mapping of gain name -> (low, high)")
+    box = {}
+    for name, bounds in ranges.items():
+        if name not in GAIN_NAMES:
+            raise ValueError(f"ranges: unknown gain {name!r}; expected one of {', '.join(GAIN_NAMES)}")
+        try:
+            low, high = (float(b) for b in bounds)
+        except (TypeError, ValueError):
+            raise ValueError(f"ranges: {name} must be a pair (low, high) of numbers, got {bounds!r}") from None
+        if not (math.isfinite(low) and math.isfinite(high) and low <= high):
+            raise ValueError(f"ranges: {name} needs finite low <= high, got ({low}, {high})")
+        box[name] = (low, high)
+    return box
+
+
+def search_gains(
+    params: Params = Params(),
+    ranges: Mapping | None = None,
+    *,
+    n: int = 10_000,
+    rank_by: str | None = None,
+    seed: int | None = None,
+    base: Unified = Unified(),
+    x0=(0.01, math.pi, 0.0, 0.0),
+    t_final: float = 20.0,
+    dt: float = 1e-3,
+) -> GainSearch:
+    """Sample a box of gains, keep the admissible ones, optionally rank them.
+
+    Parameters
+    ----------
+    params : Params
+        The plant.
+    ranges : mapping of str to (float, float), optional
+        Box to sample uniformly, gain name -> (low, high); gains not named are
+        fixed at their value in ``base``.  Default :data:`DEFAULT_RANGES`.
+    n : int
+        Number of gain sets drawn (> 0).
+    rank_by : str, optional
+        One of :data:`RANK_BY`; None keeps the sampling order.  The simulated
+        criteria integrate every admissible set from ``x0`` for ``t_final``
+        seconds with :func:`pendulum.simulate_batch` (step ``dt``).
+    seed : int, optional
+        Seed of :func:`numpy.random.default_rng`, for a reproducible search.
+    base : Unified
+        Values of the gains that are not sampled.
+    x0 : array_like, shape (4,)
+        Initial state of the simulated swing-up (the paper's case 1 by default).
+    t_final, dt : float
+        Simulated horizon and RK4 step, s.
+
+    Returns
+    -------
+    GainSearch
+
+    Raises
+    ------
+    ValueError
+        For a bad box, ``n < 1`` or an unknown ``rank_by``.
+
+    Examples
+    --------
+    >>> found = search_gains(n=2000, seed=1, rank_by="decay_rate")
+    >>> 0.2 < found.fraction < 0.8, bool(np.all(np.diff(found.score) >= 0))
+    (True, True)
+    """
+    box = _box(ranges)
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
+        raise ValueError(f"n must be a positive integer, got {n!r}")
+    if rank_by is not None and rank_by not in RANK_BY:
+        raise ValueError(f"rank_by must be one of {', '.join(RANK_BY)} or None, got {rank_by!r}")
+    rng = np.random.default_rng(seed)
+    gains = np.repeat(base.vector()[None, :], n, axis=0)
+    for name, (low, high) in box.items():
+        gains[:, GAIN_NAMES.index(name)] = rng.uniform(low, high, n)
+    gains = gains[is_admissible(params, gains)]
+    decay = -eigenvalues("up", params, gains).real.max(axis=1) if len(gains) else np.zeros(0)
+    score = None
+    if rank_by == "decay_rate":
+        score = -decay
+    elif rank_by is not None and len(gains):
+        score = _simulated(rank_by, params, gains, x0, t_final, dt)
+    if score is not None:
+        order = np.argsort(score, kind="stable")
+        gains, decay, score = gains[order], decay[order], score[order]
+    return GainSearch(gains=gains, decay_rate=decay, score=score, rank_by=rank_by, n_sampled=int(n), ranges=box)
+
+
+def _simulated(rank_by: str, params: Params, gains: np.ndarray, x0, t_final: float, dt: float) -> np.ndarray:
+    """Per-run score from a batch simulation; inf where the run did not converge."""
+    from pendulum.batch import simulate_batch
+
+    n_points = round(t_final / 0.01) + 1  # metrics on a 10 ms output grid
+    result = simulate_batch(x0, t_final, dt=dt, params=params, gains=gains, n_points=n_points)
+    metrics = result.metrics()
+    if rank_by == "swing_up_time":
+        score = metrics["swing_up_time"]
+    elif rank_by == "peak_force":
+        score = metrics["peak_u"]
+    else:
+        score = np.fmax(metrics["settling_time_x"], metrics["settling_time_theta"])
+    score = np.where(result.converged & np.isfinite(score), score, np.inf)
+    return score.astype(float)
