@@ -51,10 +51,25 @@ class HurwitzResult:
 
 
 def hurwitz_determinants(coeffs: np.ndarray) -> np.ndarray:
-    """Hurwitz determinants (B, n) of monic (B, n + 1) coefficients, unvalidated.
+    """Hurwitz determinants of monic coefficients, without validation (the fast path).
 
     Closed forms up to degree 4 (plain numpy over the batch); batched
     determinants of the Hurwitz matrix above that.
+
+    Parameters
+    ----------
+    coeffs : numpy.ndarray, shape (B, n + 1)
+        Monic coefficients, highest power first, finite.
+
+    Returns
+    -------
+    numpy.ndarray, shape (B, n)
+        Delta_1 ... Delta_n.
+
+    Examples
+    --------
+    >>> hurwitz_determinants(np.array([[1.0, 3.0, 3.0, 3.0, 2.0]]))
+    array([[3., 6., 0., 0.]])
     """
     n = coeffs.shape[1] - 1
     if n <= 4:

@@ -198,7 +198,26 @@ def _newton(A: np.ndarray) -> np.ndarray:
 
 
 def eigenvalues(equilibrium, params: Params = Params(), controller=Unified()) -> np.ndarray:
-    """Eigenvalues of :func:`linearize`, sorted by real part; shape (4,) or (B, 4), complex.
+    """Eigenvalues of the closed-loop Jacobian (:func:`linearize`), sorted by real part.
+
+    Parameters
+    ----------
+    equilibrium : {"up", "down"} or array_like, shape (4,) or (B, 4)
+        As for :func:`linearize`.
+    params : Params
+        The plant.
+    controller : Unified, sequence of Unified, or array_like
+        See :func:`gain_batch`.
+
+    Returns
+    -------
+    numpy.ndarray of complex, shape (4,) or (B, 4)
+        From ``numpy.linalg.eigvals`` of the generated Jacobian.
+
+    Raises
+    ------
+    ValueError
+        As for :func:`linearize`.
 
     Examples
     --------

@@ -252,3 +252,17 @@ def test_badly_shaped_gains_raise_value_error():
         pendulum.is_admissible({"M": 1}, Unified())
     with pytest.raises(ValueError, match="gain must be one of"):
         pendulum.admissible_intervals("c")
+
+
+def test_closed_form_k2_bound_of_the_readme_is_the_exact_lower_edge(rng):
+    # k2 > (M+m) g + k1 k4/(k3-beta) + g D (k3-beta)/(l m k4 - (J + m l^2)(k3-beta)), D = J(M+m) + M m l^2,
+    # derived by hand from Delta3 = a1 a2 a3 - a3^2 - a1^2 a4 (a2 is the only coefficient with k2)
+    for _ in range(50):
+        M, m, l, g, beta, J = random_plants(rng, 1)[0]
+        params = Params(M=M, m=m, l=l, g=g, beta=beta, J=J)
+        k1, k3 = rng.uniform(0.1, 20), beta + rng.uniform(0.1, 20)
+        k4 = (J + m * l**2) * (k3 - beta) / (m * l) + rng.uniform(0.1, 100)  # a1 > 0
+        D = J * (M + m) + M * m * l**2
+        bound = (M + m) * g + k1 * k4 / (k3 - beta) + g * D * (k3 - beta) / (l * m * k4 - (J + m * l**2) * (k3 - beta))
+        (lo, hi), = pendulum.admissible_intervals("k2", params, Unified(k1=k1, k3=k3, k4=k4))
+        assert lo == pytest.approx(bound, rel=1e-9) and hi == np.inf
