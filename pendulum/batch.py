@@ -323,7 +323,9 @@ def simulate_batch(
                           RuntimeWarning, stacklevel=2)
             method = "numpy"
     if method == "compiled":
-        function = compiled.rk4_compiled(steps, n_out, compiler)
+        # one plant for all runs: compile it in as constants (faster); per-run plants stay inputs
+        shared_plant = param_rows[0] if param_rows.shape[0] == 1 else None
+        function = compiled.rk4_compiled(steps, n_out, compiler, shared_plant)
         mapped = _mapped(function, batch, threads or _threads())
         # inputs with one column are shared by every run (CasADi map broadcasts them)
         out = np.asarray(mapped(states0.T, gain_rows.T, param_rows.T, h))

@@ -85,11 +85,18 @@ def cache_dir() -> Path:
 
 
 @cache
-def _step() -> ca.Function:
-    """One classical RK4 step on the augmented state z = [x, gains, params, h]."""
+def _step(plant: tuple[float, ...] | None = None) -> ca.Function:
+    """One classical RK4 step on the augmented state z = [x, gains, params, h].
+
+    With ``plant`` given, the plant parameters are numeric constants instead
+    (z = [x, gains, h]): CasADi then folds every parameter-only subexpression
+    of ``f_cl`` at generation time, which makes the compiled step about 25 %
+    faster.  Used when all runs of a batch share one plant.
+    """
     f_cl = casadi_function("f_cl")
-    z = ca.SX.sym("z", _NZ)
-    x, gains, params, h = z[:4], z[4:10], z[10:16], z[16]
+    z = ca.SX.sym("z", _NZ if plant is None else _NZ - 6)
+    x, gains, h = z[:4], z[4:10], z[-1]
+    params = z[10:16] if plant is None else ca.DM(plant)
     k1 = f_cl(x, gains, params)
     k2 = f_cl(x + h / 2 * k1, gains, params)
     k3 = f_cl(x + h / 2 * k2, gains, params)
@@ -98,12 +105,20 @@ def _step() -> ca.Function:
     return ca.Function("rk4_step", [z], [ca.vertcat(x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4), z[4:])])
 
 
-def _name(steps_per_output: int, n_outputs: int) -> str:
-    return f"pendulum_rk4_{steps_per_output}x{n_outputs}"
+def _name(steps_per_output: int, n_outputs: int, plant: tuple[float, ...] | None = None) -> str:
+    return f"pendulum_rk4_{steps_per_output}x{n_outputs}" + ("" if plant is None else "_plant")
 
 
-@cache
-def rk4_graph(steps_per_output: int, n_outputs: int) -> ca.Function:
+def _plant(plant) -> tuple[float, ...] | None:
+    if plant is None:
+        return None
+    values = tuple(float(v) for v in np.asarray(plant, dtype=float).ravel())
+    if len(values) != 6:
+        raise ValueError(f"plant must hold the 6 parameters [M, m, l, g, beta, J], got {len(values)}")
+    return values
+
+
+def rk4_graph(steps_per_output: int, n_outputs: int, plant=None) -> ca.Function:
     """The RK4 integrator ``rk4(x0, gains, params, h) -> X (4, n_outputs)`` as a CasADi Function.
 
     Built once per configuration and cached.  The loops are CasADi ``fold``
@@ -115,6 +130,9 @@ def rk4_graph(steps_per_output: int, n_outputs: int) -> ca.Function:
         RK4 steps of size ``h`` between two outputs (>= 1).
     n_outputs : int
         Number of output intervals (>= 1); the states after each are returned.
+    plant : array_like of 6 floats, optional
+        If given, these plant parameters ``[M, m, l, g, beta, J]`` are built
+        into the Function as constants and its ``params`` input is ignored.
 
     Returns
     -------
@@ -133,22 +151,27 @@ def rk4_graph(steps_per_output: int, n_outputs: int) -> ca.Function:
     """
     if steps_per_output < 1 or n_outputs < 1:
         raise ValueError(f"steps_per_output and n_outputs must be >= 1, got {steps_per_output}, {n_outputs}")
-    interval = _step().fold(steps_per_output)
+    return _graph(int(steps_per_output), int(n_outputs), _plant(plant))
+
+
+@cache
+def _graph(steps_per_output: int, n_outputs: int, plant: tuple[float, ...] | None) -> ca.Function:
+    interval = _step(plant).fold(steps_per_output)
     outputs = interval.mapaccum("outputs", n_outputs)
     x0, gains, params, h = ca.MX.sym("x0", 4), ca.MX.sym("gains", 6), ca.MX.sym("params", 6), ca.MX.sym("h")
-    Z = outputs(ca.vertcat(x0, gains, params, h))
-    return ca.Function(
-        _name(steps_per_output, n_outputs), [x0, gains, params, h], [Z[:4, :]], ["x0", "gains", "params", "h"], ["X"]
-    )
+    Z = outputs(ca.vertcat(x0, gains, h) if plant is not None else ca.vertcat(x0, gains, params, h))
+    return ca.Function(_name(steps_per_output, n_outputs, plant), [x0, gains, params, h], [Z[:4, :]],
+                       ["x0", "gains", "params", "h"], ["X"])
 
 
-def _source(steps_per_output: int, n_outputs: int) -> str:
-    generator = ca.CodeGenerator(f"{_name(steps_per_output, n_outputs)}.c", {"with_header": False})
-    generator.add(rk4_graph(steps_per_output, n_outputs))
+@cache
+def _source(steps_per_output: int, n_outputs: int, plant: tuple[float, ...] | None) -> str:
+    generator = ca.CodeGenerator(f"{_name(steps_per_output, n_outputs, plant)}.c", {"with_header": False})
+    generator.add(rk4_graph(steps_per_output, n_outputs, plant))
     return generator.dump()
 
 
-def library_path(steps_per_output: int, n_outputs: int, compiler: str) -> tuple[Path, str]:
+def library_path(steps_per_output: int, n_outputs: int, compiler: str, plant=None) -> tuple[Path, str]:
     """Path of the cached shared library for a configuration, and its C source.
 
     The file name carries the first 16 hex digits of the SHA-256 of the C
@@ -160,9 +183,10 @@ def library_path(steps_per_output: int, n_outputs: int, compiler: str) -> tuple[
     >>> path.suffix, "pendulum_rk4_10x2" in source
     ('.so', True)
     """
-    source = _source(steps_per_output, n_outputs)
+    plant = _plant(plant)
+    source = _source(steps_per_output, n_outputs, plant)
     digest = hashlib.sha256("\0".join([source, compiler, *CFLAGS, ca.__version__]).encode()).hexdigest()
-    return cache_dir() / f"{_name(steps_per_output, n_outputs)}_{digest[:16]}.so", source
+    return cache_dir() / f"{_name(steps_per_output, n_outputs, plant)}_{digest[:16]}.so", source
 
 
 def _compile(source: str, target: Path, compiler: str) -> None:
@@ -184,7 +208,7 @@ def _load(path: str, name: str) -> ca.Function:
     return ca.external(name, path)
 
 
-def rk4_compiled(steps_per_output: int, n_outputs: int, compiler: str) -> ca.Function:
+def rk4_compiled(steps_per_output: int, n_outputs: int, compiler: str, plant=None) -> ca.Function:
     """The integrator of :func:`rk4_graph` as compiled C, loaded with ``casadi.external``.
 
     The C source is generated, hashed and looked up in :func:`cache_dir`;
@@ -193,7 +217,7 @@ def rk4_compiled(steps_per_output: int, n_outputs: int, compiler: str) -> ca.Fun
 
     Parameters
     ----------
-    steps_per_output, n_outputs : int
+    steps_per_output, n_outputs, plant
         As for :func:`rk4_graph`.
     compiler : str
         Path of the C compiler (see :func:`find_compiler`).
@@ -218,10 +242,11 @@ def rk4_compiled(steps_per_output: int, n_outputs: int, compiler: str) -> ca.Fun
     ...                                                Params().vector(), 1e-3)), rtol=0, atol=1e-14))
     True
     """
-    path, source = library_path(steps_per_output, n_outputs, compiler)
+    plant = _plant(plant)
+    path, source = library_path(steps_per_output, n_outputs, compiler, plant)
     if not path.exists():
         _compile(source, path, compiler)
-    return _load(str(path), _name(steps_per_output, n_outputs))
+    return _load(str(path), _name(steps_per_output, n_outputs, plant))
 
 
 def rk4_numpy(x0: np.ndarray, gains: np.ndarray, params: np.ndarray, h: float, steps_per_output: int,

@@ -1,0 +1,181 @@
+"""Speed of pendulum.simulate and pendulum.simulate_batch against what a user would write with SciPy/numpy.
+
+Run with ``python -m bench simulate`` (or ``make bench``).  Every comparison is
+made in this one process, side by side, and reported as a ratio; the
+absolute times depend on the machine and its load.
+
+1. One run of case 1, 20 s, rtol = atol = 1e-8, 2001 output times:
+   ``pendulum.simulate`` (CVODES) versus SciPy ``solve_ivp`` with LSODA and
+   RK45 on a hand-written pure-Python right-hand side of eqs. (1)-(2).
+2. 10,000 runs of 10 s at dt = 1e-3, initial angles spread over [-pi, pi]:
+   ``pendulum.simulate_batch`` (compiled C, thread map) versus a hand-written
+   numpy-vectorised RK4 over the batch (and the library's own numpy fallback).
+3. The first-call cost: building the CVODES integrator; generating,
+   compiling and loading the batch C code into an empty cache.
+"""
+
+from __future__ import annotations
+
+import importlib
+import math
+import os
+import tempfile
+import time
+
+import numpy as np
+
+import pendulum
+from pendulum import compiled
+
+CASE1 = [0.01, math.pi, 0.0, 0.0]
+M, m, l, g, beta = 1.0, 1.0, 0.3, 9.81, 1e-4
+J = m * l**2 / 3
+k1, k2, k3, k4, c, x_ref = 2.0, 140.0, 6.0, 60.0, 3.0, 0.0
+
+
+def python_rhs(_t, s):
+    """What a careful user writes: eqs. (1)-(2) solved for the accelerations (Cramer), law (9)."""
+    x, th, xd, thd = s
+    u = k1 * (x - x_ref) + k2 * math.sin(th) + (k3 - c * thd * thd) * xd + k4 * thd
+    ct, st = math.cos(th), math.sin(th)
+    a11, a12, a22 = M + m, m * l * ct, J + m * l * l
+    b1, b2 = u - beta * xd + m * l * st * thd * thd, m * g * l * st
+    det = a11 * a22 - a12 * a12
+    return [xd, thd, (a22 * b1 - a12 * b2) / det, (a11 * b2 - a12 * b1) / det]
+
+
+def numpy_rhs(s):
+    """The same, vectorised over columns of a (4, B) array."""
+    x, th, xd, thd = s
+    u = k1 * (x - x_ref) + k2 * np.sin(th) + (k3 - c * thd * thd) * xd + k4 * thd
+    ct, st = np.cos(th), np.sin(th)
+    a11, a12, a22 = M + m, m * l * ct, J + m * l * l
+    b1, b2 = u - beta * xd + m * l * st * thd * thd, m * g * l * st
+    det = a11 * a22 - a12 * a12
+    return np.array([xd, thd, (a22 * b1 - a12 * b2) / det, (a11 * b2 - a12 * b1) / det])
+
+
+def numpy_rk4(x0, h, steps):
+    state = x0.copy()
+    with np.errstate(all="ignore"):
+        for _ in range(steps):
+            q1 = numpy_rhs(state)
+            q2 = numpy_rhs(state + h / 2 * q1)
+            q3 = numpy_rhs(state + h / 2 * q2)
+            q4 = numpy_rhs(state + h * q3)
+            state = state + h / 6 * (q1 + 2 * q2 + 2 * q3 + q4)
+    return state
+
+
+def best_of(function, repeats: int) -> tuple[float, object]:
+    result, best = None, math.inf
+    for _ in range(repeats):
+        start = time.perf_counter()
+        result = function()
+        best = min(best, time.perf_counter() - start)
+    return best, result
+
+
+def single_run() -> dict:
+    from scipy.integrate import solve_ivp
+
+    t_eval = np.linspace(0.0, 20.0, 2001)
+    simulate_module = importlib.import_module("pendulum.simulate")
+    simulate_module._cvodes.cache_clear()
+    start = time.perf_counter()
+    pendulum.simulate(CASE1, 20.0, rtol=1e-8, atol=1e-8, n_points=2001)
+    first = time.perf_counter() - start
+    ours, traj = best_of(lambda: pendulum.simulate(CASE1, 20.0, rtol=1e-8, atol=1e-8, n_points=2001), 50)
+    scipy = {}
+    for method in ("LSODA", "RK45"):
+        seconds, solution = best_of(lambda method=method: solve_ivp(python_rhs, (0.0, 20.0), CASE1, method=method,
+                                                                    rtol=1e-8, atol=1e-8, t_eval=t_eval), 5)
+        scipy[method] = {"ms": seconds * 1e3, "nfev": int(solution.nfev),
+                         "max_abs_diff_vs_simulate": float(np.abs(solution.y.T - traj.states).max())}
+    result = {
+        "simulate_ms": ours * 1e3,
+        "simulate_first_call_ms": first * 1e3,
+        "simulate_steps": int(traj.info["nsteps"]),
+        "simulate_rhs_evaluations": int(traj.info["nfevals"]),
+        "lsoda_ms": scipy["LSODA"]["ms"],
+        "rk45_ms": scipy["RK45"]["ms"],
+        "speedup_vs_lsoda": scipy["LSODA"]["ms"] / (ours * 1e3),
+        "speedup_vs_rk45": scipy["RK45"]["ms"] / (ours * 1e3),
+        "scipy": scipy,
+    }
+    print(f"single run, case 1, 20 s, rtol=atol=1e-8: simulate {result['simulate_ms']:.2f} ms "
+          f"(first call {result['simulate_first_call_ms']:.1f} ms); LSODA {result['lsoda_ms']:.2f} ms "
+          f"-> {result['speedup_vs_lsoda']:.1f}x; RK45 {result['rk45_ms']:.2f} ms -> {result['speedup_vs_rk45']:.1f}x")
+    return result
+
+
+def batch_runs(n_runs: int = 10_000) -> dict:
+    x0 = np.zeros((n_runs, 4))
+    x0[:, 0], x0[:, 1] = 0.01, np.linspace(-math.pi, math.pi, n_runs)
+    steps = 10_000
+    pendulum.simulate_batch(x0[:10], 10.0, dt=1e-3)  # make sure the library is compiled and loaded
+    ours, result = best_of(lambda: pendulum.simulate_batch(x0, 10.0, dt=1e-3), 3)
+    baseline, final = best_of(lambda: numpy_rk4(x0.T.copy(), 1e-3, steps), 1)
+    fallback, _ = best_of(lambda: pendulum.simulate_batch(x0, 10.0, dt=1e-3, method="numpy"), 1)
+    finite = np.isfinite(result.final).all(axis=1) & np.isfinite(final.T).all(axis=1)
+    out = {
+        "runs": n_runs,
+        "steps_per_run": steps,
+        "threads": importlib.import_module("pendulum.batch")._threads(),
+        "simulate_batch_s": ours,
+        "simulate_batch_runs_per_s": n_runs / ours,
+        "numpy_rk4_s": baseline,
+        "numpy_rk4_runs_per_s": n_runs / baseline,
+        "library_numpy_fallback_s": fallback,
+        "speedup_vs_numpy_rk4": baseline / ours,
+        "speedup_vs_library_numpy_fallback": fallback / ours,
+        "max_abs_diff_vs_numpy_rk4": float(np.abs(result.final[finite] - final.T[finite]).max()),
+        "status_counts": result.counts(),
+    }
+    print(f"batch, {n_runs} runs x 10 s at dt=1e-3: simulate_batch {ours:.2f} s "
+          f"({out['simulate_batch_runs_per_s']:.0f} runs/s); numpy RK4 {baseline:.2f} s "
+          f"({out['numpy_rk4_runs_per_s']:.0f} runs/s) -> {out['speedup_vs_numpy_rk4']:.2f}x; "
+          f"library numpy fallback {fallback:.2f} s; statuses {out['status_counts']}")
+    return out
+
+
+def first_call() -> dict:
+    with tempfile.TemporaryDirectory() as cache:
+        previous = os.environ.get("PENDULUM_CACHE_DIR")
+        os.environ["PENDULUM_CACHE_DIR"] = cache
+        try:
+            compiled._graph.cache_clear()
+            compiler = compiled.find_compiler()
+            start = time.perf_counter()
+            path, source = compiled.library_path(10_000, 1, compiler, pendulum.Params().vector())
+            codegen = time.perf_counter() - start
+            start = time.perf_counter()
+            compiled._compile(source, path, compiler)
+            compile_seconds = time.perf_counter() - start
+            start = time.perf_counter()
+            compiled._load(str(path), path.name.rsplit("_", 1)[0])
+            load = time.perf_counter() - start
+            x0 = np.array([[0.01, 0.5, 0, 0], [0.01, -0.5, 0, 0]])
+            start = time.perf_counter()
+            pendulum.simulate_batch(x0, 10.0, dt=1e-3)
+            cached = time.perf_counter() - start
+        finally:
+            if previous is None:
+                del os.environ["PENDULUM_CACHE_DIR"]
+            else:
+                os.environ["PENDULUM_CACHE_DIR"] = previous
+    out = {"codegen_s": codegen, "compile_s": compile_seconds, "load_s": load, "c_source_bytes": len(source),
+           "cached_call_2_runs_s": cached, "compiler": compiler}
+    print(f"first call of simulate_batch: C code generation {codegen * 1e3:.0f} ms, "
+          f"compilation {compile_seconds:.2f} s, loading {load * 1e3:.1f} ms; "
+          f"a later call (library cached) for 2 runs: {cached * 1e3:.1f} ms")
+    return out
+
+
+def run() -> dict:
+    return {"single_run": single_run(), "batch": batch_runs(), "first_call": first_call(),
+            "load_average": os.getloadavg()[0]}
+
+
+if __name__ == "__main__":
+    run()
