@@ -152,7 +152,8 @@ def test_latex_is_a_complete_document_with_balanced_braces_and_environments(caps
         assert depth == 0
         begins = re.findall(r"\\begin\{([^}]*)\}", out)
         ends = re.findall(r"\\end\{([^}]*)\}", out)
-        assert begins == ["document", *["align*"] * (len(begins) - 1)] and sorted(begins) == sorted(ends)
+        assert begins[0] == "document" and set(begins[1:]) <= {"align*", "center", "tabular"}
+        assert sorted(begins) == sorted(ends)
 
 
 @pytest.mark.parametrize("argv, message", [

@@ -71,3 +71,21 @@ def test_rootlocus_plots_the_upright_eigenvalues_and_shades_the_admissible_inter
 def test_bad_figure_arguments_raise_value_error(call, match):
     with pytest.raises(ValueError, match=match):
         call()
+
+
+def test_drawn_conditions_are_the_emitted_symbolic_conditions(rng):
+    import sympy
+
+    from pendulum.generated.conditions import CONDITIONS, SYMBOLS
+    from pendulum.regions import _conditions
+
+    syms = {name: sympy.Symbol(name) for name in SYMBOLS}
+    params = Params(M=0.8, m=0.3, l=0.5, beta=0.2, J=0.02)
+    gains = np.column_stack([rng.uniform(-5, 20, (200, 4)) * [1, 15, 1, 8], np.zeros((200, 2))])
+    drawn = _conditions(gains, params.vector())
+    numbers = dict(zip(("M", "m", "l", "g", "beta", "J"), params.vector(), strict=True))
+    for name, text in CONDITIONS["general"]["up"]["hurwitz"].items():
+        expr = sympy.sympify(text, locals=syms).subs({syms[k]: v for k, v in numbers.items()})
+        f = sympy.lambdify([syms[k] for k in ("k1", "k2", "k3", "k4")], expr, "numpy")
+        expected = np.broadcast_to(f(*gains[:, :4].T), 200)
+        np.testing.assert_allclose(drawn[name], expected, rtol=1e-9, atol=1e-9 * np.abs(expected).max())

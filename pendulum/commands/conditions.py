@@ -232,6 +232,18 @@ def _text(report: dict, form: str, params, gains) -> str:
     return "\n".join(lines)
 
 
+def _latex_evaluation(evaluation: dict) -> list[str]:
+    """A table of the conditions' values at the given gains, and the eigenvalues."""
+    names = {"Delta2": r"$\Delta_2$", "Delta3": r"$\Delta_3$"}
+    rows = [rf"{names.get(k, f'$a_{k[1]}$')} & ${v:.6g}$ & {'holds' if v > 0 else 'fails'} \\"
+            for k, v in evaluation["values"].items()]
+    eig = ", ".join(f"${re:.6g} {'+' if im >= 0 else '-'} {abs(im):.6g}i$" for re, im in evaluation["eigenvalues"])
+    state = "stable" if evaluation["stable"] else "unstable" if evaluation["unstable"] else "on the boundary"
+    return [r"\par At the given gains:", r"\begin{center}", r"\begin{tabular}{lrl}",
+            r"condition & value & verdict \\ \hline", *rows, r"\end{tabular}", r"\end{center}",
+            rf"Eigenvalues: {eig}; verdict: {state}."]
+
+
 def _latex_text(text: str) -> str:
     """A plain-text statement with its formulas set in math mode."""
     text = text.replace("p(0) = a4 < 0 < p(+inf)", r"$p(0) = a_4 < 0 < p(+\infty)$").replace("p(0) < 0", "$p(0) < 0$")
@@ -297,6 +309,8 @@ def _latex(report: dict, form: str, params, gains) -> str:
         statement = _k1_statement(rep["descartes"][-1])
         if statement:
             body.append(r"\par " + _latex_text(statement))
+        if "evaluation" in rep:
+            body += _latex_evaluation(rep["evaluation"])
     if set(report) == {"up", "down"}:
         body.append(r"\paragraph{What follows.} " + _latex_text(_CONCLUSION))
     body.append(r"\end{document}")
