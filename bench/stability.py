@@ -8,7 +8,8 @@ Both paths start from the same (B, 6) gain array and the paper's plant:
   over the batch, then ``numpy.linalg.eigvals`` on each (B, 4, 4) stack;
   admissible where max Re(up) < 0 < max Re(down).
 
-Each timing is the best of ``REPEATS`` after a warm-up; the ratio uses the
+Every timing follows a warm-up run; the Routh-Hurwitz one is the best of
+``REPEATS``, the (slow) eigenvalue one a single run.  The ratio uses the
 eigenvalue step alone (the Jacobian build is reported separately), so it is
 the conservative one.  Run ``python -m bench stability``.
 """
