@@ -121,7 +121,7 @@ def _x0(x0) -> np.ndarray:
     array = finite_array("x0", x0, "of shape (4,)")
     if array.shape != (4,):
         raise ValueError(f"x0 must have shape (4,) ordered [x, theta, xdot, thetadot], got shape {array.shape}")
-    return array
+    return np.array(array, dtype=float, order="C")  # a contiguous copy, safe to hand to CasADi buffers
 
 
 def _positive(name: str, value) -> float:
@@ -255,23 +255,32 @@ def simulate(
         raise ValueError(f"controller must be a pendulum.Unified, got {type(controller).__name__}")
     gains, plant = controller.vector(), params.vector()
     t = np.linspace(0.0, t_final, n_points)
-    info: dict = {}
+    states = np.empty((n_points, 4))
+    states[0] = state0
     if method == "cvodes":
         rtol, atol = _positive("rtol", rtol), _positive("atol", atol)
         integrator = _cvodes(t_final, n_points, rtol, atol, int(max_steps))
+        # Evaluate through a CasADi buffer: CVODES writes the (4, N-1) column-major output straight
+        # into the rows 1.. of `states` (row-major (N-1, 4)), with no DM conversions (~0.4 ms saved).
+        buffer, evaluate = integrator.buffer()
+        p_vector = np.concatenate([gains, plant])
+        buffer.set_arg(0, memoryview(state0))
+        buffer.set_arg(2, memoryview(p_vector))
+        buffer.set_res(0, memoryview(states[1:]))
         try:
-            out = integrator(x0=state0, p=np.concatenate([gains, plant]))["xf"]
+            evaluate()
         except RuntimeError as error:
             found = re.search(r'returned "(\w+)"', str(error))
             reason = f"CVODES returned {found.group(1)}" if found else str(error).splitlines()[-1]
-            raise _failure(reason, float(integrator.stats().get("tcur", 0.0)), t_final, "CVODES") from None
-        info = {key: integrator.stats()[key] for key in ("nsteps", "nfevals", "netfails")}
+            t_reached = float(buffer.stats().get("tcur", 0.0))  # the last output time reached
+            raise _failure(reason, t_reached, t_final, "CVODES") from None
+        stats = buffer.stats()
+        info = {key: stats[key] for key in ("nsteps", "nfevals", "netfails")}
     else:
         dt = _positive("dt", dt)
         steps, h = rk4_grid(t_final, n_points, dt)
-        out = rk4_graph(steps, n_points - 1)(state0, gains, plant, h)
+        states[1:] = np.asarray(rk4_graph(steps, n_points - 1)(state0, gains, plant, h)).T
         info = {"h": h, "steps": steps * (n_points - 1)}
-    states = np.vstack([state0, np.asarray(out).T])
     finite = np.isfinite(states).all(axis=1)
     if not finite.all():
         first_bad = int(np.argmin(finite))
