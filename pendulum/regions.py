@@ -247,7 +247,6 @@ def rootlocus_figure(params: Params = Params(), gain: str = "k2", values=None,
     abscissa.axvline(getattr(controller, gain), color="k", ls=":", lw=1)
     abscissa.set_xlabel(_label(gain))
     abscissa.set_ylabel("max Re s (1/s)")
-    abscissa.set_yscale("symlog", linthresh=0.1)
     abscissa.set_title("Largest real part of the upright eigenvalues", fontsize=10)
     abscissa.grid(alpha=0.3)
     return fig
