@@ -25,12 +25,17 @@ check: lint test  ## what to run before each commit
 
 demo: $(PY)  ## the main job: stability of the paper's design, then its two simulated cases
 	$(VENV)/bin/pendulum equilibria
+	mkdir -p figures
+	$(VENV)/bin/pendulum simulate --case 1 --plot figures/fig2.png
+	$(VENV)/bin/pendulum simulate --case 2 --plot figures/fig3.png
 
 bench: $(PY)  ## speed benchmarks; writes bench/results.json
 	$(PY) -m bench
 
 figures: $(PY)  ## the paper's Figures 2 and 3
 	mkdir -p figures
+	$(VENV)/bin/pendulum simulate --case 1 --plot figures/fig2.png > /dev/null
+	$(VENV)/bin/pendulum simulate --case 2 --plot figures/fig3.png > /dev/null
 
 clean:
 	rm -rf build dist *.egg-info .pytest_cache .ruff_cache
