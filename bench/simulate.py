@@ -85,13 +85,17 @@ def single_run() -> dict:
     start = time.perf_counter()
     pendulum.simulate(CASE1, 20.0, rtol=1e-8, atol=1e-8, n_points=2001)
     first = time.perf_counter() - start
-    ours, traj = best_of(lambda: pendulum.simulate(CASE1, 20.0, rtol=1e-8, atol=1e-8, n_points=2001), 50)
-    scipy = {}
-    for method in ("LSODA", "RK45"):
-        seconds, solution = best_of(lambda method=method: solve_ivp(python_rhs, (0.0, 20.0), CASE1, method=method,
-                                                                    rtol=1e-8, atol=1e-8, t_eval=t_eval), 5)
-        scipy[method] = {"ms": seconds * 1e3, "nfev": int(solution.nfev),
-                         "max_abs_diff_vs_simulate": float(np.abs(solution.y.T - traj.states).max())}
+    # interleaved rounds, best of each: the machine may be shared, and load hits both sides alike
+    ours, scipy = math.inf, {"LSODA": {"ms": math.inf}, "RK45": {"ms": math.inf}}
+    for _ in range(5):
+        seconds, traj = best_of(lambda: pendulum.simulate(CASE1, 20.0, rtol=1e-8, atol=1e-8, n_points=2001), 20)
+        ours = min(ours, seconds)
+        for method in ("LSODA", "RK45"):
+            seconds, solution = best_of(lambda method=method: solve_ivp(python_rhs, (0.0, 20.0), CASE1, method=method,
+                                                                        rtol=1e-8, atol=1e-8, t_eval=t_eval), 2)
+            if seconds * 1e3 < scipy[method]["ms"]:
+                scipy[method] = {"ms": seconds * 1e3, "nfev": int(solution.nfev),
+                                 "max_abs_diff_vs_simulate": float(np.abs(solution.y.T - traj.states).max())}
     result = {
         "simulate_ms": ours * 1e3,
         "simulate_first_call_ms": first * 1e3,
@@ -114,8 +118,12 @@ def batch_runs(n_runs: int = 10_000) -> dict:
     x0[:, 0], x0[:, 1] = 0.01, np.linspace(-math.pi, math.pi, n_runs)
     steps = 10_000
     pendulum.simulate_batch(x0[:10], 10.0, dt=1e-3)  # make sure the library is compiled and loaded
-    ours, result = best_of(lambda: pendulum.simulate_batch(x0, 10.0, dt=1e-3), 3)
-    baseline, final = best_of(lambda: numpy_rk4(x0.T.copy(), 1e-3, steps), 1)
+    ours, baseline = math.inf, math.inf
+    for _ in range(2):  # interleaved, best of each
+        seconds, result = best_of(lambda: pendulum.simulate_batch(x0, 10.0, dt=1e-3), 2)
+        ours = min(ours, seconds)
+        seconds, final = best_of(lambda: numpy_rk4(x0.T.copy(), 1e-3, steps), 1)
+        baseline = min(baseline, seconds)
     fallback, _ = best_of(lambda: pendulum.simulate_batch(x0, 10.0, dt=1e-3, method="numpy"), 1)
     finite = np.isfinite(result.final).all(axis=1) & np.isfinite(final.T).all(axis=1)
     out = {
@@ -144,7 +152,8 @@ def first_call() -> dict:
         previous = os.environ.get("PENDULUM_CACHE_DIR")
         os.environ["PENDULUM_CACHE_DIR"] = cache
         try:
-            compiled._graph.cache_clear()
+            for cached in (compiled._graph, compiled._source, compiled._step):
+                cached.cache_clear()  # as in a fresh process: the graph and its C code are built anew
             compiler = compiled.find_compiler()
             start = time.perf_counter()
             path, source = compiled.library_path(10_000, 1, compiler, pendulum.Params().vector())
