@@ -11,7 +11,7 @@ from __future__ import annotations
 import os
 import warnings
 from dataclasses import dataclass
-from functools import cache
+from functools import lru_cache
 
 import casadi as ca
 import numpy as np
@@ -28,6 +28,9 @@ __all__ = ["BATCH_METHODS", "STATUSES", "BatchResult", "Tolerance", "simulate_ba
 
 #: Integration back ends of :func:`simulate_batch`.
 BATCH_METHODS = ("compiled", "numpy")
+
+# Output states (of 4 numbers) per threaded call of the compiled map; see simulate_batch.
+_MAX_OUTPUTS_PER_CALL = 250_000
 
 #: Possible values of :attr:`BatchResult.status`.
 STATUSES = ("converged", "unsettled", "diverged", "non-finite")
@@ -208,7 +211,7 @@ def _threads() -> int:
     return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
 
 
-@cache
+@lru_cache(maxsize=64)
 def _mapped(function: ca.Function, batch: int, threads: int) -> ca.Function:
     return function.map(batch, "thread", threads) if threads > 1 else function.map(batch, "serial")
 
@@ -326,10 +329,23 @@ def simulate_batch(
         # one plant for all runs: compile it in as constants (faster); per-run plants stay inputs
         shared_plant = param_rows[0] if param_rows.shape[0] == 1 else None
         function = compiled.rk4_compiled(steps, n_out, compiler, shared_plant)
-        mapped = _mapped(function, batch, threads or _threads())
-        # inputs with one column are shared by every run (CasADi map broadcasts them)
-        out = np.asarray(mapped(states0.T, gain_rows.T, param_rows.T, h))
-        traj = out.reshape(4, batch, n_out).transpose(1, 2, 0)
+        # Evaluate through CasADi buffers on numpy memory: a column-major (k, B) CasADi matrix is a
+        # row-major (B, k) array, and the (4, B * n_out) output is the row-major (B, n_out, 4) trajectory.
+        inputs = [np.ascontiguousarray(np.broadcast_to(rows, (batch, rows.shape[1])), dtype=float)
+                  for rows in (states0, gain_rows, param_rows)]
+        steps_h = np.full(batch, h)  # every input of a mapped Function has one column per run
+        traj = np.empty((batch, n_out, 4))
+        # CasADi builds the (dense) sparsity of a mapped output explicitly, which costs seconds for
+        # tens of millions of entries; so long trajectories are mapped in chunks of runs (a loop over
+        # chunks, each chunk one threaded call).
+        chunk = batch if batch * n_out <= _MAX_OUTPUTS_PER_CALL else max(1, _MAX_OUTPUTS_PER_CALL // n_out)
+        for start in range(0, batch, chunk):
+            stop = min(batch, start + chunk)
+            buffer, evaluate = _mapped(function, stop - start, threads or _threads()).buffer()
+            for k, array in enumerate([*inputs, steps_h]):
+                buffer.set_arg(k, memoryview(array[start:stop]))
+            buffer.set_res(0, memoryview(traj[start:stop]))
+            evaluate()
     else:
         traj = compiled.rk4_numpy(np.broadcast_to(states0.T, (4, batch)), gain_rows.T, param_rows.T, h, steps,
                                   n_out).transpose(2, 1, 0)
