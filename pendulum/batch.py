@@ -96,6 +96,16 @@ class BatchResult:
         Output times when trajectories were requested.
     states : numpy.ndarray, shape (B, N, 4) or None
         Trajectories when requested.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from pendulum import simulate_batch
+    >>> result = simulate_batch([[0.0, 0.3, 0, 0], [0.01, -2.414, 0, 0]], 10.0, n_points=101)
+    >>> result.counts()
+    {'converged': 1, 'unsettled': 0, 'diverged': 0, 'non-finite': 1}
+    >>> result.states.shape, result.converged.tolist()
+    ((2, 101, 4), [True, False])
     """
 
     final: np.ndarray
@@ -118,7 +128,7 @@ class BatchResult:
         return self.status == "converged"
 
     def counts(self) -> dict[str, int]:
-        """Number of runs of each status, in the order of :data:`STATUSES`."""
+        """Number of runs of each status, in the order of :data:`STATUSES` (example: :class:`BatchResult`)."""
         return {name: int(np.count_nonzero(self.status == name)) for name in STATUSES}
 
     @property
@@ -139,18 +149,65 @@ class BatchResult:
         Needs the trajectories (``n_points`` given to :func:`simulate_batch`);
         computed on that output grid.  Non-finite runs give NaN (or -1 for
         the integer metrics) where their states are not finite.
+
+        Parameters
+        ----------
+        threshold : float
+            Smallest swing counted by ``oscillations``, rad (default 1 degree).
+
+        Returns
+        -------
+        dict of str to numpy.ndarray
+            Keys :data:`pendulum.metrics.METRIC_NAMES`.
+
+        Raises
+        ------
+        ValueError
+            If the trajectories were not saved.
+
+        Examples
+        --------
+        >>> from pendulum import simulate_batch
+        >>> result = simulate_batch([[0.01, 3.14159, 0, 0], [0.0, 0.5, 0, 0]], 5.0, n_points=501)
+        >>> result.metrics()["swing_up_time"].round(2).tolist()
+        [1.24, 0.0]
         """
         states = self._require_states()
         with np.errstate(invalid="ignore", over="ignore"):
             return metric_arrays(self.t, states, self.u, self.gains[:, 5], threshold=threshold)
 
     def metrics_of(self, i: int) -> Metrics:
-        """The :class:`~pendulum.metrics.Metrics` of run ``i``."""
+        """The :class:`~pendulum.metrics.Metrics` of run ``i`` (see :meth:`metrics`).
+
+        Parameters
+        ----------
+        i : int
+            Index of the run.
+
+        Examples
+        --------
+        >>> from pendulum import simulate_batch
+        >>> simulate_batch([0.0, 0.5, 0, 0], 5.0, n_points=51).metrics_of(0).turns
+        0
+        """
         arrays = self.metrics()
         return Metrics(**{k: int(v[i]) if k in _INTEGER else float(v[i]) for k, v in arrays.items()})
 
     def trajectory(self, i: int) -> Trajectory:
-        """Run ``i`` as a :class:`~pendulum.simulate.Trajectory` (needs saved trajectories)."""
+        """Run ``i`` as a :class:`~pendulum.simulate.Trajectory` (needs saved trajectories).
+
+        Parameters
+        ----------
+        i : int
+            Index of the run.
+
+        Examples
+        --------
+        >>> from pendulum import simulate_batch
+        >>> traj = simulate_batch([0.0, 0.5, 0, 0], 2.0, n_points=21).trajectory(0)
+        >>> traj.states.shape, traj.method
+        ((21, 4), 'rk4 (compiled)')
+        """
         states = self._require_states()[i]
         params = Params(**dict(zip(PARAM_NAMES, self.params[i], strict=True)))
         controller = Unified(**dict(zip(GAIN_NAMES, self.gains[i], strict=True)))

@@ -31,6 +31,11 @@ class Case:
         The paper's plant.
     controller : Unified
         The paper's gains with the case's ``x_ref``.
+
+    Examples
+    --------
+    >>> CASES[1].figure, CASES[1].initial_state().tolist()[:2]
+    (2, [0.01, 3.141592653589793])
     """
 
     number: int
@@ -57,6 +62,15 @@ CASES: dict[int, Case] = {1: _case(1, 0.0), 2: _case(2, 3.0)}
 
 def paper_case(number: int) -> Case:
     """The paper's case 1 or 2.
+
+    Parameters
+    ----------
+    number : int
+        1 (Fig. 2, x_ref = 0) or 2 (Fig. 3, x_ref = 3 m).
+
+    Returns
+    -------
+    Case
 
     Raises
     ------

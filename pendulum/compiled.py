@@ -177,6 +177,18 @@ def library_path(steps_per_output: int, n_outputs: int, compiler: str, plant=Non
     The file name carries the first 16 hex digits of the SHA-256 of the C
     source, the compiler path, :data:`CFLAGS` and the CasADi version.
 
+    Parameters
+    ----------
+    steps_per_output, n_outputs, plant
+        As for :func:`rk4_graph`.
+    compiler : str
+        Path of the C compiler.
+
+    Returns
+    -------
+    tuple of (pathlib.Path, str)
+        Where the library is (or will be) cached, and the generated C source.
+
     Examples
     --------
     >>> path, source = library_path(10, 2, "gcc")

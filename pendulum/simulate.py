@@ -37,6 +37,16 @@ METHODS = ("cvodes", "rk4")
 def wrap_angle(theta):
     """The angle wrapped into [-pi, pi), so that 0 is upright whatever the number of turns.
 
+    Parameters
+    ----------
+    theta : float or array_like
+        Angle(s) from upright, rad.
+
+    Returns
+    -------
+    numpy.ndarray
+        Same shape, in [-pi, pi).
+
     Examples
     --------
     >>> import numpy as np
@@ -67,6 +77,16 @@ class Trajectory:
         The gains.
     method : str
         ``"cvodes"`` or ``"rk4"``.
+    info : dict
+        Solver statistics (CVODES: steps, RHS evaluations, error-test
+        failures; RK4: the step used and the number of steps).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> traj = simulate([0.01, np.pi, 0, 0], 5.0, n_points=501)
+    >>> float(traj.t[-1]), traj.states.shape, traj.u.shape
+    (5.0, (501, 4), (501,))
     """
 
     t: np.ndarray
@@ -143,6 +163,20 @@ def rk4_grid(t_final: float, n_points: int, dt: float) -> tuple[int, float]:
     Each of the ``n_points - 1`` output intervals is cut into
     ``ceil(interval / dt)`` equal steps, so the step used is ``dt`` or
     slightly less, and every output time is hit exactly.
+
+    Parameters
+    ----------
+    t_final : float
+        End time, s.
+    n_points : int
+        Number of output times over [0, t_final].
+    dt : float
+        Largest step wanted, s.
+
+    Returns
+    -------
+    tuple of (int, float)
+        Steps per output interval, and the step.
 
     Examples
     --------

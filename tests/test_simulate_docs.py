@@ -1,0 +1,49 @@
+"""The public simulation API is documented: numpydoc sections, every argument named, an example each."""
+
+import importlib
+import inspect
+
+import pytest
+
+MODULES = ["pendulum.simulate", "pendulum.batch", "pendulum.metrics", "pendulum.compiled", "pendulum.figures",
+           "pendulum.cases"]
+
+
+def _public_callables():
+    for name in MODULES:
+        module = importlib.import_module(name)
+        for attr in module.__all__:
+            obj = getattr(module, attr)
+            if inspect.isfunction(obj) or inspect.isclass(obj):
+                yield pytest.param(obj, id=f"{name}.{attr}")
+
+
+def public_callables():
+    return list(_public_callables())
+
+
+@pytest.mark.parametrize("obj", public_callables())
+def test_every_public_function_and_class_has_a_docstring_with_an_example(obj):
+    doc = inspect.getdoc(obj) or ""
+    assert doc.strip(), f"{obj.__qualname__} has no docstring"
+    if inspect.isclass(obj) and issubclass(obj, Exception):
+        return
+    assert "Examples\n--------" in doc or "example: :class:" in doc, f"{obj.__qualname__} has no Examples section"
+
+
+@pytest.mark.parametrize("obj", [p for p in public_callables() if inspect.isfunction(p.values[0])])
+def test_every_argument_of_a_public_function_is_documented(obj):
+    doc = inspect.getdoc(obj)
+    parameters = doc.split("Parameters\n----------", 1)[1] if "Parameters\n----------" in doc else ""
+    for name in inspect.signature(obj).parameters:
+        if name in ("args", "kwargs"):
+            continue
+        assert name in parameters, f"{obj.__qualname__}: argument {name!r} is not in its Parameters section"
+
+
+def test_every_module_declares_its_public_names():
+    for name in MODULES:
+        module = importlib.import_module(name)
+        assert module.__all__, name
+        for attr in module.__all__:
+            assert hasattr(module, attr), f"{name}.__all__ lists missing {attr}"
