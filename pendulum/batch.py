@@ -344,7 +344,7 @@ def simulate_batch(
     ------
     ValueError
         On bad shapes, non-finite inputs, ``t_final <= 0``, ``dt <= 0``,
-        ``n_points < 2``, an unknown method or mismatched batch sizes.
+        ``n_points < 2``, an unknown method, ``threads < 1`` or mismatched batch sizes.
 
     Examples
     --------
@@ -369,6 +369,8 @@ def simulate_batch(
     if n_points is not None and (isinstance(n_points, bool) or not isinstance(n_points, (int, np.integer))
                                  or n_points < 2):
         raise ValueError(f"n_points must be an integer >= 2 or None, got {n_points!r}")
+    if threads is not None and (isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1):
+        raise ValueError(f"threads must be a positive integer or None, got {threads!r}")
     if not isinstance(tolerance, Tolerance):
         raise ValueError(f"tolerance must be a pendulum.Tolerance, got {type(tolerance).__name__}")
     gain_rows, param_rows = _gains(controller, gains), _params(params, plants)

@@ -190,6 +190,7 @@ def test_the_thread_map_is_built_once_per_batch_size():
         ((np.zeros(4), 1.0), dict(dt=0.0), "dt must be positive"),
         ((np.zeros(4), 1.0), dict(n_points=1), "n_points must be an integer >= 2"),
         ((np.zeros(4), 1.0), dict(method="gpu"), "unknown method 'gpu'"),
+        ((np.zeros(4), 1.0), dict(threads=0), "threads must be a positive integer"),
         ((np.zeros((3, 4)), 1.0), dict(gains=np.ones((2, 6))), "batch sizes differ"),
         ((np.zeros(4), 1.0), dict(gains=np.ones((2, 5))), r"gains must have shape \(B, 6\)"),
         ((np.zeros(4), 1.0), dict(plants=[[1, 1, 0.3, 9.81, 0, 0], [1, -1, 0.3, 9.81, 0, 0]]),
@@ -200,6 +201,21 @@ def test_the_thread_map_is_built_once_per_batch_size():
 def test_bad_batch_input_raises_value_error_naming_the_problem(args, kwargs, message):
     with pytest.raises(ValueError, match=message):
         pendulum.simulate_batch(*args, **kwargs)
+
+
+def test_serial_and_threaded_maps_give_identical_runs(rng):
+    x0 = random_states(rng, 6)
+    serial = pendulum.simulate_batch(x0, 1.0, threads=1, n_points=11)
+    threaded = pendulum.simulate_batch(x0, 1.0, threads=3, n_points=11)
+    np.testing.assert_array_equal(serial.states, threaded.states)
+
+
+def test_long_trajectories_are_mapped_in_chunks_with_the_same_result(monkeypatch, rng):
+    x0 = random_states(rng, 7)
+    whole = pendulum.simulate_batch(x0, 1.0, n_points=21)
+    monkeypatch.setattr(batch_module, "_MAX_OUTPUTS_PER_CALL", 45)  # 2 runs of 20 outputs per call
+    chunked = pendulum.simulate_batch(x0, 1.0, n_points=21)
+    np.testing.assert_array_equal(chunked.states, whole.states)
 
 
 def test_thread_count_defaults_to_the_cpus_available():
