@@ -202,8 +202,13 @@ def library_path(steps_per_output: int, n_outputs: int, compiler: str, plant=Non
 
 
 def _compile(source: str, target: Path, compiler: str) -> None:
-    target.parent.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(dir=target.parent, prefix=".build-") as build:
+    try:
+        target.parent.mkdir(parents=True, exist_ok=True)
+        build_dir = tempfile.TemporaryDirectory(dir=target.parent, prefix=".build-")
+    except OSError as error:
+        raise CompilerError(f"cannot write compiled integrators to {target.parent} ({error.strerror or error}); "
+                            "set PENDULUM_CACHE_DIR to a writable directory") from None
+    with build_dir as build:
         c_file = Path(build) / "rk4.c"
         c_file.write_text(source)
         partial = Path(build) / target.name

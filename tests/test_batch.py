@@ -97,6 +97,14 @@ def test_compiler_failure_is_a_clear_compiler_error(tmp_path, monkeypatch):
     assert not list(tmp_path.glob("*.so"))
 
 
+def test_unwritable_cache_dir_is_a_clear_compiler_error(tmp_path, monkeypatch):
+    blocker = tmp_path / "file"
+    blocker.write_text("not a directory")
+    monkeypatch.setenv("PENDULUM_CACHE_DIR", str(blocker / "cache"))
+    with pytest.raises(compiled.CompilerError, match="set PENDULUM_CACHE_DIR to a writable directory"):
+        compiled.rk4_compiled(3, 3, compiled.find_compiler())
+
+
 def test_without_a_compiler_the_batch_warns_once_and_falls_back_to_numpy(monkeypatch, rng):
     x0 = random_states(rng, 4)
     expected = pendulum.simulate_batch(x0, 1.0, n_points=11)
