@@ -71,7 +71,7 @@ class Tolerance:
             object.__setattr__(self, name, value)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)  # holds arrays: compare fields explicitly
 class BatchResult:
     """The outcome of :func:`simulate_batch`.
 

@@ -58,7 +58,7 @@ def wrap_angle(theta):
     return np.mod(np.asarray(theta, dtype=float) + np.pi, 2 * np.pi) - np.pi
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)  # holds arrays: compare fields explicitly
 class Trajectory:
     """One simulated run of the closed loop.
 
