@@ -21,7 +21,7 @@ import os
 import shutil
 import subprocess
 import tempfile
-from functools import cache
+from functools import lru_cache
 from pathlib import Path
 
 import casadi as ca
@@ -84,7 +84,7 @@ def cache_dir() -> Path:
     return Path(base).expanduser() / "pendulum"
 
 
-@cache
+@lru_cache(maxsize=128)  # bounded: sweeps over plants or horizons must not grow memory without end
 def _step(plant: tuple[float, ...] | None = None) -> ca.Function:
     """One classical RK4 step on the augmented state z = [x, gains, params, h].
 
@@ -154,7 +154,7 @@ def rk4_graph(steps_per_output: int, n_outputs: int, plant=None) -> ca.Function:
     return _graph(int(steps_per_output), int(n_outputs), _plant(plant))
 
 
-@cache
+@lru_cache(maxsize=128)  # bounded: sweeps over plants or horizons must not grow memory without end
 def _graph(steps_per_output: int, n_outputs: int, plant: tuple[float, ...] | None) -> ca.Function:
     interval = _step(plant).fold(steps_per_output)
     outputs = interval.mapaccum("outputs", n_outputs)
@@ -164,7 +164,7 @@ def _graph(steps_per_output: int, n_outputs: int, plant: tuple[float, ...] | Non
                        ["x0", "gains", "params", "h"], ["X"])
 
 
-@cache
+@lru_cache(maxsize=128)  # bounded: sweeps over plants or horizons must not grow memory without end
 def _source(steps_per_output: int, n_outputs: int, plant: tuple[float, ...] | None) -> str:
     generator = ca.CodeGenerator(f"{_name(steps_per_output, n_outputs, plant)}.c", {"with_header": False})
     generator.add(rk4_graph(steps_per_output, n_outputs, plant))
@@ -220,7 +220,7 @@ def _compile(source: str, target: Path, compiler: str) -> None:
         os.replace(partial, target)  # atomic: concurrent processes never see half a library
 
 
-@cache
+@lru_cache(maxsize=128)  # bounded: sweeps over plants or horizons must not grow memory without end
 def _load(path: str, name: str) -> ca.Function:
     return ca.external(name, path)
 

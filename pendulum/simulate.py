@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 import re
 from dataclasses import dataclass, field
-from functools import cache
+from functools import lru_cache
 from typing import TYPE_CHECKING
 
 import casadi as ca
@@ -190,7 +190,7 @@ def rk4_grid(t_final: float, n_points: int, dt: float) -> tuple[int, float]:
     return steps, interval / steps
 
 
-@cache
+@lru_cache(maxsize=128)  # bounded: sweeps over plants or horizons must not grow memory without end
 def _cvodes(t_final: float, n_points: int, rtol: float, atol: float, max_steps: int) -> ca.Function:
     """CVODES on the generated closed loop with the output grid baked in; one per configuration."""
     f_cl = casadi_function("f_cl")
