@@ -49,8 +49,12 @@ def register(subparsers) -> None:
     parser.add_argument("--x0", help="initial state x,theta,xdot,thetadot (m, rad, m/s, rad/s), default "
                         "0.01,pi,0,0; write --x0=-1,... when the first value is negative")
     parser.add_argument("--t-final", type=float, help="end time, s (default 30)")
+    helps = {"k1": "cart position gain k1, N/m", "k2": "gain k2 on sin(theta), N", "k3": "cart velocity gain k3, N s/m",
+             "k4": "angular velocity gain k4, N s/rad", "c": "coupled-dissipation coefficient c, N s^3/(m rad^2)",
+             "x_ref": "commanded cart position x_ref, m"}
     for name in GAIN_NAMES:
-        parser.add_argument(f"--{name.replace('_', '-')}", dest=name, type=float, help=f"gain {name} (default: paper)")
+        parser.add_argument(f"--{name.replace('_', '-')}", dest=name, type=float,
+                            help=f"{helps[name]} (default: the paper's / the case's)")
     parser.add_argument("--params", default="", help="plant, e.g. M=1,m=1,l=0.3 (default: the paper's)")
     parser.add_argument("--method", choices=("cvodes", "rk4"), default="cvodes", help="integrator (default cvodes)")
     parser.add_argument("--rtol", type=float, default=1e-10, help="CVODES relative tolerance (default 1e-10)")
