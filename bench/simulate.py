@@ -80,8 +80,8 @@ def single_run() -> dict:
     from scipy.integrate import solve_ivp
 
     t_eval = np.linspace(0.0, 20.0, 2001)
-    simulate_module = importlib.import_module("pendulum.simulate")
-    simulate_module._cvodes.cache_clear()
+    from pendulum import simulation as simulation_module
+    simulation_module._cvodes.cache_clear()
     start = time.perf_counter()
     pendulum.simulate(CASE1, 20.0, rtol=1e-8, atol=1e-8, n_points=2001)
     first = time.perf_counter() - start

@@ -9,12 +9,11 @@ from pendulum.admissible import admissible_intervals, is_admissible
 from pendulum.batch import STATUSES, BatchResult, Tolerance, simulate_batch
 from pendulum.cases import CASES, Case, paper_case
 from pendulum.controller import GAIN_NAMES, Unified
-from pendulum.descartes import DescartesResult, descartes
+from pendulum.descartes_rule import DescartesResult, descartes
 from pendulum.errors import PendulumError, SimulationError
 from pendulum.functions import casadi_function
 from pendulum.gains import GainSearch, search_gains
-from pendulum.hurwitz import HurwitzResult, hurwitz
-from pendulum.linearize import charpoly, eigenvalues, linearize
+from pendulum.linearization import charpoly, eigenvalues, linearize
 from pendulum.metrics import Metrics
 from pendulum.model import (
     STATE_NAMES,
@@ -26,7 +25,8 @@ from pendulum.model import (
     energy_rate,
 )
 from pendulum.params import PARAM_NAMES, Params
-from pendulum.simulate import Trajectory, simulate, wrap_angle
+from pendulum.routh_hurwitz import HurwitzResult, hurwitz
+from pendulum.simulation import Trajectory, simulate, wrap_angle
 
 __all__ = [
     "CASES",

@@ -3,7 +3,7 @@
 The paper asks for gains that make theta = 0 locally asymptotically stable and
 theta = pi unstable.  Both halves are decided exactly from the generated
 characteristic coefficients: the first by Routh-Hurwitz, the second by a
-negative coefficient or Hurwitz determinant (:class:`~pendulum.hurwitz.HurwitzResult`).
+negative coefficient or Hurwitz determinant (:class:`~pendulum.routh_hurwitz.HurwitzResult`).
 The second half is implied by the first: a4 of the upright polynomial is
 ``g k1 l m / D`` and a4 of the hanging one is ``-g k1 l m / D`` with ``D > 0``,
 so upright stability (a4 > 0) forces k1 > 0 and hence a positive real root
@@ -16,9 +16,9 @@ import numpy as np
 from numpy.polynomial import Polynomial
 
 from pendulum.controller import GAIN_NAMES, Unified
-from pendulum.hurwitz import _quartic_rows
-from pendulum.linearize import _coefficient_rows, _coefficients, _params, gain_batch
+from pendulum.linearization import _coefficient_rows, _coefficients, _params, gain_batch
 from pendulum.params import Params
+from pendulum.routh_hurwitz import _quartic_rows
 
 __all__ = ["admissible_intervals", "is_admissible"]
 
@@ -44,7 +44,7 @@ def is_admissible(params: Params, gains) -> np.ndarray:
         The plant.
     gains : Unified, sequence of Unified, or array_like
         One controller or a batch: shape (4,), (6,), (B, 4) or (B, 6), columns
-        ordered as :data:`pendulum.GAIN_NAMES` (see :func:`pendulum.linearize.gain_batch`).
+        ordered as :data:`pendulum.GAIN_NAMES` (see :func:`pendulum.linearization.gain_batch`).
 
     Returns
     -------

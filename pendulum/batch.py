@@ -22,7 +22,7 @@ from pendulum.controller import GAIN_NAMES, Unified
 from pendulum.functions import numpy_expressions
 from pendulum.metrics import _INTEGER, Metrics, metric_arrays
 from pendulum.params import PARAM_NAMES, Params
-from pendulum.simulate import Trajectory, rk4_grid, wrap_angle
+from pendulum.simulation import Trajectory, rk4_grid, wrap_angle
 
 __all__ = ["BATCH_METHODS", "STATUSES", "BatchResult", "Tolerance", "simulate_batch"]
 
@@ -194,7 +194,7 @@ class BatchResult:
         return Metrics(**{k: int(v[i]) if k in _INTEGER else float(v[i]) for k, v in arrays.items()})
 
     def trajectory(self, i: int) -> Trajectory:
-        """Run ``i`` as a :class:`~pendulum.simulate.Trajectory` (needs saved trajectories).
+        """Run ``i`` as a :class:`~pendulum.simulation.Trajectory` (needs saved trajectories).
 
         Parameters
         ----------
@@ -312,7 +312,7 @@ def simulate_batch(
         End time, s (> 0).
     dt : float
         RK4 step, s (> 0); the step used is ``dt`` or slightly less (see
-        :func:`pendulum.simulate.rk4_grid`).
+        :func:`pendulum.simulation.rk4_grid`).
     params : Params
         The plant shared by all runs (unless ``plants`` is given).
     controller : Unified

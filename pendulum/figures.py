@@ -7,7 +7,7 @@ import math
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from pendulum.simulate import Trajectory
+from pendulum.simulation import Trajectory
 
 __all__ = ["response_figure"]
 

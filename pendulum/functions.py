@@ -33,6 +33,12 @@ def casadi_function(name: str) -> ca.Function:
     ------
     KeyError
         If no generated Function has that name.
+
+    Examples
+    --------
+    >>> f = casadi_function("f_cl")
+    >>> f.name_in(), f.name_out()
+    (['state', 'gains', 'params'], ['state_dot'])
     """
     if name not in FUNCTION_NAMES:
         raise KeyError(f"no generated Function {name!r}; known: {', '.join(FUNCTION_NAMES)}")
@@ -47,14 +53,33 @@ def _mapped(name: str, batch: int) -> ca.Function:
 def evaluate(name: str, *args: np.ndarray) -> tuple[np.ndarray, ...]:
     """Evaluate a generated Function on numpy inputs, one point or a batch.
 
-    Each input is either a vector of the Function's input size or a
-    (B, size) batch; vectors are shared by every member of the batch.
+    Parameters
+    ----------
+    name : str
+        One of :data:`FUNCTION_NAMES`.
+    *args : array_like
+        The Function's inputs in its order (see ``generated/functions.py``),
+        each a vector of the input's size or a (B, size) batch; vectors are
+        shared by every member of the batch.  Batches go through a cached
+        ``Function.map(B)``, not a Python loop.
 
     Returns
     -------
     tuple of numpy.ndarray
         Each output with shape (rows,) or (rows, cols) for one point, and
         (B, rows) or (B, rows, cols) for a batch.
+
+    Raises
+    ------
+    ValueError
+        If the batched inputs have different batch sizes.
+
+    Examples
+    --------
+    >>> from pendulum import Params, Unified
+    >>> (coeffs,) = evaluate("charpoly_up", Unified().vector(), Params(beta=0.0).vector())
+    >>> [round(float(a), 4) for a in coeffs]  # s^4 + 115.2 s^3 + 239.16 s^2 + 117.72 s + 39.24
+    [1.0, 115.2, 239.16, 117.72, 39.24]
     """
     fn = casadi_function(name)
     arrays = [np.asarray(a, dtype=float) for a in args]
@@ -87,6 +112,31 @@ def numpy_expressions(name: str):
     Useful for very large batches: every operation is a numpy ufunc over the
     batch axis.  Constant entries come back as Python numbers, so broadcast the
     result (``numpy.broadcast_arrays``) where arrays are needed.
+
+    Parameters
+    ----------
+    name : str
+        One of :data:`FUNCTION_NAMES`.
+
+    Returns
+    -------
+    callable
+        ``<name>_expressions(*inputs, ops)``; each input a sequence unpacked in
+        the documented order (rows of a (size, B) array work).
+
+    Raises
+    ------
+    KeyError
+        If no generated Function has that name.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> energy = numpy_expressions("energy")
+    >>> states = np.array([[0.0, 0.0], [np.pi, 0.0], [0.0, 0.0], [0.0, 0.0]])  # (4, B): hanging, upright
+    >>> params = np.array([1.0, 1.0, 0.3, 9.81, 0.0, 0.03])
+    >>> np.round(energy(states, params, ops=np)[0][0], 6).tolist()
+    [-5.886, 0.0]
     """
     if name not in FUNCTION_NAMES:
         raise KeyError(f"no generated Function {name!r}; known: {', '.join(FUNCTION_NAMES)}")

@@ -16,7 +16,7 @@ import numpy as np
 
 from pendulum.admissible import is_admissible
 from pendulum.controller import GAIN_NAMES, Unified
-from pendulum.linearize import eigenvalues
+from pendulum.linearization import eigenvalues
 from pendulum.params import Params
 
 __all__ = ["DEFAULT_RANGES", "RANK_BY", "GainSearch", "search_gains"]
@@ -51,6 +51,12 @@ class GainSearch:
         How many gain sets were drawn.
     ranges : dict
         The box: gain name -> (low, high); names absent were fixed.
+
+    Examples
+    --------
+    >>> found = search_gains(Params(), {"k2": (0, 300)}, n=200, seed=1)
+    >>> found.gains.shape[1], bool(found.decay_rate.min() > 0)
+    (6, True)
     """
 
     gains: np.ndarray

@@ -75,33 +75,127 @@ def dynamics(state, u, params: Params = Params()) -> np.ndarray:
 
 
 def control_force(state, controller: Unified = Unified()) -> np.ndarray:
-    """The force of law (9) at a state (4,) or batch (B, 4); a scalar array or (B,)."""
+    """The force of law (9) on the cart.
+
+    Parameters
+    ----------
+    state : array_like, shape (4,) or (B, 4)
+        ``[x, theta, xdot, thetadot]``.
+    controller : Unified
+        The gains and the position command.
+
+    Returns
+    -------
+    numpy.ndarray, shape () or (B,)
+        ``u = k1 (x - x_ref) + k2 sin(theta) + (k3 - c thetadot^2) xdot + k4 thetadot``, in N.
+
+    Examples
+    --------
+    >>> round(float(control_force([0.01, 3.141592653589793, 0.0, 0.0])), 9)  # the start of case 1: k1 x, sin(pi) ~ 0
+    0.02
+    """
     state = _state(state)
     return evaluate("u_unified", state, controller.vector())[0][..., 0]
 
 
 def closed_loop(state, controller: Unified = Unified(), params: Params = Params()) -> np.ndarray:
-    """State derivative of the plant under law (9), shape (4,) or (B, 4)."""
+    """State derivative of the plant under law (9).
+
+    Parameters
+    ----------
+    state : array_like, shape (4,) or (B, 4)
+        ``[x, theta, xdot, thetadot]``.
+    controller : Unified
+        The gains and the position command.
+    params : Params
+        The plant.
+
+    Returns
+    -------
+    numpy.ndarray, shape (4,) or (B, 4)
+        ``[xdot, thetadot, xddot, thetaddot]``.
+
+    Examples
+    --------
+    >>> closed_loop([0.0, 0.0, 0.0, 0.0]).tolist()  # upright at rest is an equilibrium, eq. (10)
+    [0.0, 0.0, 0.0, 0.0]
+    """
     state = _state(state)
     return evaluate("f_cl", state, controller.vector(), params.vector())[0]
 
 
 def closed_loop_jacobian(state, controller: Unified = Unified(), params: Params = Params()) -> np.ndarray:
-    """Jacobian d(f_cl)/d(state) at any state, shape (4, 4) or (B, 4, 4)."""
+    """Jacobian of :func:`closed_loop` with respect to the state, at any state.
+
+    Parameters
+    ----------
+    state : array_like, shape (4,) or (B, 4)
+        Where to linearise, ``[x, theta, xdot, thetadot]``.
+    controller : Unified
+        The gains and the position command.
+    params : Params
+        The plant.
+
+    Returns
+    -------
+    numpy.ndarray, shape (4, 4) or (B, 4, 4)
+        ``A[i, j] = d(state_dot[i]) / d(state[j])``.
+
+    Examples
+    --------
+    >>> A = closed_loop_jacobian([0.0, 0.0, 0.0, 0.0], params=Params(beta=0.0))
+    >>> round(float(A[2, 1]), 6)  # eq. (11): (4 k2 - 3 m g) / (4 M + m)
+    106.114
+    """
     state = _state(state)
     return evaluate("jac_f_cl", state, controller.vector(), params.vector())[0]
 
 
 def energy(state, params: Params = Params()) -> np.ndarray:
-    """Total energy ``T + m g l (cos(theta) - 1)`` in J, a scalar array or (B,).
+    """Total energy ``T + m g l (cos(theta) - 1)``.
 
-    Zero with the pendulum upright and everything at rest; ``-2 m g l`` hanging.
+    Parameters
+    ----------
+    state : array_like, shape (4,) or (B, 4)
+        ``[x, theta, xdot, thetadot]``.
+    params : Params
+        The plant.
+
+    Returns
+    -------
+    numpy.ndarray, shape () or (B,)
+        In J: zero upright at rest, ``-2 m g l`` hanging at rest.
+
+    Examples
+    --------
+    >>> round(float(energy([0.0, 3.141592653589793, 0.0, 0.0])), 6)  # -2 m g l
+    -5.886
     """
     state = _state(state)
     return evaluate("energy", state, params.vector())[0][..., 0]
 
 
 def energy_rate(state, u, params: Params = Params()) -> np.ndarray:
-    """dE/dt along the open-loop flow with force ``u`` (equals ``u xdot - beta xdot^2``), in W."""
+    """Rate of change of :func:`energy` along the open-loop flow with force ``u``.
+
+    Parameters
+    ----------
+    state : array_like, shape (4,) or (B, 4)
+        ``[x, theta, xdot, thetadot]``.
+    u : float or array_like, shape (B,)
+        Force on the cart, N.
+    params : Params
+        The plant.
+
+    Returns
+    -------
+    numpy.ndarray, shape () or (B,)
+        dE/dt in W; derive/ proves it equals ``u xdot - beta xdot^2``.
+
+    Examples
+    --------
+    >>> float(energy_rate([0.0, 1.0, 2.0, 0.5], 3.0, Params(beta=0.5)))  # 3*2 - 0.5*2**2
+    4.0
+    """
     state = _state(state)
     return evaluate("energy_rate", state, _force(u, state), params.vector())[0][..., 0]

@@ -18,7 +18,7 @@ from matplotlib.lines import Line2D
 from pendulum.admissible import admissible_intervals
 from pendulum.controller import GAIN_NAMES, Unified
 from pendulum.functions import numpy_expressions
-from pendulum.linearize import _params, eigenvalues
+from pendulum.linearization import _params, eigenvalues
 from pendulum.params import Params
 
 __all__ = ["GAIN_UNITS", "region_figure", "rootlocus_figure", "slice_grid"]

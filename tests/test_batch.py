@@ -1,6 +1,5 @@
 """pendulum.simulate_batch: accuracy against simulate, compiled code and its cache, fallback, statuses, sweeps."""
 
-import importlib
 import math
 import os
 
@@ -8,9 +7,8 @@ import numpy as np
 import pytest
 
 import pendulum
+from pendulum import batch as batch_module
 from pendulum import compiled
-
-batch_module = importlib.import_module("pendulum.batch")
 
 
 @pytest.fixture(autouse=True)

@@ -71,7 +71,7 @@ def run(args: argparse.Namespace) -> int:
 
     from pendulum.cases import paper_case
     from pendulum.params import Params
-    from pendulum.simulate import simulate
+    from pendulum.simulation import simulate
 
     case = paper_case(args.case or 1)
     x0 = _x0(args.x0) if args.x0 is not None else list(case.x0)

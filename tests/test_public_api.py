@@ -1,12 +1,20 @@
-"""The public simulation API is documented: numpydoc sections, every argument named, an example each."""
+"""The public API is documented and unambiguous: numpydoc sections, every argument named, an example each."""
 
 import importlib
 import inspect
+import pkgutil
+import sys
 
 import pytest
 
-MODULES = ["pendulum.simulate", "pendulum.batch", "pendulum.metrics", "pendulum.compiled", "pendulum.figures",
-           "pendulum.cases"]
+import pendulum
+
+# Every public module of the runtime package (not the generated code, not the CLI commands).
+MODULES = sorted(
+    f"pendulum.{info.name}"
+    for info in pkgutil.iter_modules(pendulum.__path__)
+    if not info.name.startswith("_") and not info.ispkg and info.name != "cli"
+)
 
 
 def _public_callables():
@@ -47,3 +55,16 @@ def test_every_module_declares_its_public_names():
         assert module.__all__, name
         for attr in module.__all__:
             assert hasattr(module, attr), f"{name}.__all__ lists missing {attr}"
+
+
+def test_no_public_name_shadows_a_submodule():
+    # `pendulum.simulate` must be the function, and the module it lives in must be reachable by its own name.
+    for name in pendulum.__all__:
+        module = sys.modules.get(f"pendulum.{name}")
+        assert module is None or getattr(pendulum, name) is module, f"pendulum.{name} hides the module of that name"
+
+
+def test_top_level_exports_every_module_public_name_it_lists():
+    assert sorted(set(pendulum.__all__)) == sorted(pendulum.__all__)
+    for name in pendulum.__all__:
+        assert hasattr(pendulum, name)

@@ -7,7 +7,7 @@ matrix is positive.  For the quartics of this model these are
     Delta1 = a1,  Delta2 = a1 a2 - a3,  Delta3 = a3 Delta2 - a1^2 a4,  Delta4 = a4 Delta3,
 
 the same closed forms ``derive/`` emits as ``hurwitz_up``/``hurwitz_down``.
-Unlike Descartes' rule (:mod:`pendulum.descartes`), this is both necessary and
+Unlike Descartes' rule (:mod:`pendulum.descartes_rule`), this is both necessary and
 sufficient.
 """
 
@@ -42,6 +42,12 @@ class HurwitzResult:
     first_failure : numpy.ndarray of int, shape () or (B,)
         The index k of the first Delta_k <= 0, which decides against
         stability; 0 where stable.
+
+    Examples
+    --------
+    >>> result = hurwitz([1, 3, 3, 1])  # (s + 1)^3
+    >>> bool(result.stable), int(result.first_failure)
+    (True, 0)
     """
 
     stable: np.ndarray

@@ -34,6 +34,12 @@ class DescartesResult:
         Multiplicity of the root s = 0 (trailing zero coefficients).
     degree : int
         Degree of the polynomial(s).
+
+    Examples
+    --------
+    >>> result = descartes([1, -3, 2])  # (s - 1)(s - 2)
+    >>> int(result.positive), int(result.negative), bool(result.proves_positive_root)
+    (2, 0, False)
     """
 
     positive: np.ndarray
