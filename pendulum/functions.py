@@ -14,6 +14,12 @@ __all__ = ["FUNCTION_NAMES", "casadi_function", "evaluate", "numpy_expressions"]
 FUNCTION_NAMES: tuple[str, ...] = _generated.FUNCTIONS
 
 
+def _known(name: str) -> str:
+    if name not in FUNCTION_NAMES:
+        raise KeyError(f"no generated Function {name!r}; known: {', '.join(FUNCTION_NAMES)}")
+    return name
+
+
 @cache
 def casadi_function(name: str) -> ca.Function:
     """The generated CasADi Function ``name``, built on first use and then reused.
@@ -40,9 +46,7 @@ def casadi_function(name: str) -> ca.Function:
     >>> f.name_in(), f.name_out()
     (['state', 'gains', 'params'], ['state_dot'])
     """
-    if name not in FUNCTION_NAMES:
-        raise KeyError(f"no generated Function {name!r}; known: {', '.join(FUNCTION_NAMES)}")
-    return getattr(_generated, name)()
+    return getattr(_generated, _known(name))()
 
 
 @cache
@@ -138,6 +142,4 @@ def numpy_expressions(name: str):
     >>> np.round(energy(states, params, ops=np)[0][0], 6).tolist()
     [-5.886, 0.0]
     """
-    if name not in FUNCTION_NAMES:
-        raise KeyError(f"no generated Function {name!r}; known: {', '.join(FUNCTION_NAMES)}")
-    return getattr(_generated, f"{name}_expressions")
+    return getattr(_generated, f"{_known(name)}_expressions")

@@ -6,6 +6,17 @@ import math
 from collections.abc import Iterable
 
 
+def parse_number(raw: str, what: str) -> float:
+    """``raw`` as a finite float, else ValueError ``"<what> is not a number"`` (or ``"is not finite"``)."""
+    try:
+        value = float(raw)
+    except ValueError:
+        raise ValueError(f"{what} is not a number") from None
+    if not math.isfinite(value):
+        raise ValueError(f"{what} is not finite")
+    return value
+
+
 def parse_assignments(text: str, allowed: Iterable[str], option: str) -> dict[str, float]:
     """Parse ``"k1=2,k2=140"`` into ``{"k1": 2.0, "k2": 140.0}``.
 
@@ -27,11 +38,5 @@ def parse_assignments(text: str, allowed: Iterable[str], option: str) -> dict[st
             raise ValueError(f"{option}: unknown name {name!r}; expected one of {', '.join(allowed)}")
         if name in values:
             raise ValueError(f"{option}: {name} given twice")
-        try:
-            value = float(raw)
-        except ValueError:
-            raise ValueError(f"{option}: {name}={raw!r} is not a number") from None
-        if not math.isfinite(value):
-            raise ValueError(f"{option}: {name}={raw!r} is not finite")
-        values[name] = value
+        values[name] = parse_number(raw, f"{option}: {name}={raw!r}")
     return values

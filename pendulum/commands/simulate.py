@@ -11,7 +11,7 @@ import argparse
 import json
 import math
 
-from pendulum.commands._options import parse_assignments
+from pendulum.commands._options import parse_assignments, parse_number
 from pendulum.controller import GAIN_NAMES
 from pendulum.params import PARAM_NAMES
 
@@ -26,16 +26,7 @@ def _x0(text: str) -> list[float]:
     pieces = [p.strip() for p in text.split(",") if p.strip()]
     if len(pieces) != 4:
         raise ValueError(f"--x0: expected 4 comma-separated numbers x,theta,xdot,thetadot, got {text!r}")
-    values = []
-    for piece in pieces:
-        try:
-            value = float(piece)
-        except ValueError:
-            raise ValueError(f"--x0: {piece!r} is not a number") from None
-        if not math.isfinite(value):
-            raise ValueError(f"--x0: {piece!r} is not finite")
-        values.append(value)
-    return values
+    return [parse_number(piece, f"--x0: {piece!r}") for piece in pieces]
 
 
 def register(subparsers) -> None:
