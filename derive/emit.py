@@ -200,6 +200,7 @@ def _condition_set(which: str, assumptions: dict) -> dict:
     )
     explicit = {name: stability.explicit_inequality(expr) for name, expr in conds.items()}
     pattern = stability.descartes_pattern(coeffs)
+    k2_bound = stability.k2_bound_terms(coeffs)
     return {
         "charpoly": [str(a) for a in coeffs],
         "charpoly_latex": poly_latex,
@@ -208,6 +209,7 @@ def _condition_set(which: str, assumptions: dict) -> dict:
         "explicit": {name: str(ineq) for name, ineq in explicit.items()},
         "explicit_latex": {name: sp.latex(ineq) for name, ineq in explicit.items()},
         "descartes": [[sign, str(decider)] for sign, decider in pattern],
+        "k2_bound": [[str(num), str(den)] for num, den in k2_bound] if k2_bound else None,
     }
 
 
@@ -228,6 +230,8 @@ def conditions_source() -> str:
 - ``explicit``: each condition reduced to a bound on one gain where possible;
 - ``descartes``: per coefficient, [sign, decider]: the coefficient has the sign
   of ``sign * decider`` times a positive factor ("1" when the sign is fixed);
+- ``k2_bound``: Delta3 > 0 (given a1, a3 > 0) as ``k2 > t1 + t2 + t3``, each
+  term a [numerator, denominator] pair (see derive.stability.k2_bound_terms);
 - LaTeX of the polynomial and of the conditions.
 
 Strings parse with ``sympy.sympify(text, locals=SYMBOLS)`` (``beta`` must be

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import sympy as sp
 
-from derive import control, model
+from derive import control, model, stability
 from derive.model import qddot, qdot, trig_cancel
 from derive.symbols import PAPER_ASSUMPTIONS, F, J, M, beta, g, k1, k2, l, m, theta, thetadot, x, x_ref, xdot
 
@@ -110,6 +110,22 @@ def prove_paper_A(which: str) -> sp.Matrix:
     return sp.simplify(control.jacobian_at(which).subs(PAPER_ASSUMPTIONS) - control.paper_A(i))
 
 
+def prove_k2_bound(which: str) -> sp.Expr:
+    """Delta3 = a1 a3 slope (k2 - bound): so with a1, a3 > 0, Delta3 > 0 iff k2 > bound."""
+    coeffs = stability.charpoly(which)
+    _, a1, a2, a3, _ = coeffs
+    delta3 = stability.hurwitz_determinants(coeffs)[2]
+    bound = sum(num / den for num, den in stability.k2_bound_terms(coeffs))
+    return sp.cancel(delta3 - a1 * a3 * sp.diff(a2, k2) * (k2 - bound))
+
+
+def prove_delta2_implied() -> sp.Expr:
+    """Delta3 = a3 Delta2 - a1^2 a4 for any quartic, so a3, a4, Delta3 > 0 give Delta2 > 0."""
+    a = sp.symbols("a0:5")
+    d = stability.hurwitz_determinants([1, *a[1:]])
+    return sp.expand(d[2] - (a[3] * d[1] - a[1] ** 2 * a[4]))
+
+
 def prove_energy_rate() -> sp.Expr:
     """dE/dt = F xdot - beta xdot^2 along the open-loop flow."""
     return model.energy_rate() - (F * xdot - beta * xdot**2)
@@ -137,4 +153,7 @@ def check_all() -> dict[str, bool]:
         "A_up = A_1 of eq. (11)": _is_zero(prove_paper_A("up")),
         "A_down = A_2 of eq. (11)": _is_zero(prove_paper_A("down")),
         "dE/dt = u xdot - beta xdot^2": _is_zero(prove_energy_rate()),
+        "Delta3 > 0 iff k2 > bound (up)": prove_k2_bound("up") == 0,
+        "Delta3 > 0 iff k2 > bound (down)": prove_k2_bound("down") == 0,
+        "Delta2 > 0 implied by a3, a4, Delta3 > 0": prove_delta2_implied() == 0,
     }

@@ -105,6 +105,41 @@ def explicit_inequality(expr: sp.Expr) -> sp.Basic:
     return sp.Gt(decider, 0)
 
 
+def k2_bound_terms(coeffs) -> list[tuple[sp.Expr, sp.Expr]] | None:
+    """Delta_3 > 0 of a monic quartic as a lower bound on k2: (numerator, denominator) terms.
+
+    Only a2 contains k2, affinely (a2 = slope k2 + rest, slope > 0), so with
+    a1, a3 > 0, Delta_3 = a1 a3 (a2 - a3/a1 - a1 a4/a3) > 0 iff
+    k2 > (-rest + a3/a1 + a1 a4/a3) / slope.  The bound is returned as its
+    partial fractions in k4 (a constant, a term linear in k4, a pole in k4),
+    which is how it reads most simply: for the upright equilibrium,
+    (M + m) g + k1 k4/(k3 - beta) + g D (k3 - beta)/(l m k4 - (J + m l^2)(k3 - beta)).
+    None if the coefficients do not have that structure.
+    """
+    _, a1, a2, a3, a4 = coeffs
+    slope = sp.diff(a2, k2)
+    if slope == 0 or sp.diff(slope, k2) != 0 or any(a.has(k2) for a in (a1, a3, a4)) or sign_of(slope) != "+":
+        return None
+    rest = sp.expand(a2 - slope * k2)
+    bound = sp.together((-rest + a3 / a1 + a1 * a4 / a3) / slope)
+    pieces = sp.Add.make_args(sp.apart(bound, k4))
+    constant = sp.factor(sum(p for p in pieces if not p.has(k4)))
+    terms = [constant] if constant != 0 else []
+    terms += [sp.factor(p) for p in pieces if p.has(k4)]
+    return [_oriented(*sp.fraction(term)) for term in terms]
+
+
+def _oriented(num: sp.Expr, den: sp.Expr) -> tuple[sp.Expr, sp.Expr]:
+    """num/den with the signs chosen so that the denominator grows with its highest gain."""
+    for gain in reversed(GAIN_SYMBOLS):
+        if den.has(gain):
+            lead = sp.Poly(sp.expand(den), gain).coeffs()[0]
+            if sign_of(lead) == "-":
+                num, den = -num, -den
+            break
+    return sp.factor(num), sp.factor(den)
+
+
 def descartes_pattern(coeffs) -> list[tuple[str, sp.Expr]]:
     """For each coefficient, its sign where fixed and otherwise the condition for '+'."""
     return [sign_condition(a) for a in coeffs]

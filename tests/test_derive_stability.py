@@ -72,3 +72,25 @@ def test_sign_condition_splits_off_positive_factors():
     assert stability.sign_condition(-3 * g * k1 / (l * (4 * M + m))) == ("+", -k1)
     assert stability.sign_condition(g * l / M) == ("+", 1)
     assert stability.sign_condition(-g * l) == ("-", 1)
+
+
+@pytest.mark.parametrize("which", ["up", "down"])
+def test_delta3_is_a_lower_bound_on_k2_given_a1_and_a3_positive(which):
+    from derive import proofs
+
+    assert proofs.prove_k2_bound(which) == 0
+
+
+def test_upright_k2_bound_reads_as_in_the_readme():
+    terms = stability.k2_bound_terms(stability.charpoly("up"))
+    bound = sum(num / den for num, den in terms)
+    D = J * (M + m) + M * m * l**2
+    readme = (M + m) * g + k1 * k4 / (k3 - beta) + g * D * (k3 - beta) / (l * m * k4 - (J + m * l**2) * (k3 - beta))
+    assert sp.simplify(bound - readme) == 0
+    assert terms[0] == (g * (M + m), 1)
+
+
+def test_delta2_follows_from_the_other_conditions():
+    from derive import proofs
+
+    assert proofs.prove_delta2_implied() == 0

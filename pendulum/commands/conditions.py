@@ -97,23 +97,9 @@ def _analyse(emitted: dict, symbols: dict, subs: dict) -> dict:
     explicit = {name: _factored(parse(t)) for name, t in emitted["explicit"].items()}
     pattern = [sympy.sympify(sign + "1", locals=symbols) * parse(decider) for sign, decider in emitted["descartes"]]
     report = {"coeffs": coeffs, "hurwitz": hurwitz, "explicit": explicit, "descartes": pattern}
-    a1, a2, a3, a4 = (hurwitz[k] for k in ("a1", "a2", "a3", "a4"))
-    k2 = symbols["k2"]
-    slope = sympy.diff(a2, k2)
-    if slope != 0 and sympy.diff(slope, k2) == 0:  # a2 affine in k2, a1, a3, a4 free of it: Delta3 bounds k2
-        rest = sympy.expand(a2 - slope * k2)
-        report["k2_bound"] = [_fraction(-rest / slope), _fraction(a3 / (a1 * slope)), _fraction(a1 * a4 / (a3 * slope))]
+    if emitted.get("k2_bound"):  # Delta3 > 0 as a lower bound on k2, as derive/ reduced it
+        report["k2_bound"] = [(parse(num), parse(den)) for num, den in emitted["k2_bound"]]
     return report
-
-
-def _fraction(expr) -> tuple:
-    """(numerator, denominator), factored, with the denominator's leading sign positive."""
-    import sympy
-
-    numerator, denominator = sympy.fraction(sympy.factor(expr))
-    if denominator.could_extract_minus_sign():
-        numerator, denominator = -numerator, -denominator
-    return sympy.factor(numerator), sympy.factor(denominator)
 
 
 def _fraction_text(pair: tuple, render) -> str:
