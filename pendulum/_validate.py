@@ -29,6 +29,22 @@ def finite_array(name: str, value: object, shape_hint: str) -> np.ndarray:
     return array
 
 
+def polynomial_rows(coeffs: object) -> tuple[np.ndarray, bool]:
+    """Polynomial coefficients (highest power first) as (B, n + 1) rows, and whether a batch was given.
+
+    Raises ValueError for non-finite values, a degree below one, or a zero
+    leading coefficient.
+    """
+    a = finite_array("coeffs", coeffs, "of shape (n + 1,) or (B, n + 1)")
+    if a.ndim not in (1, 2) or a.shape[-1] < 2 or a.size == 0:
+        raise ValueError(f"coeffs must have shape (n + 1,) or (B, n + 1) with degree n >= 1, got {a.shape}")
+    batched = a.ndim == 2
+    a = np.atleast_2d(a)
+    if np.any(a[:, 0] == 0):
+        raise ValueError("coeffs: the leading coefficient must be nonzero (drop leading zeros)")
+    return a, batched
+
+
 def vector_or_batch(name: str, value: object, size: int) -> np.ndarray:
     """``value`` as a finite (size,) or (B, size) array, else ValueError naming the shape."""
     array = finite_array(name, value, f"of shape ({size},) or (B, {size})")

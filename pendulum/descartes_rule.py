@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pendulum._validate import finite_array
+from pendulum._validate import polynomial_rows
 
 __all__ = ["DescartesResult", "descartes"]
 
@@ -108,13 +108,7 @@ def descartes(coeffs) -> DescartesResult:
     >>> int(r.positive), int(r.negative)
     (1, 2)
     """
-    a = finite_array("coeffs", coeffs, "of shape (n + 1,) or (B, n + 1)")
-    if a.ndim not in (1, 2) or a.shape[-1] < 2 or a.size == 0:
-        raise ValueError(f"coeffs must have shape (n + 1,) or (B, n + 1) with degree n >= 1, got {a.shape}")
-    batched = a.ndim == 2
-    a = np.atleast_2d(a)
-    if np.any(a[:, 0] == 0):
-        raise ValueError("coeffs: the leading coefficient must be nonzero (drop leading zeros)")
+    a, batched = polynomial_rows(coeffs)
     degree = a.shape[1] - 1
     alternate = (-1.0) ** np.arange(degree, -1, -1)  # p(-s) = sum a_k (-s)^(n-k)
     positive, negative = _sign_changes(np.sign(a)), _sign_changes(np.sign(a * alternate))

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pendulum._validate import finite_array
+from pendulum._validate import polynomial_rows
 
 __all__ = ["HurwitzResult", "hurwitz", "hurwitz_determinants"]
 
@@ -133,13 +133,7 @@ def hurwitz(coeffs) -> HurwitzResult:
     >>> r.determinants, bool(r.stable), bool(r.unstable), int(r.first_failure)
     (array([3., 6., 0., 0.]), False, False, 3)
     """
-    a = finite_array("coeffs", coeffs, "of shape (n + 1,) or (B, n + 1)")
-    if a.ndim not in (1, 2) or a.shape[-1] < 2 or a.size == 0:
-        raise ValueError(f"coeffs must have shape (n + 1,) or (B, n + 1) with degree n >= 1, got {a.shape}")
-    batched = a.ndim == 2
-    a = np.atleast_2d(a)
-    if np.any(a[:, 0] == 0):
-        raise ValueError("coeffs: the leading coefficient must be nonzero (drop leading zeros)")
+    a, batched = polynomial_rows(coeffs)
     a = a / a[:, :1]
     deltas = hurwitz_determinants(a)
     positive = deltas > 0
