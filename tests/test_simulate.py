@@ -31,7 +31,7 @@ def independent_rhs(gains: dict, plant: dict):
     return rhs
 
 
-def _case_against_dop853(x_ref: float, tol: float) -> np.ndarray:
+def _case_against_dop853(x_ref: float, tol: float, atol: float | None = None) -> np.ndarray:
     """Max |simulate - DOP853| per state over the 20 s of case 1 (x_ref = 0) or case 2 (x_ref = 3)."""
     gains = dict(k1=2.0, k2=140.0, k3=6.0, k4=60.0, c=3.0, x_ref=x_ref)
     x0 = [0.01, math.pi, 0.0, 0.0]
@@ -39,7 +39,8 @@ def _case_against_dop853(x_ref: float, tol: float) -> np.ndarray:
     reference = solve_ivp(independent_rhs(gains, PAPER), (0.0, 20.0), x0, method="DOP853", rtol=1e-12, atol=1e-12,
                           t_eval=t)
     assert reference.success
-    traj = pendulum.simulate(x0, 20.0, controller=pendulum.Unified(**gains), rtol=tol, atol=tol, n_points=2001)
+    atol = tol if atol is None else atol
+    traj = pendulum.simulate(x0, 20.0, controller=pendulum.Unified(**gains), rtol=tol, atol=atol, n_points=2001)
     np.testing.assert_array_equal(traj.t, t)
     return np.abs(traj.states - reference.y.T).max(axis=0)
 
@@ -48,12 +49,23 @@ def _case_against_dop853(x_ref: float, tol: float) -> np.ndarray:
 @pytest.mark.parametrize("x_ref", [0.0, 3.0], ids=["case1", "case2"])
 def test_cvodes_at_1e10_agrees_with_dop853_positions_to_1e6_velocities_to_5e5(x_ref):
     # The issue asked for 1e-6 in every state at rtol = atol = 1e-10.  CVODES (BDF) meets it for x and
-    # theta, but not for the velocities during the ~30 ms kick at t ~ 0.97 s (case 1), where u reaches
-    # ~440 N and thetadot jumps from 0 to 10 rad/s: there a timing error of ~1e-8 s shows as
-    # 1.5e-5 m/s and 2.6e-5 rad/s (measured).  Elsewhere and at 20 s the error is below 1e-6.
+    # theta, not for the velocities (measured 1.5e-5 m/s, 2.6e-5 rad/s in case 1, largest in the ~30 ms
+    # kick at t ~ 0.97 s).  In case 1 atol is what limits it: the swing-up grows out of a deviation from
+    # the hanging equilibrium that starts near zero, so atol = 1e-10 is a loose relative tolerance there,
+    # and the unstable growth (eigenvalues up to +122 1/s at theta = pi) amplifies it (atol = 1e-12 alone:
+    # 7.2e-7); in case 2 it is rtol (rtol = atol = 1e-11: 1.0e-7).  See the next test.
     error = _case_against_dop853(x_ref, 1e-10)
     assert error[:2].max() < 1e-6, f"max error per state {error}"
     assert error[2:].max() < 5e-5, f"max error per state {error}"
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("x_ref", [0.0, 3.0], ids=["case1", "case2"])
+def test_cvodes_at_rtol_1e11_atol_1e12_agrees_with_dop853_to_1e6_in_every_state(x_ref):
+    # One decade more on each tolerance is enough in both cases (measured 4.1e-7 and 3.5e-8); one decade on
+    # rtol alone is not (case 1 at rtol = atol = 1e-11: 3.3e-6), nor is atol alone (case 2 at atol = 1e-12: 1.9e-6).
+    error = _case_against_dop853(x_ref, 1e-11, atol=1e-12)
+    assert error.max() < 1e-6, f"max error per state {error}"
 
 
 @pytest.mark.slow
