@@ -1,0 +1,390 @@
+"""A content-addressed disk cache of compiled CasADi C code, verified before it is loaded.
+
+:func:`load_function` turns C source emitted by ``casadi.CodeGenerator``
+into a ``casadi.Function``: it compiles the source once into a shared
+library in :func:`cache_dir`, named by a hash of everything that determines
+the library, and loads it with ``casadi.external``.
+
+A damaged library must never reach ``casadi.external``: ``dlopen`` maps the
+file, and a library truncated on disk kills the interpreter with SIGBUS when
+a page past its end is touched.  So every entry carries a checksum written
+when it was built, and a library is loaded only if its size and SHA-256
+match.  Each entry of the cache directory is three files::
+
+    <name>_<key>.so        the shared library
+    <name>_<key>.so.json   {"size": ..., "sha256": ...} of the library, written after it
+    <name>_<key>.so.lock   empty; serialises rebuilds of this entry across processes
+
+A bad entry (damaged, missing its checksum, or refused by ``casadi.external``)
+is rebuilt with one ``RuntimeWarning``.  If the cache directory cannot be
+written, compiled code goes to a private temporary directory, removed at
+exit, with one ``RuntimeWarning``.
+
+Concurrency: files are published with ``os.replace`` (atomic), so no process
+sees half a file.  A reader checks an entry without a lock; only if the check
+fails does it take the entry's lock (``flock``) and check again, so an entry
+that another process published while this one waited is used, not deleted.
+Rebuilds happen under the lock, hence a library is compiled once however
+many processes ask for it at the same time.
+"""
+
+from __future__ import annotations
+
+import atexit
+import contextlib
+import hashlib
+import json
+import os
+import re
+import shutil
+import subprocess
+import tempfile
+import threading
+import warnings
+from collections.abc import Iterator
+from functools import lru_cache
+from pathlib import Path
+
+import casadi as ca
+
+from pendulum.errors import PendulumError
+
+try:
+    import fcntl
+except ImportError:  # pragma: no cover - Windows: no cross-process lock; publication stays atomic
+    fcntl = None
+
+__all__ = ["CFLAGS", "CompilerError", "cache_dir", "find_compiler", "library_path", "load_function"]
+
+#: Flags the generated C is compiled with.  No ``-march=native`` (a cached
+#: library must run on any machine sharing the cache directory) and no
+#: ``-ffast-math`` (non-finite values must propagate so that divergent runs
+#: are detected).
+CFLAGS: tuple[str, ...] = ("-O3", "-fPIC", "-shared")
+
+# Configured cache directory -> private temporary directory used instead, for
+# the life of the process, once the configured one turned out unwritable.
+_FALLBACK: dict[Path, Path] = {}
+_FALLBACK_LOCK = threading.Lock()
+
+
+class CompilerError(PendulumError):
+    """The C compiler failed, or the library it built cannot be loaded.
+
+    The message is one line; the compiler's full output is kept in ``output``.
+
+    Parameters
+    ----------
+    message : str
+        What failed, on one line.
+    output : str, optional
+        The compiler's full output (stderr then stdout), if any.
+
+    Examples
+    --------
+    >>> error = CompilerError("gcc failed to compile f.c", output="f.c:1:1: error: ...")
+    >>> str(error), error.output
+    ('gcc failed to compile f.c', 'f.c:1:1: error: ...')
+    """
+
+    def __init__(self, message: str, output: str = "") -> None:
+        super().__init__(message)
+        self.output = output
+
+
+class _Missing(Exception):
+    """The entry has no library file (yet)."""
+
+
+class _Unusable(Exception):
+    """The entry exists but must not or cannot be loaded; the message says why."""
+
+
+def find_compiler() -> str | None:
+    """The C compiler used for generated code: ``gcc``, else ``cc``, else None.
+
+    Returns
+    -------
+    str or None
+        Absolute path of the compiler, or None if neither is on ``PATH``.
+
+    Examples
+    --------
+    >>> find_compiler() is None or Path(find_compiler()).name in ("gcc", "cc")
+    True
+    """
+    return shutil.which("gcc") or shutil.which("cc")
+
+
+def cache_dir() -> Path:
+    """Where compiled libraries are kept.
+
+    ``$PENDULUM_CACHE_DIR`` if set, else ``$XDG_CACHE_HOME/pendulum``, else
+    ``~/.cache/pendulum``.  Libraries are named by a hash of their source,
+    compiler and flags, so the directory can be shared and deleted at any time.
+
+    Returns
+    -------
+    pathlib.Path
+        The configured directory (it need not exist yet).
+
+    Examples
+    --------
+    >>> cache_dir().name == "pendulum" or "PENDULUM_CACHE_DIR" in os.environ
+    True
+    """
+    if os.environ.get("PENDULUM_CACHE_DIR"):
+        return Path(os.environ["PENDULUM_CACHE_DIR"]).expanduser()
+    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(base).expanduser() / "pendulum"
+
+
+def library_path(name: str, source: str, compiler: str) -> Path:
+    """Path of the cached shared library for ``source`` compiled by ``compiler``.
+
+    The file name is ``name`` and the first 16 hex digits of the SHA-256 of
+    the source, the compiler, :data:`CFLAGS` and the CasADi version.  It lies
+    in :func:`cache_dir`, or in this process's private temporary directory
+    if the cache directory turned out unwritable.
+
+    Parameters
+    ----------
+    name : str
+        Name of the generated C function (a C identifier).
+    source : str
+        The C source, as returned by ``casadi.CodeGenerator.dump()``.
+    compiler : str
+        Path of the C compiler.
+
+    Returns
+    -------
+    pathlib.Path
+        Where the library is (or will be) cached.
+
+    Raises
+    ------
+    ValueError
+        If ``name`` is not a C identifier.
+
+    Examples
+    --------
+    >>> path = library_path("sq", "/* C source */", "gcc")
+    >>> path.name.startswith("sq_"), path.suffix, len(path.stem)
+    (True, '.so', 19)
+    >>> path == library_path("sq", "/* other C source */", "gcc")
+    False
+    """
+    _check_name(name)
+    digest = hashlib.sha256("\0".join([source, compiler, *CFLAGS, ca.__version__]).encode()).hexdigest()
+    return _directory(cache_dir()) / f"{name}_{digest[:16]}.so"
+
+
+def load_function(name: str, source: str, compiler: str) -> ca.Function:
+    """The function ``name`` of generated C ``source``, compiled (once) and loaded.
+
+    The library is looked up in the cache (see :func:`library_path`); it is
+    loaded only if its size and SHA-256 match those recorded when it was
+    built.  Otherwise it is compiled, which takes from a fraction of a second
+    to a few seconds.  A loaded Function is kept for the life of the process.
+
+    Parameters
+    ----------
+    name : str
+        Name of the Function in the generated code (a C identifier).
+    source : str
+        The C source, as returned by ``casadi.CodeGenerator.dump()``.
+    compiler : str
+        Path of the C compiler (see :func:`find_compiler`).
+
+    Returns
+    -------
+    casadi.Function
+        The compiled Function, with the inputs and outputs it was generated with.
+
+    Raises
+    ------
+    CompilerError
+        If the compiler cannot be run or fails, if the library it built
+        cannot be loaded, or if no directory at all can be written.
+    ValueError
+        If ``name`` is not a C identifier.
+
+    Warns
+    -----
+    RuntimeWarning
+        Once, if a cached library is damaged or cannot be loaded (it is
+        rebuilt); once per process, if the cache directory cannot be written
+        (a temporary directory is used instead).
+
+    Examples
+    --------
+    >>> import casadi as ca
+    >>> x = ca.SX.sym("x")
+    >>> generator = ca.CodeGenerator("sq.c", {"with_header": False})
+    >>> generator.add(ca.Function("sq", [x], [x**2]))
+    >>> sq = load_function("sq", generator.dump(), find_compiler())
+    >>> float(sq(3.0))
+    9.0
+    """
+    configured = cache_dir()
+    path = library_path(name, source, compiler)
+    try:
+        return _load(str(path), name)  # fast path: loaded before, or verified without a lock
+    except (_Missing, _Unusable):
+        pass
+    try:
+        return _repair(path, name, source, compiler)
+    except OSError as error:
+        if path.parent != configured:  # already the private directory
+            raise CompilerError(f"cannot write compiled code to {path.parent} ({_reason(error)})") from None
+        fallback = _fall_back(configured, error)
+    path = fallback / path.name
+    try:
+        return _repair(path, name, source, compiler)
+    except OSError as error:
+        raise CompilerError(
+            f"cannot write compiled code to {configured} nor to {fallback} ({_reason(error)}); "
+            "set PENDULUM_CACHE_DIR to a writable directory"
+        ) from None
+
+
+def _check_name(name: str) -> None:
+    if not (isinstance(name, str) and name.isidentifier() and name.isascii()):
+        raise ValueError(f"name must be the C identifier of the generated function, got {name!r}")
+
+
+def _directory(configured: Path) -> Path:
+    return _FALLBACK.get(configured, configured)
+
+
+def _sidecar(path: Path) -> Path:
+    return path.with_name(path.name + ".json")
+
+
+def _reason(error: OSError) -> str:
+    return error.strerror or str(error)
+
+
+@lru_cache(maxsize=128)  # bounded: sweeps over configurations must not grow memory without end
+def _load(path: str, name: str) -> ca.Function:
+    """Verify the library at ``path`` against its checksum, then load it (raises _Missing or _Unusable)."""
+    _verify(Path(path))
+    try:
+        return ca.external(name, path)
+    except RuntimeError as error:
+        raise _Unusable(f"casadi.external cannot load it ({_casadi_reason(str(error), path)})") from None
+
+
+def _verify(path: Path) -> None:
+    try:
+        data = path.read_bytes()
+    except FileNotFoundError:
+        raise _Missing(str(path)) from None
+    except OSError as error:
+        raise _Unusable(f"it cannot be read ({_reason(error)})") from None
+    try:
+        record = json.loads(_sidecar(path).read_text())
+        size, digest = int(record["size"]), str(record["sha256"])
+    except FileNotFoundError:
+        raise _Unusable(f"its checksum file {_sidecar(path).name} is missing") from None
+    except (OSError, ValueError, KeyError, TypeError):
+        raise _Unusable(f"its checksum file {_sidecar(path).name} is unreadable") from None
+    if len(data) != size:
+        raise _Unusable(f"it has {len(data)} bytes where {size} were written")
+    if hashlib.sha256(data).hexdigest() != digest:
+        raise _Unusable("its SHA-256 differs from the one recorded when it was written")
+
+
+def _casadi_reason(message: str, path: str) -> str:
+    """The informative line of CasADi's multi-line error: the loader's reason, else the last line."""
+    found = re.search(rf"Error code: {re.escape(path)}: (.+)", message)
+    lines = [line.strip() for line in message.splitlines() if line.strip()]
+    return (found.group(1).strip() if found else lines[-1] if lines else "no reason given")[:300]
+
+
+@contextlib.contextmanager
+def _locked(path: Path) -> Iterator[None]:
+    """Hold the entry's lock file (creating the directory); OSError if it cannot be written."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd = os.open(f"{path}.lock", os.O_RDWR | os.O_CREAT, 0o666)
+    try:
+        if fcntl is not None:
+            fcntl.flock(fd, fcntl.LOCK_EX)
+        yield
+    finally:
+        os.close(fd)  # releases the lock
+
+
+def _repair(path: Path, name: str, source: str, compiler: str) -> ca.Function:
+    """Slow path, under the entry's lock: check again, rebuild a missing or bad entry, load it."""
+    with _locked(path):
+        try:
+            return _load(str(path), name)  # another process may have published it while we waited
+        except _Missing:
+            pass
+        except _Unusable as bad:
+            # Under the lock no other process publishes this entry, so what is deleted is what was found bad.
+            warnings.warn(
+                f"pendulum: the cached library {path} is unusable ({bad}); rebuilding it", RuntimeWarning, stacklevel=3
+            )
+            path.unlink(missing_ok=True)
+            _sidecar(path).unlink(missing_ok=True)
+        _build(path, name, source, compiler)
+        try:
+            return _load(str(path), name)
+        except (_Missing, _Unusable) as bad:
+            raise CompilerError(
+                f"{compiler} built {path}, but function {name!r} cannot be loaded from it: {bad}"
+            ) from None
+
+
+def _build(path: Path, name: str, source: str, compiler: str) -> None:
+    """Compile ``source`` into ``path`` and record its checksum (the caller holds the entry's lock)."""
+    with tempfile.TemporaryDirectory(dir=path.parent, prefix=".build-") as build:
+        c_file, library, record = Path(build) / f"{name}.c", Path(build) / path.name, Path(build) / "record.json"
+        c_file.write_text(source)
+        try:
+            result = subprocess.run(
+                [compiler, *CFLAGS, str(c_file), "-o", str(library), "-lm"], capture_output=True, text=True
+            )
+        except OSError as error:
+            raise CompilerError(f"cannot run the C compiler {compiler!r} ({_reason(error)})") from None
+        if result.returncode != 0 or not library.is_file():
+            output = "\n".join(part.strip() for part in (result.stderr, result.stdout) if part.strip())
+            raise CompilerError(_failure(compiler, c_file, result.returncode, output), output)
+        data = library.read_bytes()
+        record.write_text(json.dumps({"size": len(data), "sha256": hashlib.sha256(data).hexdigest()}))
+        os.replace(library, path)  # atomic: no process sees half a library
+        os.replace(record, _sidecar(path))  # last: a checksum only ever describes a whole library
+
+
+def _failure(compiler: str, c_file: Path, returncode: int, output: str) -> str:
+    """One line: the compiler, the file, and the first error it reported."""
+    lines = [line.replace(f"{c_file.parent}{os.sep}", "").strip() for line in output.splitlines() if line.strip()]
+    errors = [line for line in lines if re.search(r"\berror\b", line, re.IGNORECASE)]
+    detail = (errors or lines or ["no output"])[0][:300]
+    return f"{compiler} failed to compile {c_file.name} (exit status {returncode}): {detail}"
+
+
+def _fall_back(configured: Path, error: OSError) -> Path:
+    """The private temporary directory that replaces ``configured`` for this process (warns once)."""
+    with _FALLBACK_LOCK:
+        if configured not in _FALLBACK:
+            try:
+                private = Path(tempfile.mkdtemp(prefix="pendulum-cache-"))
+            except OSError as second:
+                raise CompilerError(
+                    f"cannot write compiled code to {configured} ({_reason(error)}) nor create a "
+                    f"temporary directory ({_reason(second)}); "
+                    "set PENDULUM_CACHE_DIR to a writable directory"
+                ) from None
+            atexit.register(shutil.rmtree, private, ignore_errors=True)
+            _FALLBACK[configured] = private
+            warnings.warn(
+                f"pendulum: cannot write to the cache directory {configured} ({_reason(error)}); "
+                f"compiled code goes to {private} for this process only; "
+                "set PENDULUM_CACHE_DIR to a writable directory to keep it",
+                RuntimeWarning,
+                stacklevel=3,
+            )
+        return _FALLBACK[configured]
