@@ -1,11 +1,23 @@
-"""Write ``generated/``: CasADi Function builders and the symbolic stability conditions.
+"""Write ``generated/``: CasADi Function builders, their signatures, and the symbolic stability conditions.
 
 Each generated Function is emitted twice over from one body of code: an
 ``*_expressions(..., ops)`` function holding the common-subexpression-eliminated
-formulas, written against a small namespace ``ops`` (``casadi`` or ``numpy``:
-both have ``sin``, ``cos``, ``sqrt``, ``pi``), and a builder that calls it with
-CasADi ``SX`` symbols and returns a named ``casadi.Function``.  The numpy form
-gives vectorised evaluation over large batches without leaving the generated code.
+formulas, written against a small namespace ``ops`` (``casadi``, or the
+runtime's numpy namespace), and a builder that calls it with CasADi ``SX``
+symbols and returns a named ``casadi.Function``.  The numpy form gives
+vectorised evaluation over large batches without leaving the generated code.
+
+What is emitted:
+
+- the plant (:data:`derive.model.CART_POLE`): ``f(state, u, params)``, the
+  energy and its rate, and the open-loop linearisation ``A_open_<eq>``,
+  ``B_open_<eq>`` at the upright and hanging equilibria;
+- every control law of :data:`derive.controllers.LAWS`: ``u_<name>(state,
+  gains, params)``, and for a smooth law its closed-loop Jacobians and
+  characteristic polynomials at its equilibria;
+- ``SIGNATURES``: every Function's input names and sizes and output names and
+  shapes, and ``CONTROLLERS``: each law's gain names, units and equilibria.
+  The runtime reads sizes from these, never from literals.
 """
 
 from __future__ import annotations
@@ -17,42 +29,36 @@ from pathlib import Path
 
 import sympy as sp
 
-from derive import control, model, stability
+from derive import closed_loop, model, stability
+from derive.controllers import LAWS, ControlLaw
 from derive.printer import casadi_code
-from derive.symbols import GAINS, PAPER_ASSUMPTIONS, PARAMS, STATE, F
+from derive.symbols import INPUT, PAPER_PLANT, PARAMS, STATE
 
 DERIVE_DIR = Path(__file__).resolve().parent
 GENERATOR = "derive/emit.py"
 
-ARGUMENTS = {
-    "state": STATE,
-    "u": (F,),
-    "gains": GAINS,
-    "params": PARAMS,
-}
-ARGUMENT_DOC = {
-    "state": "[x, theta, xdot, thetadot]",
-    "u": "[F], the force on the cart",
-    "gains": "[k1, k2, k3, k4, c, x_ref]",
-    "params": "[M, m, l, g, beta, J]",
+PLANT_ARGUMENTS = {
+    "state": (STATE, "[x, theta, xdot, thetadot]"),
+    "u": (INPUT, "[F], the force on the cart"),
+    "params": (PARAMS, "[M, m, l, g, beta, J]"),
 }
 
 
 @dataclass(frozen=True)
 class Spec:
-    """One generated Function: its CasADi name, inputs, named outputs and a summary."""
+    """One generated Function: its CasADi name, inputs (name, symbols, doc), named outputs and a summary."""
 
     name: str
     summary: str
-    inputs: tuple[str, ...]
+    inputs: tuple[tuple[str, tuple[sp.Symbol, ...], str], ...]
     outputs: tuple[tuple[str, sp.Matrix], ...]
 
 
 def sources_hash() -> str:
-    """sha256 over every derive/*.py source, so generated files name what produced them."""
+    """sha256 over every derive/**/*.py source, so generated files name what produced them."""
     digest = hashlib.sha256()
-    for path in sorted(DERIVE_DIR.glob("*.py")):
-        digest.update(path.name.encode())
+    for path in sorted(DERIVE_DIR.rglob("*.py")):
+        digest.update(path.relative_to(DERIVE_DIR).as_posix().encode())
         digest.update(path.read_bytes())
     return digest.hexdigest()
 
@@ -65,42 +71,97 @@ def header(summary: str) -> str:
     )
 
 
-def specs() -> list[Spec]:
-    """The Functions that ``generated/functions.py`` provides, in file order."""
+def _arguments(*names: str, gains: ControlLaw | None = None):
+    out = []
+    for name in names:
+        if name == "gains":
+            out.append(("gains", gains.gains, "[" + ", ".join(s.name for s in gains.gains) + "]"))
+        else:
+            symbols, doc = PLANT_ARGUMENTS[name]
+            out.append((name, symbols, doc))
+    return tuple(out)
+
+
+def plant_specs() -> list[Spec]:
     f = model.state_space()
-    mat = sp.Matrix
     out = [
-        Spec("f", "Open-loop dynamics, eq. (4) for general J and beta: d(state)/dt.",
-             ("state", "u", "params"), (("state_dot", f),)),
-        Spec("u_unified", "The unified control law (9) with x_ref: the force on the cart.",
-             ("state", "gains"), (("u", mat([control.law_unified()])),)),
-        Spec("f_cl", "Closed-loop dynamics under law (9): d(state)/dt.",
-             ("state", "gains", "params"), (("state_dot", control.unified_closed_loop()),)),
-        Spec("jac_f_cl", "State Jacobian of the closed loop under law (9), at any state.",
-             ("state", "gains", "params"), (("A", control.closed_loop_jacobian()),)),
+        Spec(
+            "f",
+            "Open-loop dynamics, eq. (4) for general J and beta: d(state)/dt.",
+            _arguments("state", "u", "params"),
+            (("state_dot", f),),
+        ),
+        Spec(
+            "energy",
+            "Total energy E = T + m g l (cos(theta) - 1), zero upright at rest.",
+            _arguments("state", "params"),
+            (("E", sp.Matrix([model.energy()])),),
+        ),
+        Spec(
+            "energy_rate",
+            "dE/dt along the open-loop flow with force u.",
+            _arguments("state", "u", "params"),
+            (("E_dot", sp.Matrix([model.energy_rate()])),),
+        ),
     ]
     for which, where in (("up", "theta = 0"), ("down", "theta = pi")):
-        coeffs = stability.charpoly(which)
-        deltas = stability.hurwitz_determinants(coeffs)
+        A, B = model.open_loop_linearization(which)
         out += [
-            Spec(f"A_{which}", f"Closed-loop Jacobian at the {which} equilibrium (x = x_ref, {where}, at rest).",
-                 ("gains", "params"), (("A", control.jacobian_at(which)),)),
-            Spec(f"charpoly_{which}", f"Monic characteristic polynomial of A_{which}: [1, a1, a2, a3, a4].",
-                 ("gains", "params"), (("coeffs", mat(coeffs)),)),
-            Spec(f"hurwitz_{which}", f"Hurwitz determinants [Delta1, Delta2, Delta3, Delta4] of charpoly_{which}.",
-                 ("gains", "params"), (("deltas", mat(deltas)),)),
+            Spec(
+                f"A_open_{which}",
+                f"Open-loop state Jacobian df/dstate at rest, {where}, u = 0 (any x).",
+                _arguments("params"),
+                (("A", A),),
+            ),
+            Spec(
+                f"B_open_{which}",
+                f"Open-loop input Jacobian df/du at rest, {where}, u = 0 (any x).",
+                _arguments("params"),
+                (("B", B),),
+            ),
         ]
-    out += [
-        Spec("energy", "Total energy E = T + m g l (cos(theta) - 1), zero upright at rest.",
-             ("state", "params"), (("E", mat([model.energy()])),)),
-        Spec("energy_rate", "dE/dt along the open-loop flow with force u.",
-             ("state", "u", "params"), (("E_dot", mat([model.energy_rate()])),)),
-    ]
     return out
 
 
-def _unpack(arg: str, used: set[sp.Symbol]) -> str:
-    names = [sym.name if sym in used else "_" for sym in ARGUMENTS[arg]]
+def controller_specs(law: ControlLaw) -> list[Spec]:
+    out = [
+        Spec(
+            f"u_{law.name}",
+            f"{law.summary}: the force on the cart.",
+            _arguments("state", "gains", "params", gains=law),
+            (("u", sp.Matrix([law.law])),),
+        )
+    ]
+    if not law.analysed:
+        return out
+    for which in law.equilibria:
+        out += [
+            Spec(
+                f"A_{law.name}_{which}",
+                f"Closed-loop Jacobian of u_{law.name} at its {which} equilibrium.",
+                _arguments("gains", "params", gains=law),
+                (("A", closed_loop.jacobian_at(law, which)),),
+            ),
+            Spec(
+                f"charpoly_{law.name}_{which}",
+                f"Monic characteristic polynomial of A_{law.name}_{which}: [1, a1, ..., an].",
+                _arguments("gains", "params", gains=law),
+                (("coeffs", sp.Matrix(stability.charpoly(law, which))),),
+            ),
+        ]
+    return out
+
+
+def specs() -> list[Spec]:
+    """The Functions that ``generated/functions.py`` provides, in file order."""
+    out = plant_specs()
+    for law in LAWS.values():
+        out += controller_specs(law)
+    return out
+
+
+def _unpack(arg: str, symbols: tuple[sp.Symbol, ...], used: set[sp.Symbol]) -> str:
+    names = [sym.name if sym in used else "_" for sym in symbols]
     if all(n == "_" for n in names):
         return ""
     if len(names) == 1:
@@ -112,10 +173,10 @@ def _emit_spec(spec: Spec) -> str:
     exprs = [e for _, matrix in spec.outputs for e in matrix]
     replacements, reduced = sp.cse(exprs, symbols=sp.numbered_symbols("w"), optimizations="basic")
     used = set().union(*(e.free_symbols for e in exprs)) if exprs else set()
-    signature = ", ".join(spec.inputs)
-    arg_lines = "\n".join(f"    {a}: {ARGUMENT_DOC[a]}" for a in spec.inputs)
+    signature = ", ".join(name for name, _, _ in spec.inputs)
+    arg_lines = "\n".join(f"    {name}: {doc}" for name, _, doc in spec.inputs)
     out_doc = ", ".join(f"{name} ({m.rows}x{m.cols})" for name, m in spec.outputs)
-    body = "".join(_unpack(a, used) for a in spec.inputs)
+    body = "".join(_unpack(name, symbols, used) for name, symbols, _ in spec.inputs)
     body += "".join(f"    {sym} = {casadi_code(expr)}\n" for sym, expr in replacements)
     pieces, i = [], 0
     for _, matrix in spec.outputs:
@@ -127,14 +188,10 @@ def _emit_spec(spec: Spec) -> str:
             rows = [entries[r * matrix.cols : (r + 1) * matrix.cols] for r in range(matrix.rows)]
             pieces.append("[\n" + "".join(f"        [{', '.join(r)}],\n" for r in rows) + "    ]")
     body += f"    return ({', '.join(pieces)},)\n"
-    sym_lines = "".join(
-        f'    {a} = ca.SX.sym("{a}", {len(ARGUMENTS[a])})\n' for a in spec.inputs
-    )
-    call_args = ", ".join(f"ca.vertsplit({a})" for a in spec.inputs)
-    outs = ", ".join(
-        f"_pack(outputs[{j}])" for j in range(len(spec.outputs))
-    )
-    in_names = ", ".join(f'"{a}"' for a in spec.inputs)
+    sym_lines = "".join(f'    {name} = ca.SX.sym("{name}", {len(symbols)})\n' for name, symbols, _ in spec.inputs)
+    call_args = ", ".join(f"ca.vertsplit({name})" for name, _, _ in spec.inputs)
+    outs = ", ".join(f"_pack(outputs[{j}])" for j in range(len(spec.outputs)))
+    in_names = ", ".join(f'"{name}"' for name, _, _ in spec.inputs)
     out_names = ", ".join(f'"{name}"' for name, _ in spec.outputs)
     return f'''
 
@@ -143,13 +200,13 @@ def {spec.name}_expressions({signature}, ops):
 
     Arguments are sequences unpacked in this order:
 {arg_lines}
-    ``ops`` is ``casadi`` (SX symbols) or ``numpy`` (arrays, evaluated elementwise).
+    ``ops`` is ``casadi`` (SX symbols) or a numpy namespace (arrays, evaluated elementwise).
     Returns: {out_doc}, as nested lists.
     """
 {body}
 
 def {spec.name}() -> ca.Function:
-    """Build the CasADi Function ``{spec.name}({signature}) -> ({', '.join(n for n, _ in spec.outputs)})``.
+    """Build the CasADi Function ``{spec.name}({signature}) -> ({", ".join(n for n, _ in spec.outputs)})``.
 
     {spec.summary}
     Inputs:
@@ -160,22 +217,56 @@ def {spec.name}() -> ca.Function:
 '''
 
 
-def functions_source() -> str:
-    names = [spec.name for spec in specs()]
-    text = header("CasADi Functions of the cart-pole model")
-    text += '''"""CasADi Functions of the cart-pole model and the unified controller, law (9).
+def signatures(all_specs: list[Spec]) -> dict:
+    return {
+        spec.name: {
+            "inputs": tuple((name, len(symbols)) for name, symbols, _ in spec.inputs),
+            "outputs": tuple((name, matrix.rows, matrix.cols) for name, matrix in spec.outputs),
+        }
+        for spec in all_specs
+    }
 
-Argument orders (fixed in derive/symbols.py):
-    state  = [x, theta, xdot, thetadot]   (theta = 0 upright, radians)
-    u      = [F]                          (force on the cart, N)
-    gains  = [k1, k2, k3, k4, c, x_ref]
-    params = [M, m, l, g, beta, J]
+
+def controllers_table() -> dict:
+    return {
+        law.name: {
+            "summary": law.summary,
+            "gains": tuple(s.name for s in law.gains),
+            "gain_doc": tuple(law.gain_doc[s.name] for s in law.gains),
+            "smooth": law.smooth,
+            "equilibria": tuple(law.equilibria) if law.analysed else (),
+            # the gains that enter the linearisation at the equilibria (law (9): not c, not x_ref)
+            "linear_gains": tuple(
+                s.name
+                for s in law.gains
+                if law.analysed and any(a.has(s) for which in law.equilibria for a in stability.charpoly(law, which))
+            ),
+        }
+        for law in LAWS.values()
+    }
+
+
+def functions_source() -> str:
+    all_specs = specs()
+    text = header("CasADi Functions of the cart-pole model and its controllers")
+    text += '''"""CasADi Functions of the cart-pole model and of each controller in derive/controllers/.
+
+Argument orders (fixed in derive/symbols.py and each controller's module):
+    state  = STATE_NAMES                  (theta = 0 upright, radians)
+    u      = INPUT_NAMES                  (force on the cart, N)
+    params = PARAM_NAMES
+    gains  = CONTROLLERS[name]["gains"]   (each controller's own)
+SIGNATURES gives every Function's inputs (name, size) and outputs (name, rows, cols).
 """
 
 import casadi as ca
 
 '''
-    text += f"FUNCTIONS = {tuple(names)!r}\n"
+    text += f"STATE_NAMES = {tuple(s.name for s in STATE)!r}\n"
+    text += f"INPUT_NAMES = {tuple(s.name for s in INPUT)!r}\n"
+    text += f"PARAM_NAMES = {tuple(s.name for s in PARAMS)!r}\n\n"
+    text += "SIGNATURES = " + pprint.pformat(signatures(all_specs), width=110, sort_dicts=False) + "\n\n"
+    text += "CONTROLLERS = " + pprint.pformat(controllers_table(), width=110, sort_dicts=False) + "\n"
     text += '''
 
 def _pack(value):
@@ -184,13 +275,13 @@ def _pack(value):
         return ca.blockcat(value)
     return ca.vertcat(*value)
 '''
-    for spec in specs():
+    for spec in all_specs:
         text += _emit_spec(spec)
     return text
 
 
-def _condition_set(which: str, assumptions: dict) -> dict:
-    coeffs = stability.charpoly(which, tuple(assumptions.items()))
+def _condition_set(law: ControlLaw, which: str, assumptions: dict) -> dict:
+    coeffs = stability.charpoly(law, which, tuple(assumptions.items()))
     conds = stability.routh_hurwitz_conditions(coeffs)
     degree = len(coeffs) - 1
     poly_latex = " + ".join(
@@ -198,9 +289,11 @@ def _condition_set(which: str, assumptions: dict) -> dict:
         + [rf"\left({sp.latex(a)}\right) s^{{{degree - i}}}" for i, a in enumerate(coeffs[1:-1], 1)]
         + [rf"\left({sp.latex(coeffs[-1])}\right)"]
     )
-    explicit = {name: stability.explicit_inequality(expr) for name, expr in conds.items()}
+    explicit = {name: stability.explicit_inequality(expr, law.gains) for name, expr in conds.items()}
     pattern = stability.descartes_pattern(coeffs)
-    k2_bound = stability.k2_bound_terms(coeffs)
+    bound = None
+    if law.bound_gain is not None:
+        bound = stability.delta3_bound_terms(coeffs, law.bound_gain, law.partial_gain, law.gains)
     return {
         "charpoly": [str(a) for a in coeffs],
         "charpoly_latex": poly_latex,
@@ -209,37 +302,43 @@ def _condition_set(which: str, assumptions: dict) -> dict:
         "explicit": {name: str(ineq) for name, ineq in explicit.items()},
         "explicit_latex": {name: sp.latex(ineq) for name, ineq in explicit.items()},
         "descartes": [[sign, str(decider)] for sign, decider in pattern],
-        "k2_bound": [[str(num), str(den)] for num, den in k2_bound] if k2_bound else None,
+        "delta3_bound": ([law.bound_gain.name, [[str(num), str(den)] for num, den in bound]] if bound else None),
     }
 
 
 def conditions_source() -> str:
     data = {
-        form: {which: _condition_set(which, assumptions) for which in ("up", "down")}
-        for form, assumptions in (("general", {}), ("paper", PAPER_ASSUMPTIONS))
+        law.name: {
+            form: {which: _condition_set(law, which, assumptions) for which in law.equilibria}
+            for form, assumptions in (("general", {}), ("paper", {**PAPER_PLANT, **law.paper_assumptions}))
+        }
+        for law in LAWS.values()
+        if law.analysed
     }
+    symbols = {law.name: tuple(str(v) for v in PARAMS + law.gains) for law in LAWS.values() if law.analysed}
     text = header("symbolic stability conditions")
-    text += '''"""Symbolic stability conditions of the unified closed loop, as emitted by derive/.
+    text += '''"""Symbolic stability conditions of each smooth closed loop, as emitted by derive/.
 
-``CONDITIONS[form][equilibrium]`` with form "general" (any J, beta) or "paper"
-(beta = 0, c = 0, J = m l^2/3, the assumptions of eq. (11)) and equilibrium
-"up" or "down".  Each holds:
+``CONDITIONS[controller][form][equilibrium]`` with form "general" (any J, beta)
+or "paper" (beta = 0, J = m l^2/3 and the controller's own simplifications, for
+law (9) c = 0: the assumptions of eq. (11)).  Each holds:
 
 - ``charpoly``: monic coefficients [1, a1, a2, a3, a4], highest power first;
 - ``hurwitz``: the Routh-Hurwitz conditions, each meaning ``expr > 0``;
 - ``explicit``: each condition reduced to a bound on one gain where possible;
 - ``descartes``: per coefficient, [sign, decider]: the coefficient has the sign
   of ``sign * decider`` times a positive factor ("1" when the sign is fixed);
-- ``k2_bound``: Delta3 > 0 (given a1, a3 > 0) as ``k2 > t1 + t2 + t3``, each
-  term a [numerator, denominator] pair (see derive.stability.k2_bound_terms);
+- ``delta3_bound``: Delta3 > 0 (given a1, a3 > 0) as ``[gain, terms]``, meaning
+  ``gain > t1 + t2 + ...``, each term a [numerator, denominator] pair (see
+  derive.stability.delta3_bound_terms), or None;
 - LaTeX of the polynomial and of the conditions.
 
-Strings parse with ``sympy.sympify(text, locals=SYMBOLS)`` (``beta`` must be
-given as a symbol, not SymPy's beta function).
+Strings parse with ``sympy.sympify(text, locals=...)`` over ``SYMBOLS[controller]``
+(``beta`` must be given as a symbol, not SymPy's beta function).
 """
 
 '''
-    text += f"SYMBOLS = {tuple(str(v) for v in PARAMS + GAINS)!r}\n\n"
+    text += "SYMBOLS = " + pprint.pformat(symbols, width=110, sort_dicts=False) + "\n\n"
     text += "CONDITIONS = " + pprint.pformat(data, width=110, sort_dicts=False) + "\n"
     return text
 

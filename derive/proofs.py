@@ -9,9 +9,13 @@ from __future__ import annotations
 
 import sympy as sp
 
-from derive import control, model, stability
+from derive import closed_loop, model, stability
+from derive.controllers import unified
+from derive.controllers.unified import UNIFIED, k1, k2, x_ref
 from derive.model import qddot, qdot, trig_cancel
-from derive.symbols import PAPER_ASSUMPTIONS, F, J, M, beta, g, k1, k2, l, m, theta, thetadot, x, x_ref, xdot
+from derive.symbols import PAPER_PLANT, F, J, M, beta, g, l, m, theta, thetadot, x, xdot
+
+PAPER_ASSUMPTIONS = {**PAPER_PLANT, **UNIFIED.paper_assumptions}
 
 
 def _is_zero(expr) -> bool:
@@ -88,8 +92,8 @@ def equilibrium_set(law: str) -> tuple[sp.Set, sp.Expr]:
     For law (7) this gives theta in pi Z and x = -k2 theta / k1 (eq. (8));
     for law (9) theta in pi Z and x = x_ref (eq. (10)), because sin(p pi) = 0.
     """
-    u = control.law_linear() if law == "linear" else control.law_unified()
-    force, gravity = control.equilibrium_conditions(u)
+    u = unified.law_linear() if law == "linear" else unified.law_unified()
+    force, gravity = closed_loop.equilibrium_conditions(u)
     thetas = sp.solveset(gravity, theta, sp.S.Reals)
     # On that set sin(theta) = 0, which the unified law's k2 sin(theta) term meets.
     force_on_set = force.subs(sp.sin(theta), 0) if law == "unified" else force
@@ -100,22 +104,23 @@ def equilibrium_set(law: str) -> tuple[sp.Set, sp.Expr]:
 def prove_equilibria(law: str) -> sp.Matrix:
     """The closed loop vanishes on the paper's equilibrium family, for every integer p."""
     p = sp.Symbol("p", integer=True)
-    u = control.law_linear() if law == "linear" else control.law_unified()
-    return sp.simplify(control.closed_loop(u).subs(control.equilibrium(p, law)))
+    u = unified.law_linear() if law == "linear" else unified.law_unified()
+    return sp.simplify(closed_loop.closed_loop(u).subs(unified.equilibrium(p, law)))
 
 
 def prove_paper_A(which: str) -> sp.Matrix:
     """The general Jacobian at ``which`` equilibrium, under beta = c = 0, J = m l^2/3, minus eq. (11)."""
     i = {"up": 1, "down": 2}[which]
-    return sp.simplify(control.jacobian_at(which).subs(PAPER_ASSUMPTIONS) - control.paper_A(i))
+    return sp.simplify(closed_loop.jacobian_at(UNIFIED, which).subs(PAPER_ASSUMPTIONS) - unified.paper_A(i))
 
 
 def prove_k2_bound(which: str) -> sp.Expr:
     """Delta3 = a1 a3 slope (k2 - bound): so with a1, a3 > 0, Delta3 > 0 iff k2 > bound."""
-    coeffs = stability.charpoly(which)
+    coeffs = stability.charpoly(UNIFIED, which)
     _, a1, a2, a3, _ = coeffs
     delta3 = stability.hurwitz_determinants(coeffs)[2]
-    bound = sum(num / den for num, den in stability.k2_bound_terms(coeffs))
+    terms = stability.delta3_bound_terms(coeffs, k2, UNIFIED.partial_gain, UNIFIED.gains)
+    bound = sum(num / den for num, den in terms)
     return sp.cancel(delta3 - a1 * a3 * sp.diff(a2, k2) * (k2 - bound))
 
 

@@ -1,22 +1,21 @@
-"""Characteristic polynomials, Routh-Hurwitz conditions and Descartes sign patterns."""
+"""Characteristic polynomials, Routh-Hurwitz conditions and Descartes sign patterns of a closed loop."""
 
 from functools import cache
 
 import sympy as sp
 
-from derive import control
-from derive.symbols import GAINS, PARAMS, k1, k2, k3, k4, s
-
-GAIN_SYMBOLS = (k1, k2, k3, k4)
+from derive import closed_loop
+from derive.controllers import ControlLaw
+from derive.symbols import s
 
 
 @cache
-def charpoly(which: str, assumptions: tuple = ()) -> tuple[sp.Expr, ...]:
-    """Monic coefficients [1, a1, a2, a3, a4] of det(s I - A) at ``which`` equilibrium.
+def charpoly(controller: ControlLaw, which: str, assumptions: tuple = ()) -> tuple[sp.Expr, ...]:
+    """Monic coefficients [1, a1, ..., an] of det(s I - A) at the controller's equilibrium ``which``.
 
     ``assumptions`` is a tuple of (symbol, value) pairs substituted into A first.
     """
-    A = control.jacobian_at(which).subs(dict(assumptions))
+    A = closed_loop.jacobian_at(controller, which).subs(dict(assumptions))
     coeffs = A.charpoly(s).all_coeffs()
     return tuple(sp.factor(sp.simplify(a)) for a in coeffs)
 
@@ -82,17 +81,17 @@ def sign_condition(expr: sp.Expr) -> tuple[str, sp.Expr]:
     return ("+" if sign == 1 else "-"), undecided
 
 
-def explicit_inequality(expr: sp.Expr) -> sp.Basic:
+def explicit_inequality(expr: sp.Expr, gains: tuple[sp.Symbol, ...]) -> sp.Basic:
     """``expr > 0`` reduced to a bound on one gain where the decider is linear in it.
 
-    The gain chosen is the highest-numbered one that appears linearly with a
+    The gain chosen is the last of ``gains`` that appears linearly with a
     coefficient of known sign, e.g. ``a1 > 0`` becomes a lower bound on k4.
     Falls back to ``decider > 0`` (or True/False for a fixed sign).
     """
     sign, decider = sign_condition(expr)
     if decider == 1:
         return sp.true if sign == "+" else sp.false
-    for gain in reversed(GAIN_SYMBOLS):
+    for gain in reversed(gains):
         poly = sp.Poly(decider, gain) if decider.has(gain) else None
         if poly is None or poly.degree() != 1:
             continue
@@ -105,33 +104,35 @@ def explicit_inequality(expr: sp.Expr) -> sp.Basic:
     return sp.Gt(decider, 0)
 
 
-def k2_bound_terms(coeffs) -> list[tuple[sp.Expr, sp.Expr]] | None:
-    """Delta_3 > 0 of a monic quartic as a lower bound on k2: (numerator, denominator) terms.
+def delta3_bound_terms(
+    coeffs, gain: sp.Symbol, partial: sp.Symbol, gains: tuple[sp.Symbol, ...]
+) -> list[tuple[sp.Expr, sp.Expr]] | None:
+    """Delta_3 > 0 of a monic quartic as a lower bound on ``gain``: (numerator, denominator) terms.
 
-    Only a2 contains k2, affinely (a2 = slope k2 + rest, slope > 0), so with
-    a1, a3 > 0, Delta_3 = a1 a3 (a2 - a3/a1 - a1 a4/a3) > 0 iff
-    k2 > (-rest + a3/a1 + a1 a4/a3) / slope.  The bound is returned as its
-    partial fractions in k4 (a constant, a term linear in k4, a pole in k4),
-    which is how it reads most simply: for the upright equilibrium,
-    (M + m) g + k1 k4/(k3 - beta) + g D (k3 - beta)/(l m k4 - (J + m l^2)(k3 - beta)).
+    Where only a2 contains ``gain``, affinely (a2 = slope gain + rest, slope > 0),
+    with a1, a3 > 0, Delta_3 = a1 a3 (a2 - a3/a1 - a1 a4/a3) > 0 iff
+    gain > (-rest + a3/a1 + a1 a4/a3) / slope.  The bound is returned as its
+    partial fractions in ``partial`` (a constant, a linear term, a pole), which
+    is how it reads most simply: for law (9) at the upright equilibrium,
+    k2 > (M + m) g + k1 k4/(k3 - beta) + g D (k3 - beta)/(l m k4 - (J + m l^2)(k3 - beta)).
     None if the coefficients do not have that structure.
     """
     _, a1, a2, a3, a4 = coeffs
-    slope = sp.diff(a2, k2)
-    if slope == 0 or sp.diff(slope, k2) != 0 or any(a.has(k2) for a in (a1, a3, a4)) or sign_of(slope) != "+":
+    slope = sp.diff(a2, gain)
+    if slope == 0 or sp.diff(slope, gain) != 0 or any(a.has(gain) for a in (a1, a3, a4)) or sign_of(slope) != "+":
         return None
-    rest = sp.expand(a2 - slope * k2)
+    rest = sp.expand(a2 - slope * gain)
     bound = sp.together((-rest + a3 / a1 + a1 * a4 / a3) / slope)
-    pieces = sp.Add.make_args(sp.apart(bound, k4))
-    constant = sp.factor(sum(p for p in pieces if not p.has(k4)))
+    pieces = sp.Add.make_args(sp.apart(bound, partial))
+    constant = sp.factor(sum(p for p in pieces if not p.has(partial)))
     terms = [constant] if constant != 0 else []
-    terms += [sp.factor(p) for p in pieces if p.has(k4)]
-    return [_oriented(*sp.fraction(term)) for term in terms]
+    terms += [sp.factor(p) for p in pieces if p.has(partial)]
+    return [_oriented(*sp.fraction(term), gains) for term in terms]
 
 
-def _oriented(num: sp.Expr, den: sp.Expr) -> tuple[sp.Expr, sp.Expr]:
+def _oriented(num: sp.Expr, den: sp.Expr, gains: tuple[sp.Symbol, ...]) -> tuple[sp.Expr, sp.Expr]:
     """num/den with the signs chosen so that the denominator grows with its highest gain."""
-    for gain in reversed(GAIN_SYMBOLS):
+    for gain in reversed(gains):
         if den.has(gain):
             lead = sp.Poly(sp.expand(den), gain).coeffs()[0]
             if sign_of(lead) == "-":
@@ -143,6 +144,3 @@ def _oriented(num: sp.Expr, den: sp.Expr) -> tuple[sp.Expr, sp.Expr]:
 def descartes_pattern(coeffs) -> list[tuple[str, sp.Expr]]:
     """For each coefficient, its sign where fixed and otherwise the condition for '+'."""
     return [sign_condition(a) for a in coeffs]
-
-
-ALL_SYMBOLS = PARAMS + GAINS

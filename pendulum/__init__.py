@@ -2,31 +2,58 @@
 
 A symbolic model (``derive/``, SymPy) is emitted as CasADi source
 (``pendulum.generated``); this package turns it into checked numerics.
-Importing it never imports SymPy.
+Importing it never imports SymPy.  The subpackages follow the pipeline:
+
+- :mod:`pendulum.model`: parameters, controllers (one protocol), the closed loop,
+  the generated Functions;
+- :mod:`pendulum.simulation`: single runs, batches, the compiled-code cache, metrics;
+- :mod:`pendulum.stability`: linearisation, Descartes, Routh-Hurwitz, admissible
+  gains, gain search, region figures;
+- :mod:`pendulum.paper`: the paper's cases and figures.
 """
 
-from pendulum.admissible import admissible_intervals, is_admissible
-from pendulum.batch import STATUSES, BatchResult, Tolerance, simulate_batch
-from pendulum.cases import CASES, Case, paper_case
-from pendulum.controller import GAIN_NAMES, Unified
-from pendulum.descartes_rule import DescartesResult, descartes
 from pendulum.errors import PendulumError, SimulationError
-from pendulum.functions import casadi_function
-from pendulum.gains import GainSearch, search_gains
-from pendulum.linearization import charpoly, eigenvalues, linearize
-from pendulum.metrics import Metrics
 from pendulum.model import (
+    GAIN_NAMES,
+    PARAM_NAMES,
     STATE_NAMES,
+    CasadiController,
+    Controller,
+    Params,
+    Unified,
+    casadi_function,
     closed_loop,
     closed_loop_jacobian,
     control_force,
     dynamics,
     energy,
     energy_rate,
+    open_loop_linearization,
 )
-from pendulum.params import PARAM_NAMES, Params
-from pendulum.routh_hurwitz import HurwitzResult, hurwitz
-from pendulum.simulation import Trajectory, simulate, wrap_angle
+from pendulum.paper import CASES, Case, paper_case
+from pendulum.simulation import (
+    STATUSES,
+    BatchResult,
+    Metrics,
+    Tolerance,
+    Trajectory,
+    simulate,
+    simulate_batch,
+    wrap_angle,
+)
+from pendulum.stability import (
+    DescartesResult,
+    GainSearch,
+    HurwitzResult,
+    admissible_intervals,
+    charpoly,
+    descartes,
+    eigenvalues,
+    hurwitz,
+    is_admissible,
+    linearize,
+    search_gains,
+)
 
 __all__ = [
     "CASES",
@@ -35,7 +62,9 @@ __all__ = [
     "STATE_NAMES",
     "STATUSES",
     "BatchResult",
+    "CasadiController",
     "Case",
+    "Controller",
     "DescartesResult",
     "GainSearch",
     "HurwitzResult",
@@ -60,6 +89,7 @@ __all__ = [
     "hurwitz",
     "is_admissible",
     "linearize",
+    "open_loop_linearization",
     "paper_case",
     "search_gains",
     "simulate",

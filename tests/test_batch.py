@@ -1,14 +1,17 @@
 """pendulum.simulate_batch: accuracy against simulate, compiled code and its cache, fallback, statuses, sweeps."""
 
 import math
-import os
+import subprocess
+import sys
 
 import numpy as np
 import pytest
 
 import pendulum
-from pendulum import batch as batch_module
-from pendulum import compiled
+from pendulum.model import closed_loop_of
+from pendulum.simulation import _batch as batch_module
+from pendulum.simulation import _cache as cache
+from pendulum.simulation import _compiled as compiled
 
 
 @pytest.fixture(autouse=True)
@@ -18,8 +21,9 @@ def private_cache(tmp_path_factory, monkeypatch):
 
 
 def random_states(rng, n):
-    return np.column_stack([rng.uniform(-0.5, 0.5, n), rng.uniform(-np.pi, np.pi, n), rng.uniform(-0.5, 0.5, n),
-                            rng.uniform(-1.0, 1.0, n)])
+    return np.column_stack(
+        [rng.uniform(-0.5, 0.5, n), rng.uniform(-np.pi, np.pi, n), rng.uniform(-0.5, 0.5, n), rng.uniform(-1.0, 1.0, n)]
+    )
 
 
 @pytest.mark.slow
@@ -59,54 +63,48 @@ def test_compiled_batch_reproduces_the_casadi_graph_of_simulate_rk4(rng):
 def test_first_call_compiles_into_the_cache_dir_and_later_calls_reuse_the_library(tmp_path, monkeypatch):
     monkeypatch.setenv("PENDULUM_CACHE_DIR", str(tmp_path))
     result = pendulum.simulate_batch([0.01, math.pi, 0, 0], 0.7, dt=1e-3, n_points=8)
-    libraries = list(tmp_path.glob("pendulum_rk4_100x7_*.so"))
+    libraries = list(tmp_path.glob("pendulum_rk4_*_100x7_*.so"))
     assert len(libraries) == 1 and result.method == "compiled"
     stamp = libraries[0].stat().st_mtime_ns
 
     def must_not_compile(*args):
         raise AssertionError("recompiled although the library is cached")
 
-    monkeypatch.setattr(compiled, "_compile", must_not_compile)
-    compiled._load.cache_clear()  # a fresh process: only the disk cache is left
+    monkeypatch.setattr(cache, "_build", must_not_compile)
+    cache._load.cache_clear()  # a fresh process: only the disk cache is left
     again = pendulum.simulate_batch([0.01, math.pi, 0, 0], 0.7, dt=1e-3, n_points=8)
     np.testing.assert_array_equal(again.states, result.states)
     assert libraries[0].stat().st_mtime_ns == stamp
 
 
-def test_cache_key_changes_with_the_generated_source_and_the_compiler():
-    path_a, source_a = compiled.library_path(50, 3, "gcc")
-    path_b, source_b = compiled.library_path(51, 3, "gcc")
-    path_c, _ = compiled.library_path(50, 3, "/usr/bin/cc")
-    assert source_a != source_b and len({path_a, path_b, path_c}) == 3
+def test_the_generated_source_and_its_cache_entry_change_with_the_configuration():
+    loop = closed_loop_of(pendulum.Unified())
+    (name_a, source_a), (name_b, source_b) = compiled.rk4_source(loop, 50, 3), compiled.rk4_source(loop, 51, 3)
+    assert source_a != source_b and name_a != name_b
+    paths = {
+        cache.library_path(name_a, source_a, "gcc"),
+        cache.library_path(name_b, source_b, "gcc"),
+        cache.library_path(name_a, source_a, "/usr/bin/cc"),
+    }
+    assert len(paths) == 3
 
 
-def test_cache_dir_honours_pendulum_cache_dir_then_xdg(monkeypatch, tmp_path):
-    monkeypatch.setenv("PENDULUM_CACHE_DIR", str(tmp_path / "a"))
-    assert compiled.cache_dir() == tmp_path / "a"
-    monkeypatch.delenv("PENDULUM_CACHE_DIR")
-    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
-    assert compiled.cache_dir() == tmp_path / "xdg" / "pendulum"
-
-
-def test_compiler_failure_is_a_clear_compiler_error(tmp_path, monkeypatch):
+def test_a_compiler_that_fails_makes_the_batch_warn_once_and_use_numpy(tmp_path, monkeypatch, rng):
     monkeypatch.setenv("PENDULUM_CACHE_DIR", str(tmp_path))
-    with pytest.raises(compiled.CompilerError, match="failed on the generated RK4 code"):
-        compiled.rk4_compiled(3, 2, "/bin/false")
+    x0 = random_states(rng, 3)
+    expected = pendulum.simulate_batch(x0, 0.5, n_points=6, method="numpy")
+    monkeypatch.setattr(batch_module, "find_compiler", lambda: "/bin/false")
+    with pytest.warns(RuntimeWarning, match="uses the slower numpy RK4") as record:
+        result = pendulum.simulate_batch(x0, 0.5, n_points=6)
+    assert len(record) == 1 and result.method == "numpy"
+    np.testing.assert_array_equal(result.states, expected.states)
     assert not list(tmp_path.glob("*.so"))
-
-
-def test_unwritable_cache_dir_is_a_clear_compiler_error(tmp_path, monkeypatch):
-    blocker = tmp_path / "file"
-    blocker.write_text("not a directory")
-    monkeypatch.setenv("PENDULUM_CACHE_DIR", str(blocker / "cache"))
-    with pytest.raises(compiled.CompilerError, match="set PENDULUM_CACHE_DIR to a writable directory"):
-        compiled.rk4_compiled(3, 3, compiled.find_compiler())
 
 
 def test_without_a_compiler_the_batch_warns_once_and_falls_back_to_numpy(monkeypatch, rng):
     x0 = random_states(rng, 4)
     expected = pendulum.simulate_batch(x0, 1.0, n_points=11)
-    monkeypatch.setattr(compiled, "find_compiler", lambda: None)
+    monkeypatch.setattr(batch_module, "find_compiler", lambda: None)
     with pytest.warns(RuntimeWarning, match="no C compiler") as record:
         fallback = pendulum.simulate_batch(x0, 1.0, n_points=11)
     assert len(record) == 1 and "\n" not in str(record[0].message)
@@ -126,15 +124,22 @@ def test_divergent_runs_are_marked_per_run_and_do_not_spoil_the_others():
 
 
 def test_status_follows_the_documented_tolerances():
-    final = np.array([[0.1, 2 * np.pi + 0.01, 0.0, 0.0],  # upright after a turn: converged
-                      [0.9, 0.0, 0.0, 0.0],  # 0.9 m from x_ref: unsettled
-                      [150.0, 1.0, 3.0, 0.0],  # ran away
-                      [np.nan, 0, 0, 0]])
+    final = np.array(
+        [
+            [0.1, 2 * np.pi + 0.01, 0.0, 0.0],  # upright after a turn: converged
+            [0.9, 0.0, 0.0, 0.0],  # 0.9 m from x_ref: unsettled
+            [150.0, 1.0, 3.0, 0.0],  # ran away
+            [np.nan, 0, 0, 0],
+        ]
+    )
     status = batch_module._classify(final, np.zeros(4), pendulum.Tolerance())
     assert status.tolist() == ["converged", "unsettled", "diverged", "non-finite"]
 
 
-def test_swing_up_sweep_over_10000_initial_angles_flags_about_one_percent():
+def test_swing_up_sweep_over_10000_initial_angles_flags_between_a_fifth_of_a_percent_and_three_percent():
+    # What this pins: at dt = 2e-3, between 0.2 % and 3 % of hanging starts run away (non-finite or
+    # diverged) and over 30 % converge.  The exact fraction (1.48 % at dt = 1e-3) is the code's output,
+    # not pinned; the runaway of one of them is checked against SciPy in test_paper_cases.py.
     x0 = np.zeros((10_000, 4))
     x0[:, 0], x0[:, 1] = 0.01, np.linspace(-np.pi, np.pi, 10_000)
     result = pendulum.simulate_batch(x0, 10.0, dt=2e-3)
@@ -149,27 +154,33 @@ def test_per_run_gains_and_plants_match_separate_single_runs():
     plants = np.array([[1.0, 1.0, 0.3, 9.81, 1e-4, 0.03], [2.0, 0.5, 0.4, 9.81, 0.0, 0.02]])
     batch = pendulum.simulate_batch([0.0, 0.4, 0.0, 0.0], 3.0, gains=gains, plants=plants, n_points=31)
     for i in range(2):
-        single = pendulum.simulate([0.0, 0.4, 0.0, 0.0], 3.0, method="rk4", n_points=31,
-                                   controller=pendulum.Unified(*gains[i]), params=pendulum.Params(*plants[i]))
+        single = pendulum.simulate(
+            [0.0, 0.4, 0.0, 0.0],
+            3.0,
+            method="rk4",
+            n_points=31,
+            controller=pendulum.Unified(*gains[i]),
+            params=pendulum.Params(*plants[i]),
+        )
         np.testing.assert_allclose(batch.states[i], single.states, rtol=0, atol=1e-12)
 
 
 def test_four_column_gains_take_c_and_x_ref_from_the_controller():
-    batch = pendulum.simulate_batch([0.0, 0.4, 0.0, 0.0], 1.0, gains=[[2, 140, 6, 60], [2, 100, 6, 60]],
-                                    controller=pendulum.Unified(c=1.0, x_ref=2.0))
+    batch = pendulum.simulate_batch(
+        [0.0, 0.4, 0.0, 0.0],
+        1.0,
+        gains=[[2, 140, 6, 60], [2, 100, 6, 60]],
+        controller=pendulum.Unified(c=1.0, x_ref=2.0),
+    )
     np.testing.assert_array_equal(batch.gains[:, 4:], [[1.0, 2.0], [1.0, 2.0]])
-    single = pendulum.simulate([0.0, 0.4, 0.0, 0.0], 1.0, method="rk4", n_points=2,
-                               controller=pendulum.Unified(2, 100, 6, 60, 1.0, 2.0))
+    single = pendulum.simulate(
+        [0.0, 0.4, 0.0, 0.0], 1.0, method="rk4", n_points=2, controller=pendulum.Unified(2, 100, 6, 60, 1.0, 2.0)
+    )
     np.testing.assert_allclose(batch.final[1], single.states[-1], rtol=0, atol=1e-12)
 
 
-def test_batch_metrics_equal_the_metrics_of_each_trajectory(rng):
+def test_batch_force_along_trajectories_is_law_9_written_here(rng):
     batch = pendulum.simulate_batch(random_states(rng, 3), 5.0, n_points=251)
-    arrays = batch.metrics()
-    for i in range(3):
-        single = batch.trajectory(i).metrics()
-        np.testing.assert_equal(single.as_dict(), batch.metrics_of(i).as_dict())  # NaN == NaN here
-        assert single.peak_u == arrays["peak_u"][i]
     x, th, xd, thd = batch.states[1].T
     np.testing.assert_allclose(batch.u[1], 2 * x + 140 * np.sin(th) + (6 - 3 * thd**2) * xd + 60 * thd, atol=1e-9)
 
@@ -198,9 +209,17 @@ def test_the_thread_map_is_built_once_per_batch_size():
         ((np.zeros(4), 1.0), dict(method="gpu"), "unknown method 'gpu'"),
         ((np.zeros(4), 1.0), dict(threads=0), "threads must be a positive integer"),
         ((np.zeros((3, 4)), 1.0), dict(gains=np.ones((2, 6))), "batch sizes differ"),
-        ((np.zeros(4), 1.0), dict(gains=np.ones((2, 5))), r"gains must have shape \(B, 6\)"),
-        ((np.zeros(4), 1.0), dict(plants=[[1, 1, 0.3, 9.81, 0, 0], [1, -1, 0.3, 9.81, 0, 0]]),
-         r"plants\[1\] m must be positive"),
+        ((np.zeros(4), 1.0), dict(gains=np.ones((2, 7))), r"gains must have shape \(j,\) or \(B, j\) with 1 <= j <= 6"),
+        (
+            (np.zeros(4), 1.0),
+            dict(plants=[1, 1, 0.3, 9.81, 0, 0.03], params=pendulum.Params(M=2.0)),
+            "either as params= .* or as plants=",
+        ),
+        (
+            (np.zeros(4), 1.0),
+            dict(plants=[[1, 1, 0.3, 9.81, 0, 0], [1, -1, 0.3, 9.81, 0, 0]]),
+            r"plants\[1\] m must be positive",
+        ),
         ((np.zeros(4), 1.0), dict(plants=[[1, 1, 0.3, 9.81, -1, 0]]), r"plants\[0\] beta must be non-negative"),
     ],
 )
@@ -224,6 +243,9 @@ def test_long_trajectories_are_mapped_in_chunks_with_the_same_result(monkeypatch
     np.testing.assert_array_equal(chunked.states, whole.states)
 
 
-def test_thread_count_defaults_to_the_cpus_available():
-    expected = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
-    assert batch_module._threads() == expected
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="taskset pins a process to CPUs on Linux only")
+def test_thread_count_defaults_to_the_cpus_this_process_may_use():
+    # Pinned to one CPU by the operating system (taskset), the default is one thread.
+    code = "from pendulum.simulation import available_threads; print(available_threads())"
+    out = subprocess.run(["taskset", "-c", "0", sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "1"

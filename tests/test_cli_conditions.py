@@ -46,8 +46,13 @@ def value(text: str, subs: dict) -> float:
 
 def random_cases(rng, n):
     for _ in range(n):
-        params = Params(M=rng.uniform(0.3, 3), m=rng.uniform(0.1, 2), l=rng.uniform(0.1, 1),
-                        beta=rng.uniform(0, 1), J=rng.uniform(0, 0.2))
+        params = Params(
+            M=rng.uniform(0.3, 3),
+            m=rng.uniform(0.1, 2),
+            l=rng.uniform(0.1, 1),
+            beta=rng.uniform(0, 1),
+            J=rng.uniform(0, 0.2),
+        )
         gains = Unified(k1=rng.uniform(-2, 20), k2=rng.uniform(0, 300), k3=rng.uniform(-2, 20), k4=rng.uniform(0, 150))
         yield params, gains
 
@@ -67,7 +72,9 @@ def test_json_coefficient_strings_evaluate_to_charpoly_numbers(symbolic_json, rn
         subs = numbers(params, gains)
         for which in ("up", "down"):
             parsed = [value(t, subs) for t in symbolic_json[which]["charpoly"]]
-            np.testing.assert_allclose(parsed, pendulum.charpoly(which, params, gains), rtol=1e-10, atol=1e-12)
+            np.testing.assert_allclose(
+                parsed, pendulum.charpoly(which, params=params, controller=gains), rtol=1e-10, atol=1e-12
+            )
 
 
 def test_json_hurwitz_inequalities_decide_stability_like_the_eigenvalues(symbolic_json, rng):
@@ -75,7 +82,7 @@ def test_json_hurwitz_inequalities_decide_stability_like_the_eigenvalues(symboli
         subs = numbers(params, gains)
         for which in ("up", "down"):
             holds = all(value(t, subs) > 0 for t in symbolic_json[which]["hurwitz"])
-            max_real = pendulum.eigenvalues(which, params, gains).real.max()
+            max_real = pendulum.eigenvalues(which, params=params, controller=gains).real.max()
             if abs(max_real) > 1e-7:
                 assert holds == (max_real < 0)
 
@@ -85,7 +92,7 @@ def test_json_descartes_pattern_has_the_signs_of_the_coefficients(symbolic_json,
         subs = numbers(params, gains)
         for which in ("up", "down"):
             signs = [np.sign(value(t, subs)) for t in symbolic_json[which]["descartes"]]
-            np.testing.assert_array_equal(signs, np.sign(pendulum.charpoly(which, params, gains)))
+            np.testing.assert_array_equal(signs, np.sign(pendulum.charpoly(which, params=params, controller=gains)))
 
 
 def test_params_are_substituted_leaving_only_gains(capsys):
@@ -98,7 +105,7 @@ def test_params_are_substituted_leaving_only_gains(capsys):
         for text in report[which]["charpoly"] + report[which]["hurwitz"]:
             assert sympy.sympify(text, locals=SYMS).free_symbols <= {SYMS[k] for k in ("k1", "k2", "k3", "k4")}
         parsed = [value(t, subs) for t in report[which]["charpoly"]]
-        np.testing.assert_allclose(parsed, pendulum.charpoly(which, params, gains), rtol=1e-10)
+        np.testing.assert_allclose(parsed, pendulum.charpoly(which, params=params, controller=gains), rtol=1e-10)
 
 
 def test_paper_form_matches_the_charpoly_of_the_beta_zero_rod_plant(capsys):
@@ -108,7 +115,7 @@ def test_paper_form_matches_the_charpoly_of_the_beta_zero_rod_plant(capsys):
     assert set(report) == {"up"}
     params, gains = Params(beta=0.0), Unified(k1=1, k2=50, k3=3, k4=20)
     parsed = [value(t, numbers(params, gains)) for t in report["up"]["charpoly"]]
-    np.testing.assert_allclose(parsed, pendulum.charpoly("up", params, gains), rtol=1e-10)
+    np.testing.assert_allclose(parsed, pendulum.charpoly("up", params=params, controller=gains), rtol=1e-10)
 
 
 def test_gains_print_each_condition_with_value_verdict_and_the_eigenvalues(capsys):
@@ -116,7 +123,7 @@ def test_gains_print_each_condition_with_value_verdict_and_the_eigenvalues(capsy
     assert status == 0
     assert "plant: M=1, m=1, l=0.3, g=9.81, beta=0.0001, J=0.03" in out
     assert out.count(": holds]") >= 6  # every upright condition holds at the paper's gains
-    for eig in pendulum.eigenvalues("up", Params(), Unified()):
+    for eig in pendulum.eigenvalues("up", params=Params(), controller=Unified()):
         assert f"{eig.real:+.6f} {eig.imag:+.6f}j" in out
     assert "admissible (up stable and down unstable): yes" in out
     assert "k2 alone may range over (40.1313, inf)" in out
@@ -127,9 +134,13 @@ def test_gains_json_evaluation_agrees_with_the_api(capsys):
     assert status == 0
     up = json.loads(out)["up"]["evaluation"]
     gains = Unified(k2=30)
-    assert up["stable"] is bool(pendulum.hurwitz(pendulum.charpoly("up", Params(), gains)).stable) is False
+    assert (
+        up["stable"]
+        is bool(pendulum.hurwitz(pendulum.charpoly("up", params=Params(), controller=gains)).stable)
+        is False
+    )
     assert up["admissible"] is False
-    np.testing.assert_allclose(up["coefficients"], pendulum.charpoly("up", Params(), gains))
+    np.testing.assert_allclose(up["coefficients"], pendulum.charpoly("up", params=Params(), controller=gains))
 
 
 def test_text_shows_why_the_hanging_equilibrium_is_unstable_for_positive_k1(capsys):
@@ -156,16 +167,19 @@ def test_latex_is_a_complete_document_with_balanced_braces_and_environments(caps
         assert sorted(begins) == sorted(ends)
 
 
-@pytest.mark.parametrize("argv, message", [
-    (["--params", "M=abc"], "--params: M='abc' is not a number"),
-    (["--params", "Q=1"], "--params: unknown name 'Q'"),
-    (["--params", "M"], "--params: expected name=value"),
-    (["--params", "l=-1"], "Params.l must be positive"),
-    (["--gains", "k5=1"], "--gains: unknown name 'k5'"),
-    (["--form", "paper", "--params", "beta=0.1"], "--form paper fixes beta = 0"),
-    (["--format", "pdf"], "invalid choice"),
-    (["--equilibrium", "left"], "invalid choice"),
-])
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["--params", "M=abc"], "--params: M='abc' is not a number"),
+        (["--params", "Q=1"], "--params: unknown name 'Q'"),
+        (["--params", "M"], "--params: expected name=value"),
+        (["--params", "l=-1"], "Params.l must be positive"),
+        (["--gains", "k5=1"], "--gains: unknown name 'k5'"),
+        (["--form", "paper", "--params", "beta=0.1"], "--form paper fixes beta = 0"),
+        (["--format", "pdf"], "invalid choice"),
+        (["--equilibrium", "left"], "invalid choice"),
+    ],
+)
 def test_bad_options_give_one_line_and_exit_status_2(capsys, argv, message):
     status, out, err = run_cli(capsys, *argv)
     assert status == 2 and out == ""
@@ -173,15 +187,21 @@ def test_bad_options_give_one_line_and_exit_status_2(capsys, argv, message):
 
 
 def test_real_process_reports_malformed_params_without_traceback():
-    done = subprocess.run([sys.executable, "-m", "pendulum", "conditions", "--params", "M=1,,l="],
-                          capture_output=True, text=True, timeout=60)
+    done = subprocess.run(
+        [sys.executable, "-m", "pendulum", "conditions", "--params", "M=1,,l="],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert done.returncode == 2
     assert done.stderr.startswith("error: --params: expected name=value") and "Traceback" not in done.stderr
 
 
 def test_conditions_read_the_emitted_strings_without_importing_derive():
-    code = ("import sys, io, contextlib; from pendulum.cli import main\n"
-            "with contextlib.redirect_stdout(io.StringIO()): status = main(['conditions'])\n"
-            "assert status == 0 and not any(m == 'derive' or m.startswith('derive.') for m in sys.modules)")
+    code = (
+        "import sys, io, contextlib; from pendulum.cli import main\n"
+        "with contextlib.redirect_stdout(io.StringIO()): status = main(['conditions'])\n"
+        "assert status == 0 and not any(m == 'derive' or m.startswith('derive.') for m in sys.modules)"
+    )
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60, cwd="/")
     assert done.returncode == 0, done.stderr

@@ -18,13 +18,32 @@ def test_json_lists_admissible_gains_that_the_eigenvalues_confirm(capsys):
     assert out["n_sampled"] == 1500 and out["n_admissible"] == len(out["gains"]) > 0
     rows = np.array([[g[k] for k in pendulum.GAIN_NAMES] for g in out["gains"]])
     params = Params(M=2)
-    assert np.all(pendulum.eigenvalues("up", params, rows).real.max(axis=1) < 0)
-    assert np.all(pendulum.eigenvalues("down", params, rows).real.max(axis=1) > 0)
+    assert np.all(pendulum.eigenvalues("up", params=params, gains=rows).real.max(axis=1) < 0)
+    assert np.all(pendulum.eigenvalues("down", params=params, gains=rows).real.max(axis=1) > 0)
 
 
 def test_table_ranked_by_decay_rate_prints_the_best_first(capsys):
-    assert main(["gains", "search", "-n", "800", "--seed", "1", "--rank-by", "decay_rate", "--top", "3",
-                 "--ranges", "k2=50:300,k4=10:100", "--fix", "k1=2,k3=6"]) == 0
+    assert (
+        main(
+            [
+                "gains",
+                "search",
+                "-n",
+                "800",
+                "--seed",
+                "1",
+                "--rank-by",
+                "decay_rate",
+                "--top",
+                "3",
+                "--ranges",
+                "k2=50:300,k4=10:100",
+                "--fix",
+                "k1=2,k3=6",
+            ]
+        )
+        == 0
+    )
     lines = capsys.readouterr().out.splitlines()
     assert lines[1] == "box: k2 in [50, 300], k4 in [10, 100]"
     assert "ranked by decay_rate, best first" in lines[2]
@@ -32,15 +51,18 @@ def test_table_ranked_by_decay_rate_prints_the_best_first(capsys):
     assert decay == sorted(decay, reverse=True) and len(lines) == 7
 
 
-@pytest.mark.parametrize("argv, message", [
-    (["--ranges", "k1=0-20"], "--ranges: expected name=low:high"),
-    (["--ranges", "k1=a:2"], "needs two numbers"),
-    (["--ranges", "k1=3:2"], "finite low <= high"),
-    (["--fix", "k1=2"], "--fix: k1 also in --ranges"),
-    (["-n", "0"], "-n/--samples must be positive"),
-    (["--params", "m=0"], "Params.m must be positive"),
-    (["--rank-by", "beauty"], "invalid choice"),
-])
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["--ranges", "k1=0-20"], "--ranges: expected name=low:high"),
+        (["--ranges", "k1=a:2"], "needs two numbers"),
+        (["--ranges", "k1=3:2"], "finite low <= high"),
+        (["--fix", "k1=2"], "--fix: k1 also in --ranges"),
+        (["-n", "0"], "-n/--samples must be positive"),
+        (["--params", "m=0"], "Params.m must be positive"),
+        (["--rank-by", "beauty"], "invalid choice"),
+    ],
+)
 def test_bad_options_give_one_line_and_exit_status_2(capsys, argv, message):
     assert main(["gains", "search", "-n", "10", *argv]) == 2
     captured = capsys.readouterr()
@@ -48,7 +70,11 @@ def test_bad_options_give_one_line_and_exit_status_2(capsys, argv, message):
 
 
 def test_real_process_reports_a_bad_range_without_traceback():
-    done = subprocess.run([sys.executable, "-m", "pendulum", "gains", "search", "--ranges", "k1="],
-                          capture_output=True, text=True, timeout=60)
+    done = subprocess.run(
+        [sys.executable, "-m", "pendulum", "gains", "search", "--ranges", "k1="],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert done.returncode == 2 and "Traceback" not in done.stderr
     assert done.stderr.strip() == "error: --ranges: expected name=low:high, got 'k1='"

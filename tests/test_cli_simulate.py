@@ -30,12 +30,32 @@ def test_plot_writes_a_png_with_the_four_panels(tmp_path, capsys):
 def test_arbitrary_run_from_options_matches_the_library(capsys):
     import pendulum
 
-    argv = ["simulate", "--x0=-0.5,0.4,0,0", "--t-final", "3", "--k2", "120", "--x-ref", "1", "--params",
-            "M=2,l=0.4", "--json", "--n-points", "31"]
+    argv = [
+        "simulate",
+        "--x0=-0.5,0.4,0,0",
+        "--t-final",
+        "3",
+        "--k2",
+        "120",
+        "--x-ref",
+        "1",
+        "--params",
+        "M=2,l=0.4",
+        "--json",
+        "--n-points",
+        "31",
+    ]
     assert main(argv) == 0
     report = json.loads(capsys.readouterr().out)
-    traj = pendulum.simulate([-0.5, 0.4, 0, 0], 3.0, controller=pendulum.Unified(k2=120, x_ref=1.0),
-                             params=pendulum.Params(M=2, l=0.4), rtol=1e-10, atol=1e-10, n_points=31)
+    traj = pendulum.simulate(
+        [-0.5, 0.4, 0, 0],
+        3.0,
+        controller=pendulum.Unified(k2=120, x_ref=1.0),
+        params=pendulum.Params(M=2, l=0.4),
+        rtol=1e-10,
+        atol=1e-10,
+        n_points=31,
+    )
     assert report["final_state"]["x"] == pytest.approx(traj.states[-1, 0], abs=1e-12)
     assert report["params"]["M"] == 2.0 and report["gains"]["k2"] == 120.0
 
@@ -70,8 +90,9 @@ def test_bad_runs_give_one_line_and_the_right_exit_status(capsys, argv, message,
 
 
 def test_installed_command_prints_no_traceback_on_failure():
-    result = subprocess.run([sys.executable, "-m", "pendulum", "simulate", "--x0", "1,2"], capture_output=True,
-                            text=True)
+    result = subprocess.run(
+        [sys.executable, "-m", "pendulum", "simulate", "--x0", "1,2"], capture_output=True, text=True
+    )
     assert result.returncode == 2 and result.stderr.startswith("error: --x0") and "Traceback" not in result.stderr
 
 

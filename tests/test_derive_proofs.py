@@ -3,8 +3,11 @@
 import pytest
 import sympy as sp
 
-from derive import control, model, proofs
-from derive.symbols import PAPER_ASSUMPTIONS, J, M, beta, g, l, m, theta, thetadot, x, x_ref, xdot
+from derive import closed_loop, model, proofs
+from derive.controllers import unified
+from derive.controllers.unified import UNIFIED, c, x_ref
+from derive.proofs import PAPER_ASSUMPTIONS
+from derive.symbols import J, M, beta, g, l, m, theta, thetadot, x, xdot
 
 
 def zero(expr) -> bool:
@@ -80,7 +83,7 @@ def test_equilibria_of_law_7_are_exactly_eq_8():
         2 * sp.pi * n + sp.pi,
     }
     p = sp.Symbol("p", integer=True)
-    assert x_star.subs(theta, p * sp.pi) == control.equilibrium(p, "linear")[x]
+    assert x_star.subs(theta, p * sp.pi) == unified.equilibrium(p, "linear")[x]
 
 
 def test_equilibria_of_law_9_sit_at_the_commanded_position():
@@ -94,17 +97,15 @@ def test_jacobian_reduces_to_papers_A_under_its_assumptions(which):
 
 
 def test_general_jacobian_keeps_friction_and_inertia():
-    A = control.jacobian_at("up")
+    A = closed_loop.jacobian_at(UNIFIED, "up")
     assert A.has(beta) and A.has(J)
     assert not A.subs(PAPER_ASSUMPTIONS).has(beta)
 
 
 def test_coupled_dissipation_gain_c_drops_out_of_both_linearisations():
     # c multiplies thetadot^2 xdot, a cubic term: it cannot move an eigenvalue.
-    from derive.symbols import c
-
-    assert not control.jacobian_at("up").has(c)
-    assert not control.jacobian_at("down").has(c)
+    assert not closed_loop.jacobian_at(UNIFIED, "up").has(c)
+    assert not closed_loop.jacobian_at(UNIFIED, "down").has(c)
 
 
 def test_energy_rate_is_input_power_minus_friction_loss():

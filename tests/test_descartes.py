@@ -50,12 +50,12 @@ def test_batches_are_counted_row_by_row():
 
 
 def test_paper_gains_upright_pattern_is_all_positive_yet_only_necessary():
-    up = pendulum.descartes(pendulum.charpoly("up", Params(), pendulum.Unified()))
+    up = pendulum.descartes(pendulum.charpoly("up", params=Params(), controller=pendulum.Unified()))
     assert int(up.positive) == 0 and up.possible_negative() == (4, 2, 0)
     # the same all-positive sign pattern with a small k2 is not stable: Descartes cannot tell
-    weak = pendulum.charpoly("up", Params(), pendulum.Unified(k2=30))
+    weak = pendulum.charpoly("up", params=Params(), controller=pendulum.Unified(k2=30))
     assert np.all(weak > 0) and int(pendulum.descartes(weak).positive) == 0
-    assert pendulum.eigenvalues("up", Params(), pendulum.Unified(k2=30)).real.max() > 0
+    assert pendulum.eigenvalues("up", params=Params(), controller=pendulum.Unified(k2=30)).real.max() > 0
 
 
 def test_nan_coefficients_raise_value_error():

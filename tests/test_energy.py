@@ -4,7 +4,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 import pendulum
-from pendulum.functions import casadi_function, evaluate
+from pendulum.model import casadi_function, closed_loop_of, evaluate
 
 T_FINAL = 20.0
 
@@ -26,7 +26,7 @@ def test_energy_is_conserved_without_input_or_friction():
 
     # A large swing: released 0.6 rad from upright with the cart moving, it swings through the bottom.
     _, states = integrate(rhs, [0.0, 0.6, 0.4, 0.0])
-    E = pendulum.energy(states, params)
+    E = pendulum.energy(states, params=params)
     scale = abs(E[0]) + params.m * params.g * params.l
     assert np.max(np.abs(E - E[0])) <= 1e-9 * scale
     assert np.ptp(states[:, 1]) > 4.0  # the pendulum really swung
@@ -35,7 +35,7 @@ def test_energy_is_conserved_without_input_or_friction():
 def test_energy_change_equals_work_of_control_minus_friction_losses():
     params = pendulum.Params(beta=0.5)
     controller = pendulum.Unified()
-    f_cl = casadi_function("f_cl")
+    f_cl = closed_loop_of(controller).rhs
     k, p = controller.vector(), params.vector()
     k1, k2, k3, k4, c, x_ref = k
 

@@ -5,15 +5,17 @@ import pytest
 
 import pendulum
 from pendulum import Params, Unified
-from pendulum.gains import search_gains
+from pendulum.stability._gains import search_gains
 
 
 def max_real(which, gains):
-    return pendulum.eigenvalues(which, Params(), gains).real.max(axis=1)
+    return pendulum.eigenvalues(which, params=Params(), gains=gains).real.max(axis=1)
 
 
 def test_kept_gains_are_admissible_by_the_eigenvalues_and_lie_in_the_box():
-    found = search_gains(Params(), {"k1": (0, 20), "k2": (0, 300), "k3": (0, 20), "k4": (0, 150)}, n=3000, seed=7)
+    found = search_gains(
+        {"k1": (0, 20), "k2": (0, 300), "k3": (0, 20), "k4": (0, 150)}, n=3000, seed=7, params=Params()
+    )
     assert 0 < len(found) < 3000
     assert np.all(max_real("up", found.gains) < 0) and np.all(max_real("down", found.gains) > 0)
     assert np.all((found.gains[:, 1] >= 0) & (found.gains[:, 1] <= 300))
@@ -21,7 +23,7 @@ def test_kept_gains_are_admissible_by_the_eigenvalues_and_lie_in_the_box():
 
 
 def test_the_kept_fraction_is_the_fraction_of_admissible_samples_by_eigenvalues():
-    found = search_gains(Params(), n=4000, seed=3)
+    found = search_gains(n=4000, seed=3, params=Params())
     rng = np.random.default_rng(3)  # the same draws, order k1..k4 as in DEFAULT_RANGES
     gains = np.tile(Unified().vector(), (4000, 1))
     for column, (low, high) in enumerate([(0, 20), (0, 300), (0, 20), (0, 150)]):
@@ -32,22 +34,22 @@ def test_the_kept_fraction_is_the_fraction_of_admissible_samples_by_eigenvalues(
 
 
 def test_same_seed_same_result_and_fixed_gains_come_from_base():
-    a = search_gains(Params(), {"k2": (0, 300)}, n=500, seed=11, base=Unified(k1=1, c=0.5))
-    b = search_gains(Params(), {"k2": (0, 300)}, n=500, seed=11, base=Unified(k1=1, c=0.5))
+    a = search_gains({"k2": (0, 300)}, n=500, seed=11, controller=Unified(k1=1, c=0.5), params=Params())
+    b = search_gains({"k2": (0, 300)}, n=500, seed=11, controller=Unified(k1=1, c=0.5), params=Params())
     np.testing.assert_array_equal(a.gains, b.gains)
     assert np.all(a.gains[:, [0, 2, 3, 4]] == [1, 6, 60, 0.5])
-    (lo, _), = pendulum.admissible_intervals("k2", Params(), Unified(k1=1))
+    ((lo, _),) = pendulum.admissible_intervals("k2", params=Params(), controller=Unified(k1=1))
     assert np.all(a.gains[:, 1] > lo)  # only k2 varies: exactly the values above the Delta3 bound
 
 
 def test_decay_rate_ranking_is_best_first_and_matches_the_eigenvalues():
-    found = search_gains(Params(), n=1000, seed=2, rank_by="decay_rate")
+    found = search_gains(n=1000, seed=2, rank_by="decay_rate", params=Params())
     assert np.all(np.diff(found.decay_rate) <= 0)
     np.testing.assert_allclose(found.decay_rate, -max_real("up", found.gains), rtol=1e-9)
 
 
 def test_simulated_ranking_puts_converged_runs_first_in_increasing_order():
-    found = search_gains(Params(), n=60, seed=5, rank_by="settling_time", t_final=10.0, dt=2e-3)
+    found = search_gains(n=60, seed=5, rank_by="settling_time", t_final=10.0, dt=2e-3, params=Params())
     finite = np.isfinite(found.score)
     assert finite.any()
     assert finite[: finite.sum()].all()  # runs that did not converge (score inf) come last
@@ -57,17 +59,20 @@ def test_simulated_ranking_puts_converged_runs_first_in_increasing_order():
 
 
 def test_an_empty_box_region_returns_no_gains():
-    found = search_gains(Params(), {"k1": (-5, -1)}, n=200, seed=0)  # k1 < 0: a4 < 0 upright
+    found = search_gains({"k1": (-5, -1)}, n=200, seed=0, params=Params())  # k1 < 0: a4 < 0 upright
     assert len(found) == 0 and found.fraction == 0.0 and found.controllers() == []
 
 
-@pytest.mark.parametrize("kwargs, match", [
-    ({"ranges": {"k9": (0, 1)}}, "unknown gain"),
-    ({"ranges": {"k1": (2, 1)}}, "low <= high"),
-    ({"ranges": {"k1": 3}}, "pair"),
-    ({"n": 0}, "positive integer"),
-    ({"rank_by": "beauty"}, "rank_by must be one of"),
-])
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"ranges": {"k9": (0, 1)}}, "unknown gain"),
+        ({"ranges": {"k1": (2, 1)}}, "low <= high"),
+        ({"ranges": {"k1": 3}}, "pair"),
+        ({"n": 0}, "n must be an integer from 1 to"),
+        ({"rank_by": "beauty"}, "rank_by must be one of"),
+    ],
+)
 def test_bad_search_arguments_raise_value_error(kwargs, match):
     with pytest.raises(ValueError, match=match):
-        search_gains(Params(), **kwargs)
+        search_gains(**kwargs, params=Params())

@@ -3,8 +3,8 @@
 import casadi as ca
 import pytest
 
-from pendulum.functions import FUNCTION_NAMES, casadi_function, numpy_expressions
 from pendulum.generated import functions as generated
+from pendulum.model import FUNCTION_NAMES, SIGNATURES, casadi_function, numpy_expressions
 
 ORDERS = {
     "state": "[x, theta, xdot, thetadot]",
@@ -15,10 +15,22 @@ ORDERS = {
 SIZES = {"state": 4, "u": 1, "gains": 6, "params": 6}
 
 
-def test_the_issue_requires_these_functions():
-    required = {"f", "f_cl", "jac_f_cl", "A_up", "A_down", "charpoly_up", "charpoly_down", "hurwitz_up",
-                "hurwitz_down", "energy"}
-    assert required <= set(FUNCTION_NAMES)
+def test_the_plant_and_every_controller_are_emitted():
+    plant = {"f", "energy", "energy_rate", "A_open_up", "B_open_up", "A_open_down", "B_open_down"}
+    law = {"u_unified", "A_unified_up", "A_unified_down", "charpoly_unified_up", "charpoly_unified_down"}
+    assert plant | law <= set(FUNCTION_NAMES)
+    for name, spec in generated.CONTROLLERS.items():
+        assert f"u_{name}" in FUNCTION_NAMES
+        assert [n for n, _ in SIGNATURES[f"u_{name}"]["inputs"]] == ["state", "gains", "params"]
+        assert SIGNATURES[f"u_{name}"]["inputs"][1][1] == len(spec["gains"]) == len(spec["gain_doc"])
+
+
+@pytest.mark.parametrize("name", FUNCTION_NAMES)
+def test_emitted_signatures_are_what_the_built_functions_take(name):
+    fn = casadi_function(name)
+    spec = SIGNATURES[name]
+    assert [(fn.name_in(i), fn.nnz_in(i)) for i in range(fn.n_in())] == list(spec["inputs"])
+    assert [(fn.name_out(i), *fn.size_out(i)) for i in range(fn.n_out())] == list(spec["outputs"])
 
 
 @pytest.mark.parametrize("name", FUNCTION_NAMES)
@@ -32,11 +44,11 @@ def test_function_has_named_inputs_and_outputs_and_documented_order(name):
     doc = getattr(generated, name).__doc__
     for argument in inputs:
         assert f"{argument}: {ORDERS[argument]}" in doc
-    assert numpy_expressions(name).__doc__
+    assert numpy_expressions(name).func.__doc__
 
 
 def test_builders_are_cached_not_rebuilt():
-    assert casadi_function("f_cl") is casadi_function("f_cl")
+    assert casadi_function("u_unified") is casadi_function("u_unified")
 
 
 def test_unknown_function_names_are_rejected():

@@ -15,8 +15,14 @@ GENERATED = ROOT / "generated"
 def regenerated(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("generated")
     env = {k: v for k, v in os.environ.items() if k != "PYTHONHASHSEED"}  # derive must fix it itself
-    subprocess.run([sys.executable, "-m", "derive", "--out", str(out)], cwd=ROOT, env=env, check=True,
-                   capture_output=True, timeout=300)
+    subprocess.run(
+        [sys.executable, "-m", "derive", "--out", str(out)],
+        cwd=ROOT,
+        env=env,
+        check=True,
+        capture_output=True,
+        timeout=300,
+    )
     return out
 
 

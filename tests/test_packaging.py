@@ -60,14 +60,18 @@ def test_wheel_installed_in_a_fresh_venv_imports_and_computes(wheel, tmp_path):
     python = env_dir / "bin" / "python"
     site = subprocess.run(
         [str(python), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
-        capture_output=True, text=True, check=True,
+        capture_output=True,
+        text=True,
+        check=True,
     ).stdout.strip()
     # The wheel goes into the new venv; its dependencies come from this environment's
     # site-packages, appended after the venv's own (a plain .pth path line, so this
     # environment's editable-install hook is not activated there).
     subprocess.run(
         [sys.executable, "-m", "pip", "install", "--no-deps", "--target", site, str(wheel)],
-        check=True, capture_output=True, timeout=300,
+        check=True,
+        capture_output=True,
+        timeout=300,
     )
     (Path(site) / "deps.pth").write_text(sysconfig.get_paths()["purelib"] + "\n")
     result = subprocess.run([str(python), "-c", PROBE], capture_output=True, text=True, cwd=tmp_path, check=True)

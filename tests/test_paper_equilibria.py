@@ -4,21 +4,21 @@ import numpy as np
 import pytest
 
 import pendulum
-from pendulum.functions import evaluate
+from pendulum.model import evaluate
 
 
-def eigenvalues(which, params, controller):
-    (A,) = evaluate(f"A_{which}", controller.vector(), params.vector())
+def eigenvalues(which, *, params, controller):
+    (A,) = evaluate(f"A_unified_{which}", controller.vector(), params.vector())
     return np.linalg.eigvals(A)
 
 
 def test_papers_gains_make_upright_locally_asymptotically_stable():
-    eig = eigenvalues("up", pendulum.Params(), pendulum.Unified())
+    eig = eigenvalues("up", params=pendulum.Params(), controller=pendulum.Unified())
     assert eig.real.max() < 0
 
 
 def test_papers_gains_make_hanging_position_unstable():
-    eig = eigenvalues("down", pendulum.Params(), pendulum.Unified())
+    eig = eigenvalues("down", params=pendulum.Params(), controller=pendulum.Unified())
     assert eig.real.max() > 0
 
 
@@ -36,13 +36,13 @@ def test_up_jacobian_equals_papers_A1_with_its_numbers():
             [-3 * k1 / (l * d), (3 * g / a - 3 * k2) / (l * d), -3 * k3 / (l * d), -3 * k4 / (l * d)],
         ]
     )
-    (A,) = evaluate("A_up", pendulum.Unified().vector(), pendulum.Params(beta=0.0).vector())
+    (A,) = evaluate("A_unified_up", pendulum.Unified().vector(), pendulum.Params(beta=0.0).vector())
     np.testing.assert_allclose(A, A1, rtol=1e-14, atol=1e-12)
 
 
 def test_paper_friction_barely_moves_the_upright_eigenvalues():
-    with_friction = np.sort_complex(eigenvalues("up", pendulum.Params(), pendulum.Unified()))
-    without = np.sort_complex(eigenvalues("up", pendulum.Params(beta=0.0), pendulum.Unified()))
+    with_friction = np.sort_complex(eigenvalues("up", params=pendulum.Params(), controller=pendulum.Unified()))
+    without = np.sort_complex(eigenvalues("up", params=pendulum.Params(beta=0.0), controller=pendulum.Unified()))
     np.testing.assert_allclose(with_friction, without, atol=1e-4)
 
 
@@ -52,5 +52,5 @@ def test_down_equilibrium_unstable_for_any_positive_k1(k1):
     rng = np.random.default_rng(7)
     for _ in range(20):
         gains = pendulum.Unified(k1=k1, k2=rng.uniform(0, 300), k3=rng.uniform(0, 20), k4=rng.uniform(0, 100))
-        eig = eigenvalues("down", pendulum.Params(), gains)
+        eig = eigenvalues("down", params=pendulum.Params(), controller=gains)
         assert np.any((np.abs(eig.imag) < 1e-9) & (eig.real > 0))

@@ -9,25 +9,28 @@ import pytest
 
 import pendulum
 
-# Every public module of the runtime package (not the generated code, not the CLI commands).
-MODULES = sorted(
-    f"pendulum.{info.name}"
-    for info in pkgutil.iter_modules(pendulum.__path__)
-    if not info.name.startswith("_") and not info.ispkg and info.name != "cli"
-)
+#: The public subpackages of the runtime (private modules re-exported, SciPy's convention).
+SUBPACKAGES = ("pendulum.model", "pendulum.simulation", "pendulum.stability", "pendulum.paper")
+MODULES = ("pendulum", *SUBPACKAGES, "pendulum.errors")
 
 
 def _public_callables():
+    seen = set()
     for name in MODULES:
         module = importlib.import_module(name)
         for attr in module.__all__:
             obj = getattr(module, attr)
-            if inspect.isfunction(obj) or inspect.isclass(obj):
+            if (inspect.isfunction(obj) or inspect.isclass(obj)) and id(obj) not in seen:
+                seen.add(id(obj))
                 yield pytest.param(obj, id=f"{name}.{attr}")
 
 
 def public_callables():
     return list(_public_callables())
+
+
+def test_there_are_public_callables_to_check():
+    assert len(public_callables()) > 60
 
 
 @pytest.mark.parametrize("obj", public_callables())
@@ -57,6 +60,13 @@ def test_every_module_declares_its_public_names():
             assert hasattr(module, attr), f"{name}.__all__ lists missing {attr}"
 
 
+def test_implementation_modules_are_private_and_re_exported():
+    for package in SUBPACKAGES:
+        module = importlib.import_module(package)
+        for info in pkgutil.iter_modules(module.__path__):
+            assert info.name.startswith("_"), f"{package}.{info.name} should be private (re-export its names)"
+
+
 def test_no_public_name_shadows_a_submodule():
     # `pendulum.simulate` must be the function, and the module it lives in must be reachable by its own name.
     for name in pendulum.__all__:
@@ -68,3 +78,20 @@ def test_top_level_exports_every_module_public_name_it_lists():
     assert sorted(set(pendulum.__all__)) == sorted(pendulum.__all__)
     for name in pendulum.__all__:
         assert hasattr(pendulum, name)
+
+
+def test_no_private_helper_is_imported_across_subpackages():
+    # A subpackage may use its own private modules; from another subpackage only public names.
+    import ast
+    from pathlib import Path
+
+    root = Path(pendulum.__file__).parent
+    for path in root.rglob("*.py"):
+        owner = path.relative_to(root).parts[0] if len(path.relative_to(root).parts) > 1 else None
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("pendulum."):
+                parts = node.module.split(".")
+                target = parts[1]
+                private = any(p.startswith("_") for p in parts[2:]) or any(a.name.startswith("_") for a in node.names)
+                if private and target != owner and target not in ("_validate", "generated"):
+                    pytest.fail(f"{path.relative_to(root)} imports private {node.module} from another subpackage")

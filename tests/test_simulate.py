@@ -9,7 +9,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 import pendulum
-from pendulum import simulation as simulation_module
+from pendulum.simulation import _single as simulation_module
 
 PAPER = dict(M=1.0, m=1.0, l=0.3, g=9.81, beta=1e-4, J=1.0 * 0.3**2 / 3)  # Section IV, J = m l^2 / 3
 
@@ -23,8 +23,12 @@ def independent_rhs(gains: dict, plant: dict):
         x, th, xd, thd = s
         F = k1 * (x - x_ref) + k2 * math.sin(th) + (k3 - c * thd**2) * xd + k4 * thd  # law (9)
         D = np.array([[M + m, m * l * math.cos(th)], [m * l * math.cos(th), J + m * l**2]])
-        b = np.array([F - beta * xd + m * l * math.sin(th) * thd**2,  # eq. (1)
-                      m * g * l * math.sin(th)])  # eq. (2)
+        b = np.array(
+            [
+                F - beta * xd + m * l * math.sin(th) * thd**2,  # eq. (1)
+                m * g * l * math.sin(th),
+            ]
+        )  # eq. (2)
         xdd, thdd = np.linalg.solve(D, b)
         return [xd, thd, xdd, thdd]
 
@@ -36,8 +40,9 @@ def _case_against_dop853(x_ref: float, tol: float, atol: float | None = None) ->
     gains = dict(k1=2.0, k2=140.0, k3=6.0, k4=60.0, c=3.0, x_ref=x_ref)
     x0 = [0.01, math.pi, 0.0, 0.0]
     t = np.linspace(0.0, 20.0, 2001)
-    reference = solve_ivp(independent_rhs(gains, PAPER), (0.0, 20.0), x0, method="DOP853", rtol=1e-12, atol=1e-12,
-                          t_eval=t)
+    reference = solve_ivp(
+        independent_rhs(gains, PAPER), (0.0, 20.0), x0, method="DOP853", rtol=1e-12, atol=1e-12, t_eval=t
+    )
     assert reference.success
     atol = tol if atol is None else atol
     traj = pendulum.simulate(x0, 20.0, controller=pendulum.Unified(**gains), rtol=tol, atol=atol, n_points=2001)
@@ -79,8 +84,10 @@ def test_rk4_single_run_error_shrinks_sixteenfold_when_the_step_halves():
     # fourth order: the error against a tight CVODES reference falls by ~2^4 per halving of dt
     x0 = [0.01, math.pi, 0.0, 0.0]
     reference = pendulum.simulate(x0, 5.0, rtol=1e-12, atol=1e-12, n_points=51).states
-    errors = [np.abs(pendulum.simulate(x0, 5.0, method="rk4", dt=dt, n_points=51).states - reference).max()
-              for dt in (4e-3, 2e-3)]
+    errors = [
+        np.abs(pendulum.simulate(x0, 5.0, method="rk4", dt=dt, n_points=51).states - reference).max()
+        for dt in (4e-3, 2e-3)
+    ]
     assert 12 < errors[0] / errors[1] < 20, errors
 
 
@@ -126,7 +133,13 @@ def test_upright_equilibrium_at_x_ref_stays_put():
         (dict(n_points=10.5), "n_points must be an integer >= 2"),
         (dict(method="euler"), "unknown method 'euler'"),
         (dict(rtol=0.0), "rtol must be positive"),
-        (dict(params=(1, 1, 0.3, 9.81, 0, 0)), "params must be a pendulum.Params"),
+        (dict(method="rk4", rtol=1e-6), "rtol applies to method='cvodes' only"),
+        (dict(dt=1e-3), "dt applies to method='rk4' only"),
+        (dict(x0=[0.0, 1e17, 0.0, 0.0]), "wrap it into"),
+        (dict(n_points=10**9), "more than the limit"),
+        (dict(t_final=1e9, method="rk4"), "RK4 steps, more than the limit"),
+        (dict(max_steps="x"), "max_steps must be a positive integer"),
+        (dict(max_steps=float("inf")), "max_steps must be a positive integer"),
     ],
 )
 def test_bad_input_raises_value_error_naming_the_problem(kwargs, message):

@@ -14,18 +14,27 @@ import json
 import re
 
 from pendulum.commands._options import parse_assignments
-from pendulum.controller import GAIN_NAMES
-from pendulum.params import PARAM_NAMES
+from pendulum.model import GAIN_NAMES, PARAM_NAMES
 
-_WHERE = {"up": "upright equilibrium (theta = 0, x = x_ref, at rest)",
-          "down": "hanging equilibrium (theta = pi, x = x_ref, at rest)"}
-_LABELS = {"a1": "a1 > 0", "a2": "a2 > 0", "a3": "a3 > 0", "a4": "a4 > 0",
-           "Delta2": "Delta2 > 0", "Delta3": "Delta3 > 0"}
+_WHERE = {
+    "up": "upright equilibrium (theta = 0, x = x_ref, at rest)",
+    "down": "hanging equilibrium (theta = pi, x = x_ref, at rest)",
+}
+_LABELS = {
+    "a1": "a1 > 0",
+    "a2": "a2 > 0",
+    "a3": "a3 > 0",
+    "a4": "a4 > 0",
+    "Delta2": "Delta2 > 0",
+    "Delta3": "Delta3 > 0",
+}
 
 
-_CONCLUSION = ("the hanging equilibrium is unstable for every k1 > 0, and k1 > 0 is one of the upright "
-               "conditions, so the admissible gains (up stable, down unstable) are exactly the gains that "
-               "satisfy the upright conditions.")
+_CONCLUSION = (
+    "the hanging equilibrium is unstable for every k1 > 0, and k1 > 0 is one of the upright "
+    "conditions, so the admissible gains (up stable, down unstable) are exactly the gains that "
+    "satisfy the upright conditions."
+)
 
 
 def register(subparsers) -> None:
@@ -38,8 +47,12 @@ def register(subparsers) -> None:
         "beta = 1e-4, J = m l^2/3); --gains also evaluates each condition and prints the eigenvalues.",
     )
     parser.add_argument("--equilibrium", choices=("up", "down", "both"), default="both")
-    parser.add_argument("--form", choices=("general", "paper"), default="general",
-                        help="general: any J and beta (default); paper: beta = 0, c = 0, J = m l^2/3 as in eq. (11)")
+    parser.add_argument(
+        "--form",
+        choices=("general", "paper"),
+        default="general",
+        help="general: any J and beta (default); paper: beta = 0, c = 0, J = m l^2/3 as in eq. (11)",
+    )
     parser.add_argument("--params", default=None, help="plant, e.g. M=1,m=1,l=0.3,g=9.81 (default: symbolic)")
     parser.add_argument("--gains", default=None, help="gains to evaluate, e.g. k1=2,k2=140,k3=6,k4=60")
     parser.add_argument("--format", choices=("text", "latex", "json"), default="text")
@@ -51,13 +64,13 @@ def run(args: argparse.Namespace) -> int:
 
     from pendulum.generated.conditions import CONDITIONS, SYMBOLS
 
-    symbols = {name: sympy.Symbol(name) for name in SYMBOLS}
+    symbols = {name: sympy.Symbol(name) for name in SYMBOLS["unified"]}
     given = parse_assignments(args.params, PARAM_NAMES, "--params") if args.params is not None else None
     gains = parse_assignments(args.gains, GAIN_NAMES[:4], "--gains") if args.gains is not None else None
     params = _plant(args.form, given, gains)
     subs = {symbols[name]: value for name, value in zip(PARAM_NAMES, params.vector(), strict=True)} if params else {}
     which = ("up", "down") if args.equilibrium == "both" else (args.equilibrium,)
-    report = {eq: _analyse(CONDITIONS[args.form][eq], symbols, subs) for eq in which}
+    report = {eq: _analyse(CONDITIONS["unified"][args.form][eq], symbols, subs) for eq in which}
     if gains is not None:
         from pendulum import Unified
 
@@ -97,8 +110,9 @@ def _analyse(emitted: dict, symbols: dict, subs: dict) -> dict:
     explicit = {name: _factored(parse(t)) for name, t in emitted["explicit"].items()}
     pattern = [sympy.sympify(sign + "1", locals=symbols) * parse(decider) for sign, decider in emitted["descartes"]]
     report = {"coeffs": coeffs, "hurwitz": hurwitz, "explicit": explicit, "descartes": pattern}
-    if emitted.get("k2_bound"):  # Delta3 > 0 as a lower bound on k2, as derive/ reduced it
-        report["k2_bound"] = [(parse(num), parse(den)) for num, den in emitted["k2_bound"]]
+    if emitted.get("delta3_bound"):  # Delta3 > 0 as a lower bound on one gain (k2), as derive/ reduced it
+        gain, terms = emitted["delta3_bound"]
+        report["delta3_bound"] = (gain, [(parse(num), parse(den)) for num, den in terms])
     return report
 
 
@@ -124,8 +138,8 @@ def _evaluate(report: dict, which: str, gain_subs: dict, params, controller) -> 
     import pendulum
 
     values = {name: float(expr.subs(gain_subs)) for name, expr in report["hurwitz"].items()}
-    coeffs = pendulum.charpoly(which, params, controller)
-    eig = pendulum.eigenvalues(which, params, controller)
+    coeffs = pendulum.charpoly(which, params=params, controller=controller)
+    eig = pendulum.eigenvalues(which, params=params, controller=controller)
     verdict = pendulum.hurwitz(coeffs)
     report["evaluation"] = {
         "values": values,
@@ -137,9 +151,11 @@ def _evaluate(report: dict, which: str, gain_subs: dict, params, controller) -> 
         "unstable": bool(verdict.unstable),
     }
     if which == "up":
-        report["evaluation"]["admissible"] = bool(pendulum.is_admissible(params, controller))
+        report["evaluation"]["admissible"] = bool(pendulum.is_admissible(params=params, controller=controller))
         report["evaluation"]["intervals"] = {
-            gain: _containing(pendulum.admissible_intervals(gain, params, controller), getattr(controller, gain))
+            gain: _containing(
+                pendulum.admissible_intervals(gain, params=params, controller=controller), getattr(controller, gain)
+            )
             for gain in GAIN_NAMES[:4]
         }
 
@@ -163,19 +179,23 @@ def _k1_statement(pattern_last) -> str | None:
 
     k1 = sympy.Symbol("k1")
     if sympy.simplify(pattern_last + k1) == 0:
-        return ("a4 has the sign of -k1: for every k1 > 0, p(0) = a4 < 0 < p(+inf), an odd number of sign "
-                "changes (Descartes), so p has a real root s > 0 and this equilibrium is unstable whatever "
-                "k2, k3, k4 are.")
+        return (
+            "a4 has the sign of -k1: for every k1 > 0, p(0) = a4 < 0 < p(+inf), an odd number of sign "
+            "changes (Descartes), so p has a real root s > 0 and this equilibrium is unstable whatever "
+            "k2, k3, k4 are."
+        )
     if sympy.simplify(pattern_last - k1) == 0:
         return "a4 has the sign of k1: k1 > 0 is necessary; for k1 < 0, p(0) < 0 gives a real root s > 0."
     return None
 
 
 def _text(report: dict, form: str, params, gains) -> str:
-    lines = ["Stability conditions of the unified closed loop, law (9), linearised as in eq. (11).",
-             f"form: {form} ({'any J and beta' if form == 'general' else 'beta = 0, c = 0, J = m l^2/3'}); "
-             "c and x_ref do not enter the linearisation at rest.",
-             f"plant: {_plant_text(params)}"]
+    lines = [
+        "Stability conditions of the unified closed loop, law (9), linearised as in eq. (11).",
+        f"form: {form} ({'any J and beta' if form == 'general' else 'beta = 0, c = 0, J = m l^2/3'}); "
+        "c and x_ref do not enter the linearisation at rest.",
+        f"plant: {_plant_text(params)}",
+    ]
     if gains is not None:
         lines.append("gains: " + ", ".join(f"{k}={v:g}" for k, v in gains.items()) + " (others: the paper's)")
     for which, rep in report.items():
@@ -192,9 +212,10 @@ def _text(report: dict, form: str, params, gains) -> str:
         lines.append("Routh-Hurwitz: locally asymptotically stable if and only if all of")
         for name, relation in rep["explicit"].items():
             text = _short(relation) if name in ("a1", "a2", "a3", "a4") else f"{_short(rep['hurwitz'][name])} > 0"
-            if name == "Delta3" and which == "up" and "k2_bound" in rep:
-                bound = " + ".join(_fraction_text(t, _short) for t in rep["k2_bound"])
-                text = f"a2 > a3/a1 + a1 a4/a3 (given a1, a3 > 0), i.e. k2 > {bound}"
+            if name == "Delta3" and which == "up" and "delta3_bound" in rep:
+                gain, terms = rep["delta3_bound"]
+                bound = " + ".join(_fraction_text(t, _short) for t in terms)
+                text = f"a2 > a3/a1 + a1 a4/a3 (given a1, a3 > 0), i.e. {gain} > {bound}"
             line = f"  {_LABELS[name]:<11} <=>  {text}"
             if name == "Delta2":
                 line += "   [implied by the others: Delta3 = a3 Delta2 - a1^2 a4]"
@@ -221,21 +242,33 @@ def _text(report: dict, form: str, params, gains) -> str:
 def _latex_evaluation(evaluation: dict) -> list[str]:
     """A table of the conditions' values at the given gains, and the eigenvalues."""
     names = {"Delta2": r"$\Delta_2$", "Delta3": r"$\Delta_3$"}
-    rows = [rf"{names.get(k, f'$a_{k[1]}$')} & ${v:.6g}$ & {'holds' if v > 0 else 'fails'} \\"
-            for k, v in evaluation["values"].items()]
+    rows = [
+        rf"{names.get(k, f'$a_{k[1]}$')} & ${v:.6g}$ & {'holds' if v > 0 else 'fails'} \\"
+        for k, v in evaluation["values"].items()
+    ]
     eig = ", ".join(f"${re:.6g} {'+' if im >= 0 else '-'} {abs(im):.6g}i$" for re, im in evaluation["eigenvalues"])
     state = "stable" if evaluation["stable"] else "unstable" if evaluation["unstable"] else "on the boundary"
-    return [r"\par At the given gains:", r"\begin{center}", r"\begin{tabular}{lrl}",
-            r"condition & value & verdict \\ \hline", *rows, r"\end{tabular}", r"\end{center}",
-            rf"Eigenvalues: {eig}; verdict: {state}."]
+    return [
+        r"\par At the given gains:",
+        r"\begin{center}",
+        r"\begin{tabular}{lrl}",
+        r"condition & value & verdict \\ \hline",
+        *rows,
+        r"\end{tabular}",
+        r"\end{center}",
+        rf"Eigenvalues: {eig}; verdict: {state}.",
+    ]
 
 
 def _latex_text(text: str) -> str:
     """A plain-text statement with its formulas set in math mode."""
     text = text.replace("p(0) = a4 < 0 < p(+inf)", r"$p(0) = a_4 < 0 < p(+\infty)$").replace("p(0) < 0", "$p(0) < 0$")
     text = text.replace("-k1", "$-k_1$")
-    return re.sub(r"\b(k1 > 0|k1 < 0|s > 0|a4|k1|k2|k3|k4)(?![^$]*\$ )",
-                  lambda m: "$" + re.sub(r"([ak])(\d)", r"\1_\2", m.group(0)) + "$", text)
+    return re.sub(
+        r"\b(k1 > 0|k1 < 0|s > 0|a4|k1|k2|k3|k4)(?![^$]*\$ )",
+        lambda m: "$" + re.sub(r"([ak])(\d)", r"\1_\2", m.group(0)) + "$",
+        text,
+    )
 
 
 def _plant_text(params) -> str:
@@ -265,9 +298,14 @@ def _latex(report: dict, form: str, params, gains) -> str:
     def tex(expr) -> str:
         return sympy.latex(sympy.N(expr, 6) if expr.atoms(sympy.Float) else expr)
 
-    body = [r"\documentclass{article}", r"\usepackage{amsmath}", r"\allowdisplaybreaks",
-            r"\begin{document}", r"\section*{Stability conditions of the unified closed loop}",
-            f"Form: {form}. Plant: {_plant_text(params).replace('beta', beta)}."]
+    body = [
+        r"\documentclass{article}",
+        r"\usepackage{amsmath}",
+        r"\allowdisplaybreaks",
+        r"\begin{document}",
+        r"\section*{Stability conditions of the unified closed loop}",
+        f"Form: {form}. Plant: {_plant_text(params).replace('beta', beta)}.",
+    ]
     for which, rep in report.items():
         theta = "0" if which == "up" else r"\pi"
         body.append(rf"\subsection*{{{'Upright' if which == 'up' else 'Hanging'} equilibrium ($\theta = {theta}$)}}")
@@ -283,15 +321,20 @@ def _latex(report: dict, form: str, params, gains) -> str:
         for name, relation in rep["explicit"].items():
             lhs = {"Delta2": r"\Delta_2", "Delta3": r"\Delta_3"}.get(name, f"a_{name[1]}")
             rhs = tex(relation) if name.startswith("a") else rf"{tex(rep['hurwitz'][name])} > 0"
-            if name == "Delta3" and which == "up" and "k2_bound" in rep:
-                bound = " + ".join(tex(n) if d == 1 else rf"\frac{{{tex(n)}}}{{{tex(d)}}}" for n, d in rep["k2_bound"])
-                rhs = (r"a_2 > \frac{a_3}{a_1} + \frac{a_1 a_4}{a_3} \text{ (given $a_1, a_3 > 0$)} \\ \iff{}& "
-                       rf"k_2 > {bound}")
+            if name == "Delta3" and which == "up" and "delta3_bound" in rep:
+                gain, terms = rep["delta3_bound"]
+                bound = " + ".join(tex(n) if d == 1 else rf"\frac{{{tex(n)}}}{{{tex(d)}}}" for n, d in terms)
+                rhs = (
+                    r"a_2 > \frac{a_3}{a_1} + \frac{a_1 a_4}{a_3} \text{ (given $a_1, a_3 > 0$)} \\ \iff{}& "
+                    rf"{sympy.latex(sympy.Symbol(gain))} > {bound}"
+                )
             rows.append(rf"{lhs} > 0 \iff{{}}& {rhs}")
         body.append(r" \\ ".join(rows))
         body.append(r"\end{align*}")
-        body.append(r"$\Delta_2 > 0$ is implied by the others ($\Delta_3 = a_3 \Delta_2 - a_1^2 a_4$), and "
-                    r"$\Delta_4 = a_4 \Delta_3$ adds nothing.")
+        body.append(
+            r"$\Delta_2 > 0$ is implied by the others ($\Delta_3 = a_3 \Delta_2 - a_1^2 a_4$), and "
+            r"$\Delta_4 = a_4 \Delta_3$ adds nothing."
+        )
         statement = _k1_statement(rep["descartes"][-1])
         if statement:
             body.append(r"\par " + _latex_text(statement))

@@ -6,8 +6,7 @@ import argparse
 import json
 
 from pendulum.commands._options import parse_assignments
-from pendulum.controller import GAIN_NAMES, Unified
-from pendulum.params import PARAM_NAMES, Params
+from pendulum.model import GAIN_NAMES, PARAM_NAMES, Params, Unified
 
 
 def register(subparsers) -> None:
@@ -26,13 +25,13 @@ def register(subparsers) -> None:
 def run(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from pendulum.functions import evaluate
+    from pendulum.stability import linearize
 
     params = Params(**parse_assignments(args.params, PARAM_NAMES, "--params"))
     controller = Unified(**parse_assignments(args.gains, GAIN_NAMES, "--gains"))
     report = {}
     for which in ("up", "down"):
-        (A,) = evaluate(f"A_{which}", controller.vector(), params.vector())
+        A = linearize(which, params=params, controller=controller)
         eig = np.linalg.eigvals(A)
         eig = eig[np.lexsort((eig.imag, eig.real))]
         report[which] = {

@@ -7,8 +7,7 @@ import json
 import math
 
 from pendulum.commands._options import parse_assignments
-from pendulum.controller import GAIN_NAMES
-from pendulum.params import PARAM_NAMES
+from pendulum.model import GAIN_NAMES, PARAM_NAMES
 
 
 def register(subparsers) -> None:
@@ -27,14 +26,20 @@ def register(subparsers) -> None:
         "optionally ranked by decay rate or by simulated swing-up performance.",
     )
     search.add_argument("--params", default="", help="plant, e.g. M=1,m=1,l=0.3 (default: the paper's)")
-    search.add_argument("--ranges", default="k1=0:20,k2=0:300,k3=0:20,k4=0:150",
-                        help="box, name=low:high,... (default: %(default)s); unnamed gains take --fix or the paper's")
+    search.add_argument(
+        "--ranges",
+        default="k1=0:20,k2=0:300,k3=0:20,k4=0:150",
+        help="box, name=low:high,... (default: %(default)s); unnamed gains take --fix or the paper's",
+    )
     search.add_argument("--fix", default="", help="values of gains not sampled, e.g. c=3,x_ref=0")
     search.add_argument("-n", "--samples", type=int, default=10_000, help="gain sets drawn (default: %(default)s)")
     search.add_argument("--seed", type=int, default=None, help="random seed, for a reproducible search")
-    search.add_argument("--rank-by", default=None, choices=("decay_rate", "swing_up_time", "peak_force",
-                                                            "settling_time"),
-                        help="order the admissible gains, best first (simulated criteria run the swing-up)")
+    search.add_argument(
+        "--rank-by",
+        default=None,
+        choices=("decay_rate", "swing_up_time", "peak_force", "settling_time"),
+        help="order the admissible gains, best first (simulated criteria run the swing-up)",
+    )
     search.add_argument("--top", type=int, default=10, help="rows printed (default: %(default)s; 0: all)")
     search.add_argument("--json", action="store_true", help="print JSON instead of a table")
     search.set_defaults(run=run)
@@ -69,7 +74,7 @@ def parse_ranges(text: str) -> dict[str, tuple[float, float]]:
 
 def run(args: argparse.Namespace) -> int:
     from pendulum import Params, Unified
-    from pendulum.gains import search_gains
+    from pendulum.stability import search_gains
 
     params = Params(**parse_assignments(args.params, PARAM_NAMES, "--params"))
     ranges = parse_ranges(args.ranges)
@@ -80,7 +85,9 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"-n/--samples must be positive, got {args.samples}")
     if args.top < 0:
         raise ValueError(f"--top must be >= 0, got {args.top}")
-    found = search_gains(params, ranges, n=args.samples, rank_by=args.rank_by, seed=args.seed, base=Unified(**fixed))
+    found = search_gains(
+        ranges, params=params, controller=Unified(**fixed), n=args.samples, rank_by=args.rank_by, seed=args.seed
+    )
     rows = range(len(found)) if args.top == 0 else range(min(args.top, len(found)))
     if args.json:
         out = {
@@ -90,9 +97,11 @@ def run(args: argparse.Namespace) -> int:
             "n_admissible": len(found),
             "rank_by": found.rank_by,
             "gains": [
-                {**dict(zip(GAIN_NAMES, found.gains[i].tolist(), strict=True)),
-                 "decay_rate": float(found.decay_rate[i]),
-                 **({"score": _finite(found.score[i])} if found.score is not None else {})}
+                {
+                    **dict(zip(GAIN_NAMES, found.gains[i].tolist(), strict=True)),
+                    "decay_rate": float(found.decay_rate[i]),
+                    **({"score": _finite(found.score[i])} if found.score is not None else {}),
+                }
                 for i in rows
             ],
         }
@@ -100,8 +109,10 @@ def run(args: argparse.Namespace) -> int:
         return 0
     print(f"plant: {', '.join(f'{k}={v:g}' for k, v in zip(PARAM_NAMES, params.vector(), strict=True))}")
     print("box: " + ", ".join(f"{k} in [{lo:g}, {hi:g}]" for k, (lo, hi) in found.ranges.items()))
-    print(f"admissible (up stable, down unstable): {len(found)} of {found.n_sampled} ({100 * found.fraction:.1f} %)"
-          + (f"; ranked by {found.rank_by}, best first" if found.rank_by else ""))
+    print(
+        f"admissible (up stable, down unstable): {len(found)} of {found.n_sampled} ({100 * found.fraction:.1f} %)"
+        + (f"; ranked by {found.rank_by}, best first" if found.rank_by else "")
+    )
     scored = found.score is not None and found.rank_by != "decay_rate"  # decay is always a column
     header = [*GAIN_NAMES, "decay 1/s"] + ([found.rank_by] if scored else [])
     print("  ".join(f"{h:>10}" for h in header))

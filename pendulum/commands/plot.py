@@ -6,21 +6,25 @@ import argparse
 import math
 
 from pendulum.commands._options import parse_assignments
-from pendulum.controller import GAIN_NAMES
-from pendulum.params import PARAM_NAMES
+from pendulum.model import GAIN_NAMES, PARAM_NAMES
 
 _GAINS = GAIN_NAMES[:4]
 
 
 def register(subparsers) -> None:
-    parser = subparsers.add_parser("plot", help="figures of the admissible gain region (PNG, PDF, SVG)",
-                                   description="Draw a figure and save it; the format follows the file name.")
+    parser = subparsers.add_parser(
+        "plot",
+        help="figures of the admissible gain region (PNG, PDF, SVG)",
+        description="Draw a figure and save it; the format follows the file name.",
+    )
     kinds = parser.add_subparsers(dest="kind", metavar="FIGURE", parser_class=type(parser))
     kinds.required = True
     region = kinds.add_parser(
-        "region", help="2-D slice of gain space: exact boundaries over the eigenvalue verdict",
+        "region",
+        help="2-D slice of gain space: exact boundaries over the eigenvalue verdict",
         description="Shade the gains of a 2-D slice for which the eigenvalues give a stable upright and an "
-        "unstable hanging equilibrium, draw the zero set of each Routh-Hurwitz condition, mark the paper's gains.")
+        "unstable hanging equilibrium, draw the zero set of each Routh-Hurwitz condition, mark the paper's gains.",
+    )
     region.add_argument("--x", default="k2", choices=_GAINS, help="gain on the horizontal axis (default: k2)")
     region.add_argument("--y", default="k4", choices=_GAINS, help="gain on the vertical axis (default: k4)")
     region.add_argument("--xlim", default=None, help="horizontal range low:high")
@@ -28,9 +32,12 @@ def register(subparsers) -> None:
     region.add_argument("--resolution", type=int, default=241, help="grid points per axis (default: %(default)s)")
     _common(region, "region.png")
     region.set_defaults(run=run_region)
-    locus = kinds.add_parser("rootlocus", help="root locus of the upright equilibrium as one gain varies",
-                             description="Eigenvalues of the upright linearisation as one gain varies, and their "
-                             "largest real part with the admissible intervals shaded.")
+    locus = kinds.add_parser(
+        "rootlocus",
+        help="root locus of the upright equilibrium as one gain varies",
+        description="Eigenvalues of the upright linearisation as one gain varies, and their "
+        "largest real part with the admissible intervals shaded.",
+    )
     locus.add_argument("--gain", default="k2", choices=_GAINS, help="the gain that varies (default: k2)")
     locus.add_argument("--range", default=None, dest="span", help="its range low:high")
     locus.add_argument("--points", type=int, default=600, help="values of the gain (default: %(default)s)")
@@ -61,8 +68,10 @@ def _span(text: str | None, option: str) -> tuple[float, float] | None:
 def _inputs(args: argparse.Namespace):
     from pendulum import Params, Unified
 
-    return (Params(**parse_assignments(args.params, PARAM_NAMES, "--params")),
-            Unified(**parse_assignments(args.fix, GAIN_NAMES, "--fix")))
+    return (
+        Params(**parse_assignments(args.params, PARAM_NAMES, "--params")),
+        Unified(**parse_assignments(args.fix, GAIN_NAMES, "--fix")),
+    )
 
 
 def _save(fig, path: str, dpi: int) -> int:
@@ -77,25 +86,32 @@ def _save(fig, path: str, dpi: int) -> int:
 
 
 def run_region(args: argparse.Namespace) -> int:
-    from pendulum.regions import region_figure
+    from pendulum.stability import region_figure
 
     if args.x == args.y:
         raise ValueError(f"--x and --y must be different gains, got {args.x} twice")
     params, controller = _inputs(args)
-    fig = region_figure(params, args.x, args.y, controller, _span(args.xlim, "--xlim"), _span(args.ylim, "--ylim"),
-                        resolution=args.resolution)
+    fig = region_figure(
+        args.x,
+        args.y,
+        params=params,
+        controller=controller,
+        x_range=_span(args.xlim, "--xlim"),
+        y_range=_span(args.ylim, "--ylim"),
+        resolution=args.resolution,
+    )
     return _save(fig, args.output, args.dpi)
 
 
 def run_rootlocus(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from pendulum.regions import rootlocus_figure
+    from pendulum.stability import rootlocus_figure
 
     params, controller = _inputs(args)
     if args.points < 2:
         raise ValueError(f"--points must be at least 2, got {args.points}")
     span = _span(args.span, "--range")
     values = None if span is None else np.linspace(*span, args.points)
-    fig = rootlocus_figure(params, args.gain, values, controller)
+    fig = rootlocus_figure(args.gain, values, params=params, controller=controller)
     return _save(fig, args.output, args.dpi)

@@ -12,13 +12,24 @@ import json
 import math
 
 from pendulum.commands._options import parse_assignments, parse_number
-from pendulum.controller import GAIN_NAMES
-from pendulum.params import PARAM_NAMES
+from pendulum.model import GAIN_NAMES, PARAM_NAMES
 
 _UNITS = {
-    "swing_up_time": "s", "oscillations": "", "swing_reversals": "", "overshoot": "m", "peak_deviation": "m",
-    "settling_time_x": "s", "settling_time_theta": "s", "peak_u": "N", "peak_x": "m", "peak_xdot": "m/s",
-    "peak_thetadot": "rad/s", "final_x_error": "m", "final_theta_error": "rad", "final_error": "", "turns": "",
+    "swing_up_time": "s",
+    "oscillations": "",
+    "swing_reversals": "",
+    "overshoot": "m",
+    "peak_deviation": "m",
+    "settling_time_x": "s",
+    "settling_time_theta": "s",
+    "peak_u": "N",
+    "peak_x": "m",
+    "peak_xdot": "m/s",
+    "peak_thetadot": "rad/s",
+    "final_x_error": "m",
+    "final_theta_error": "rad",
+    "final_error": "",
+    "turns": "",
 }
 
 
@@ -37,20 +48,32 @@ def register(subparsers) -> None:
         "--case 1/2 are the paper's cases (Figs. 2 and 3); other options override the case's values.",
     )
     parser.add_argument("--case", type=int, choices=(1, 2), help="the paper's case 1 (x_ref = 0) or 2 (x_ref = 3 m)")
-    parser.add_argument("--x0", help="initial state x,theta,xdot,thetadot (m, rad, m/s, rad/s), default "
-                        "0.01,pi,0,0; write --x0=-1,... when the first value is negative")
+    parser.add_argument(
+        "--x0",
+        help="initial state x,theta,xdot,thetadot (m, rad, m/s, rad/s), default "
+        "0.01,pi,0,0; write --x0=-1,... when the first value is negative",
+    )
     parser.add_argument("--t-final", type=float, help="end time, s (default 30)")
-    helps = {"k1": "cart position gain k1, N/m", "k2": "gain k2 on sin(theta), N", "k3": "cart velocity gain k3, N s/m",
-             "k4": "angular velocity gain k4, N s/rad", "c": "coupled-dissipation coefficient c, N s^3/(m rad^2)",
-             "x_ref": "commanded cart position x_ref, m"}
+    helps = {
+        "k1": "cart position gain k1, N/m",
+        "k2": "gain k2 on sin(theta), N",
+        "k3": "cart velocity gain k3, N s/m",
+        "k4": "angular velocity gain k4, N s/rad",
+        "c": "coupled-dissipation coefficient c, N s^3/(m rad^2)",
+        "x_ref": "commanded cart position x_ref, m",
+    }
     for name in GAIN_NAMES:
-        parser.add_argument(f"--{name.replace('_', '-')}", dest=name, type=float,
-                            help=f"{helps[name]} (default: the paper's / the case's)")
+        parser.add_argument(
+            f"--{name.replace('_', '-')}",
+            dest=name,
+            type=float,
+            help=f"{helps[name]} (default: the paper's / the case's)",
+        )
     parser.add_argument("--params", default="", help="plant, e.g. M=1,m=1,l=0.3 (default: the paper's)")
     parser.add_argument("--method", choices=("cvodes", "rk4"), default="cvodes", help="integrator (default cvodes)")
-    parser.add_argument("--rtol", type=float, default=1e-10, help="CVODES relative tolerance (default 1e-10)")
-    parser.add_argument("--atol", type=float, default=1e-10, help="CVODES absolute tolerance (default 1e-10)")
-    parser.add_argument("--dt", type=float, default=1e-3, help="RK4 step, s (default 1e-3)")
+    parser.add_argument("--rtol", type=float, help="CVODES relative tolerance (default 1e-10; cvodes only)")
+    parser.add_argument("--atol", type=float, help="CVODES absolute tolerance (default 1e-10; cvodes only)")
+    parser.add_argument("--dt", type=float, help="RK4 step, s (default 1e-3; rk4 only)")
     parser.add_argument("--n-points", type=int, help="output times (default: 200 per second, plus one)")
     parser.add_argument("--plot", metavar="FILE", help="write the 4-panel figure (x, theta, xdot, thetadot) to FILE")
     parser.add_argument("--json", action="store_true", help="print JSON instead of a table")
@@ -60,8 +83,8 @@ def register(subparsers) -> None:
 def run(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
-    from pendulum.cases import paper_case
-    from pendulum.params import Params
+    from pendulum.model import Params
+    from pendulum.paper import paper_case
     from pendulum.simulation import simulate
 
     case = paper_case(args.case or 1)
@@ -73,15 +96,24 @@ def run(args: argparse.Namespace) -> int:
     if not (isinstance(t_final, float) and math.isfinite(t_final) and t_final > 0):
         raise ValueError(f"--t-final must be a positive number of seconds, got {t_final!r}")
     n_points = args.n_points if args.n_points is not None else max(2, math.ceil(200 * t_final) + 1)
-    traj = simulate(x0, t_final, params=params, controller=controller, method=args.method, rtol=args.rtol,
-                    atol=args.atol, dt=args.dt, n_points=n_points)
+    if args.method == "cvodes":
+        if args.dt is not None:
+            raise ValueError("--dt applies to --method rk4 only (cvodes chooses its own steps; set --rtol/--atol)")
+        options = {"rtol": 1e-10 if args.rtol is None else args.rtol, "atol": 1e-10 if args.atol is None else args.atol}
+    else:
+        given = [name for name in ("rtol", "atol") if getattr(args, name) is not None]
+        if given:
+            raise ValueError(f"--{given[0]} applies to --method cvodes only (rk4 takes fixed steps; set --dt)")
+        options = {"dt": 1e-3 if args.dt is None else args.dt}
+    traj = simulate(x0, t_final, params=params, controller=controller, method=args.method, n_points=n_points, **options)
     metrics = traj.metrics()
     if args.plot:
-        from pendulum.figures import response_figure
+        from pendulum.paper import response_figure
 
         title = (f"Case {args.case} (Fig. {case.figure}): " if args.case else "") + (
             f"x0 = [{', '.join(f'{v:g}' for v in x0)}], k = ({controller.k1:g}, {controller.k2:g}, "
-            f"{controller.k3:g}, {controller.k4:g}), c = {controller.c:g}, x_ref = {controller.x_ref:g} m")
+            f"{controller.k3:g}, {controller.k4:g}), c = {controller.c:g}, x_ref = {controller.x_ref:g} m"
+        )
         try:
             response_figure(traj, title=title).savefig(args.plot, dpi=120)
         except OSError as error:
@@ -96,8 +128,9 @@ def run(args: argparse.Namespace) -> int:
             "params": params.__dict__,
             "gains": controller.__dict__,
             "final_state": dict(zip(("x", "theta", "xdot", "thetadot"), map(float, final), strict=True)),
-            "metrics": {k: (None if isinstance(v, float) and math.isnan(v) else v)
-                        for k, v in metrics.as_dict().items()},
+            "metrics": {
+                k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in metrics.as_dict().items()
+            },
             "plot": args.plot,
         }
         print(json.dumps(report, indent=2))
@@ -106,12 +139,17 @@ def run(args: argparse.Namespace) -> int:
     print(f"{heading}: x0 = {x0}, t_final = {t_final:g} s, {args.method}")
     print(f"plant: {params}")
     print(f"gains: {controller}")
-    print(f"final state: x = {final[0]:.6g} m, theta = {final[1]:.6g} rad, xdot = {final[2]:.3g} m/s, "
-          f"thetadot = {final[3]:.3g} rad/s")
-    print("metrics (definitions: pendulum.metrics):")
+    print(
+        f"final state: x = {final[0]:.6g} m, theta = {final[1]:.6g} rad, xdot = {final[2]:.3g} m/s, "
+        f"thetadot = {final[3]:.3g} rad/s"
+    )
+    print("metrics (definitions: pendulum.simulation.compute_metrics):")
     for name, value in metrics.as_dict().items():
-        text = "n/a" if isinstance(value, float) and math.isnan(value) else (
-            f"{value:.4g}" if isinstance(value, float) else str(value))
+        text = (
+            "n/a"
+            if isinstance(value, float) and math.isnan(value)
+            else (f"{value:.4g}" if isinstance(value, float) else str(value))
+        )
         print(f"  {name:<20} {text:>12} {_UNITS[name]}")
     if args.plot:
         print(f"figure written to {args.plot}")

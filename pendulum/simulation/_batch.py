@@ -1,7 +1,8 @@
 """Many runs at once: :func:`simulate_batch` and :class:`BatchResult`.
 
 The runs are integrated by fixed-step RK4 in compiled C (see
-:mod:`pendulum.compiled`), mapped over the batch on all cores with CasADi's
+:mod:`pendulum.simulation._compiled`) on the composed closed loop of any
+controller, mapped over the batch on all cores with CasADi's
 ``map(..., "thread")``; there is no Python loop over runs.  Initial states,
 gains and plant parameters can each be shared or given per run.
 """
@@ -16,13 +17,26 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
-from pendulum import compiled
 from pendulum._validate import finite_array, real_number
-from pendulum.controller import GAIN_NAMES, Unified
-from pendulum.functions import numpy_expressions
-from pendulum.metrics import _INTEGER, Metrics, metric_arrays
-from pendulum.params import PARAM_NAMES, Params
-from pendulum.simulation import Trajectory, rk4_grid, wrap_angle
+from pendulum.model import (
+    PARAM_NAMES,
+    STATE_NAMES,
+    Controller,
+    Params,
+    Unified,
+    check_controller,
+    check_params,
+    closed_loop_of,
+    evaluate_function,
+    gain_rows,
+    plant_rows,
+    x_refs,
+)
+from pendulum.simulation import _compiled as compiled
+from pendulum.simulation._cache import CompilerError, find_compiler
+from pendulum.simulation._limits import check_output_size
+from pendulum.simulation._metrics import Metrics, metric_arrays, metrics_at
+from pendulum.simulation._single import Trajectory, rk4_grid, wrap_angle
 
 __all__ = ["BATCH_METHODS", "STATUSES", "BatchResult", "Tolerance", "simulate_batch"]
 
@@ -34,6 +48,8 @@ _MAX_OUTPUTS_PER_CALL = 250_000
 
 #: Possible values of :attr:`BatchResult.status`.
 STATUSES = ("converged", "unsettled", "diverged", "non-finite")
+
+_N = len(STATE_NAMES)
 
 
 @dataclass(frozen=True)
@@ -85,9 +101,11 @@ class BatchResult:
         ``"diverged"`` (finite, but ``|x - x_ref|`` or ``|xdot|`` above ``runaway``),
         ``"converged"`` (within the tolerances of the upright equilibrium at ``x_ref``),
         ``"unsettled"`` (anything else: still moving at ``t_final``).
-    x0, gains, params : numpy.ndarray, shapes (B, 4), (B, 6), (B, 6)
-        The inputs of every run, broadcast (gains ``[k1, k2, k3, k4, c, x_ref]``,
-        params ``[M, m, l, g, beta, J]``).
+    x0, gains, params : numpy.ndarray, shapes (B, 4), (B, k), (B, 6)
+        The inputs of every run, broadcast (gains ordered as
+        ``controller.gain_names``, params ``[M, m, l, g, beta, J]``).
+    controller : Controller
+        The controller whose law was simulated (its gains are the defaults of ``gains``).
     t_final, dt : float
         End time and the RK4 step actually used, s.
     method : str
@@ -113,6 +131,7 @@ class BatchResult:
     x0: np.ndarray
     gains: np.ndarray
     params: np.ndarray
+    controller: Controller
     t_final: float
     dt: float
     method: str
@@ -127,6 +146,11 @@ class BatchResult:
         """Boolean mask (B,) of the runs whose status is "converged"."""
         return self.status == "converged"
 
+    @property
+    def x_ref(self) -> np.ndarray:
+        """Commanded cart position of every run (B,), m."""
+        return x_refs(self.controller, self.gains)
+
     def counts(self) -> dict[str, int]:
         """Number of runs of each status, in the order of :data:`STATUSES` (example: :class:`BatchResult`)."""
         return {name: int(np.count_nonzero(self.status == name)) for name in STATUSES}
@@ -135,8 +159,13 @@ class BatchResult:
     def u(self) -> np.ndarray:
         """Control force (B, N) along the saved trajectories, N."""
         states = self._require_states()
-        (u,) = numpy_expressions("u_unified")(np.moveaxis(states, 2, 0), self.gains.T[:, :, None], np)
-        return np.broadcast_to(np.asarray(u[0], dtype=float), states.shape[:2]).copy()
+        batch, n = states.shape[:2]
+        force = closed_loop_of(self.controller).force
+        with np.errstate(all="ignore"):
+            (u,) = evaluate_function(
+                force, states.reshape(-1, _N), np.repeat(self.gains, n, axis=0), np.repeat(self.params, n, axis=0)
+            )
+        return u.reshape(batch, n)
 
     def _require_states(self) -> np.ndarray:
         if self.states is None:
@@ -144,7 +173,7 @@ class BatchResult:
         return self.states
 
     def metrics(self, threshold: float = np.pi / 180) -> dict[str, np.ndarray]:
-        """Metrics of every run (definitions in :mod:`pendulum.metrics`), one (B,) array per name.
+        """Metrics of every run (definitions in :mod:`pendulum.simulation._metrics`), one (B,) array per name.
 
         Needs the trajectories (``n_points`` given to :func:`simulate_batch`);
         computed on that output grid.  Non-finite runs give NaN (or -1 for
@@ -158,7 +187,7 @@ class BatchResult:
         Returns
         -------
         dict of str to numpy.ndarray
-            Keys :data:`pendulum.metrics.METRIC_NAMES`.
+            Keys :data:`pendulum.simulation.METRIC_NAMES`.
 
         Raises
         ------
@@ -174,10 +203,10 @@ class BatchResult:
         """
         states = self._require_states()
         with np.errstate(invalid="ignore", over="ignore"):
-            return metric_arrays(self.t, states, self.u, self.gains[:, 5], threshold=threshold)
+            return metric_arrays(self.t, states, self.u, self.x_ref, threshold=threshold)
 
     def metrics_of(self, i: int) -> Metrics:
-        """The :class:`~pendulum.metrics.Metrics` of run ``i`` (see :meth:`metrics`).
+        """The :class:`~pendulum.simulation.Metrics` of run ``i`` (see :meth:`metrics`).
 
         Parameters
         ----------
@@ -190,8 +219,7 @@ class BatchResult:
         >>> simulate_batch([0.0, 0.5, 0, 0], 5.0, n_points=51).metrics_of(0).turns
         0
         """
-        arrays = self.metrics()
-        return Metrics(**{k: int(v[i]) if k in _INTEGER else float(v[i]) for k, v in arrays.items()})
+        return metrics_at(self.metrics(), i)
 
     def trajectory(self, i: int) -> Trajectory:
         """Run ``i`` as a :class:`~pendulum.simulation.Trajectory` (needs saved trajectories).
@@ -209,10 +237,16 @@ class BatchResult:
         ((21, 4), 'rk4 (compiled)')
         """
         states = self._require_states()[i]
-        params = Params(**dict(zip(PARAM_NAMES, self.params[i], strict=True)))
-        controller = Unified(**dict(zip(GAIN_NAMES, self.gains[i], strict=True)))
-        return Trajectory(t=self.t, states=states, u=self.u[i], params=params, controller=controller,
-                          method=f"rk4 ({self.method})", info={"h": self.dt})
+        params = Params(**dict(zip(PARAM_NAMES, self.params[i].tolist(), strict=True)))
+        return Trajectory(
+            t=self.t,
+            states=states,
+            u=self.u[i],
+            params=params,
+            controller=self.controller.with_gains(self.gains[i]),
+            method=f"rk4 ({self.method})",
+            info={"h": self.dt},
+        )
 
 
 def _rows(name: str, value, size: int, names: tuple[str, ...]) -> np.ndarray:
@@ -220,40 +254,9 @@ def _rows(name: str, value, size: int, names: tuple[str, ...]) -> np.ndarray:
     if array.ndim == 1:
         array = array[None, :]
     if array.ndim != 2 or array.shape[1] != size or array.shape[0] == 0:
-        raise ValueError(f"{name} must have shape ({size},) or (B, {size}) ordered [{', '.join(names)}], "
-                         f"got {np.shape(value)}")
-    return array
-
-
-def _gains(controller: Unified, gains) -> np.ndarray:
-    if not isinstance(controller, Unified):
-        raise ValueError(f"controller must be a pendulum.Unified, got {type(controller).__name__}")
-    if gains is None:
-        return controller.vector()[None, :]
-    array = finite_array("gains", gains, "of shape (B, 6) or (B, 4)")
-    if array.ndim == 1:
-        array = array[None, :]
-    if array.ndim != 2 or array.shape[1] not in (4, 6) or array.shape[0] == 0:
-        raise ValueError(f"gains must have shape (B, 6) [k1, k2, k3, k4, c, x_ref] or (B, 4) [k1, k2, k3, k4] "
-                         f"(c and x_ref then come from controller), got {np.shape(gains)}")
-    if array.shape[1] == 4:
-        rest = np.broadcast_to(controller.vector()[4:], (array.shape[0], 2))
-        array = np.concatenate([array, rest], axis=1)
-    return array
-
-
-def _params(params: Params, plants) -> np.ndarray:
-    if not isinstance(params, Params):
-        raise ValueError(f"params must be a pendulum.Params, got {type(params).__name__}")
-    if plants is None:
-        return params.vector()[None, :]
-    array = _rows("plants", plants, 6, PARAM_NAMES)
-    for k, name in enumerate(PARAM_NAMES):
-        bad = array[:, k] <= 0 if name in ("M", "m", "l", "g") else array[:, k] < 0
-        if bad.any():
-            row = int(np.argmax(bad))
-            kind = "positive" if name in ("M", "m", "l", "g") else "non-negative"
-            raise ValueError(f"plants[{row}] {name} must be {kind}, got {array[row, k]!r}")
+        raise ValueError(
+            f"{name} must have shape ({size},) or (B, {size}) ordered [{', '.join(names)}], got {np.shape(value)}"
+        )
     return array
 
 
@@ -264,7 +267,14 @@ def _batch_size(**arrays: np.ndarray) -> int:
     return next(iter(sizes.values()), 1)
 
 
-def _threads() -> int:
+def available_threads() -> int:
+    """The CPUs this process may run on (the default thread count of :func:`simulate_batch`).
+
+    Examples
+    --------
+    >>> available_threads() >= 1
+    True
+    """
     return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
 
 
@@ -278,13 +288,25 @@ def _classify(final: np.ndarray, x_ref: np.ndarray, tol: Tolerance) -> np.ndarra
     with np.errstate(invalid="ignore"):
         ex = np.abs(final[:, 0] - x_ref)
         runaway = (ex > tol.runaway) | (np.abs(final[:, 2]) > tol.runaway)
-        near = ((ex <= tol.x) & (np.abs(wrap_angle(final[:, 1])) <= tol.theta) & (np.abs(final[:, 2]) <= tol.xdot)
-                & (np.abs(final[:, 3]) <= tol.thetadot))
+        near = (
+            (ex <= tol.x)
+            & (np.abs(wrap_angle(final[:, 1])) <= tol.theta)
+            & (np.abs(final[:, 2]) <= tol.xdot)
+            & (np.abs(final[:, 3]) <= tol.thetadot)
+        )
     status = np.full(final.shape[0], "unsettled", dtype="<U10")
     status[near] = "converged"
     status[runaway] = "diverged"
     status[~finite] = "non-finite"
     return status
+
+
+def _positive_integer(name: str, value, allow_none: bool = True) -> int | None:
+    if value is None and allow_none:
+        return None
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+        raise ValueError(f"{name} must be a positive integer{' or None' if allow_none else ''}, got {value!r}")
+    return int(value)
 
 
 def simulate_batch(
@@ -293,7 +315,7 @@ def simulate_batch(
     *,
     dt: float = 1e-3,
     params: Params = Params(),
-    controller: Unified = Unified(),
+    controller: Controller = Unified(),
     gains=None,
     plants=None,
     n_points: int | None = None,
@@ -315,11 +337,13 @@ def simulate_batch(
         :func:`pendulum.simulation.rk4_grid`).
     params : Params
         The plant shared by all runs (unless ``plants`` is given).
-    controller : Unified
-        The gains shared by all runs (unless ``gains`` is given).
-    gains : array_like, shape (B, 6) or (B, 4), optional
-        Per-run gains ``[k1, k2, k3, k4, c, x_ref]``, or ``[k1, k2, k3, k4]``
-        with ``c`` and ``x_ref`` from ``controller``.
+    controller : Controller
+        The law, and the gains shared by all runs (unless ``gains`` is given);
+        default law (9) with the paper's gains.
+    gains : array_like, shape (B, j) or (j,), optional
+        Per-run gains: the first j of ``controller.gain_names`` (for law (9),
+        ``[k1, k2, k3, k4, c, x_ref]``, or ``[k1, k2, k3, k4]``), the rest from
+        ``controller`` (see :func:`pendulum.model.gain_rows`).
     plants : array_like, shape (B, 6), optional
         Per-run plant parameters ``[M, m, l, g, beta, J]``.
     n_points : int, optional
@@ -327,8 +351,9 @@ def simulate_batch(
         [0, t_final] (memory: B * n_points * 32 bytes); default: final states only.
     method : {"compiled", "numpy"}
         ``"compiled"`` (default) uses CasADi-generated C compiled with the
-        system C compiler, cached on disk; if no compiler is found it warns
-        once per call and uses ``"numpy"``, the numpy-vectorised RK4.
+        system C compiler, cached on disk; if no compiler is found, or it
+        fails, it warns once per call and uses ``"numpy"``, the
+        numpy-vectorised RK4.
     threads : int, optional
         Threads of the compiled map (default: the CPUs available to the process).
     tolerance : Tolerance
@@ -342,9 +367,13 @@ def simulate_batch(
 
     Raises
     ------
+    TypeError
+        If ``params``, ``controller`` or ``tolerance`` has the wrong type.
     ValueError
         On bad shapes, non-finite inputs, ``t_final <= 0``, ``dt <= 0``,
-        ``n_points < 2``, an unknown method, ``threads < 1`` or mismatched batch sizes.
+        ``n_points < 2``, an unknown method, ``threads < 1``, mismatched batch
+        sizes, ``plants`` given together with a non-default ``params``, or a
+        size beyond a limit of :mod:`pendulum.simulation`.
 
     Examples
     --------
@@ -359,64 +388,109 @@ def simulate_batch(
     """
     if method not in BATCH_METHODS:
         raise ValueError(f"unknown method {method!r}; expected one of {', '.join(BATCH_METHODS)}")
-    states0 = _rows("x0", x0, 4, ("x", "theta", "xdot", "thetadot"))
+    params, controller = check_params(params), check_controller(controller)
+    if not isinstance(tolerance, Tolerance):
+        raise TypeError(f"tolerance must be a pendulum.Tolerance, got {type(tolerance).__name__}")
+    states0 = _rows("x0", x0, _N, STATE_NAMES)
     t_final = real_number("simulate_batch", "t_final", t_final)
     if t_final <= 0:
         raise ValueError(f"t_final must be positive, got {t_final!r}")
     dt = real_number("simulate_batch", "dt", dt)
     if dt <= 0:
         raise ValueError(f"dt must be positive, got {dt!r}")
-    if n_points is not None and (isinstance(n_points, bool) or not isinstance(n_points, (int, np.integer))
-                                 or n_points < 2):
+    if n_points is not None and (
+        isinstance(n_points, bool) or not isinstance(n_points, (int, np.integer)) or n_points < 2
+    ):
         raise ValueError(f"n_points must be an integer >= 2 or None, got {n_points!r}")
-    if threads is not None and (isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1):
-        raise ValueError(f"threads must be a positive integer or None, got {threads!r}")
-    if not isinstance(tolerance, Tolerance):
-        raise ValueError(f"tolerance must be a pendulum.Tolerance, got {type(tolerance).__name__}")
-    gain_rows, param_rows = _gains(controller, gains), _params(params, plants)
-    batch = _batch_size(x0=states0, gains=gain_rows, plants=param_rows)
+    threads = _positive_integer("threads", threads)
+    if plants is not None and params != Params():
+        raise ValueError("give the plant either as params= (shared) or as plants= (per run), not both")
+    rows, _ = gain_rows(controller, gains)
+    param_rows = params.vector()[None, :] if plants is None else plant_rows(plants)
+    batch = _batch_size(x0=states0, gains=rows, plants=param_rows)
     n_out = 1 if n_points is None else int(n_points) - 1
+    check_output_size(batch, n_out + 1)
     steps, h = rk4_grid(t_final, n_out + 1, dt)
+    loop = closed_loop_of(controller)
 
+    traj = None
     if method == "compiled":
-        compiler = compiled.find_compiler()
+        compiler = find_compiler()
         if compiler is None:
-            warnings.warn("pendulum: no C compiler (gcc or cc) found; simulate_batch uses the slower numpy RK4",
-                          RuntimeWarning, stacklevel=2)
+            warnings.warn(
+                "pendulum: no C compiler (gcc or cc) found; simulate_batch uses the slower numpy RK4",
+                RuntimeWarning,
+                stacklevel=2,
+            )
             method = "numpy"
-    if method == "compiled":
-        # one plant for all runs: compile it in as constants (faster); per-run plants stay inputs
-        shared_plant = param_rows[0] if param_rows.shape[0] == 1 else None
-        function = compiled.rk4_compiled(steps, n_out, compiler, shared_plant)
-        # Evaluate through CasADi buffers on numpy memory: a column-major (k, B) CasADi matrix is a
-        # row-major (B, k) array, and the (4, B * n_out) output is the row-major (B, n_out, 4) trajectory.
-        inputs = [np.ascontiguousarray(np.broadcast_to(rows, (batch, rows.shape[1])), dtype=float)
-                  for rows in (states0, gain_rows, param_rows)]
-        steps_h = np.full(batch, h)  # every input of a mapped Function has one column per run
-        traj = np.empty((batch, n_out, 4))
-        # CasADi builds the (dense) sparsity of a mapped output explicitly, which costs seconds for
-        # tens of millions of entries; so long trajectories are mapped in chunks of runs (a loop over
-        # chunks, each chunk one threaded call).
-        chunk = batch if batch * n_out <= _MAX_OUTPUTS_PER_CALL else max(1, _MAX_OUTPUTS_PER_CALL // n_out)
-        for start in range(0, batch, chunk):
-            stop = min(batch, start + chunk)
-            buffer, evaluate = _mapped(function, stop - start, threads or _threads()).buffer()
-            for k, array in enumerate([*inputs, steps_h]):
-                buffer.set_arg(k, memoryview(array[start:stop]))
-            buffer.set_res(0, memoryview(traj[start:stop]))
-            evaluate()
-    else:
-        traj = compiled.rk4_numpy(np.broadcast_to(states0.T, (4, batch)), gain_rows.T, param_rows.T, h, steps,
-                                  n_out).transpose(2, 1, 0)
+        else:
+            try:
+                traj = _run_compiled(loop, compiler, steps, n_out, h, batch, states0, rows, param_rows, threads)
+            except CompilerError as error:
+                warnings.warn(
+                    f"pendulum: {error}; simulate_batch uses the slower numpy RK4", RuntimeWarning, stacklevel=2
+                )
+                method = "numpy"
+    if method == "numpy":
+        traj = compiled.rk4_numpy(
+            loop, np.broadcast_to(states0.T, (_N, batch)), rows.T, param_rows.T, h, steps, n_out
+        ).transpose(2, 1, 0)
 
     final = traj[:, -1, :].copy()
-    x0_all = np.broadcast_to(states0, (batch, 4)).copy()
-    gains_all = np.broadcast_to(gain_rows, (batch, 6)).copy()
-    status = _classify(final, gains_all[:, 5], tolerance)
+    x0_all = np.broadcast_to(states0, (batch, _N)).copy()
+    gains_all = np.broadcast_to(rows, (batch, rows.shape[1])).copy()
+    status = _classify(final, x_refs(controller, gains_all), tolerance)
     t = states = None
     if n_points is not None:
         t = np.linspace(0.0, t_final, int(n_points))
         states = np.concatenate([x0_all[:, None, :], traj], axis=1)
-    return BatchResult(final=final, status=status, x0=x0_all, gains=gains_all,
-                       params=np.broadcast_to(param_rows, (batch, 6)).copy(), t_final=t_final, dt=h, method=method,
-                       t=t, states=states)
+    return BatchResult(
+        final=final,
+        status=status,
+        x0=x0_all,
+        gains=gains_all,
+        params=np.broadcast_to(param_rows, (batch, param_rows.shape[1])).copy(),
+        controller=controller,
+        t_final=t_final,
+        dt=h,
+        method=method,
+        t=t,
+        states=states,
+    )
+
+
+def _run_compiled(
+    loop,
+    compiler: str,
+    steps: int,
+    n_out: int,
+    h: float,
+    batch: int,
+    states0: np.ndarray,
+    rows: np.ndarray,
+    param_rows: np.ndarray,
+    threads: int | None,
+) -> np.ndarray:
+    """The compiled map over the batch, in chunks of runs; returns (B, n_out, 4)."""
+    # one plant for all runs: compile it in as constants (faster); per-run plants stay inputs
+    shared_plant = param_rows[0] if param_rows.shape[0] == 1 else None
+    function = compiled.rk4_compiled(loop, steps, n_out, compiler, shared_plant)
+    # Evaluate through CasADi buffers on numpy memory: a column-major (k, B) CasADi matrix is a
+    # row-major (B, k) array, and the (4, B * n_out) output is the row-major (B, n_out, 4) trajectory.
+    inputs = [
+        np.ascontiguousarray(np.broadcast_to(r, (batch, r.shape[1])), dtype=float) for r in (states0, rows, param_rows)
+    ]
+    steps_h = np.full(batch, h)  # every input of a mapped Function has one column per run
+    traj = np.empty((batch, n_out, _N))
+    # CasADi builds the (dense) sparsity of a mapped output explicitly, which costs seconds for
+    # tens of millions of entries; so long trajectories are mapped in chunks of runs (a loop over
+    # chunks, each chunk one threaded call).
+    chunk = batch if batch * n_out <= _MAX_OUTPUTS_PER_CALL else max(1, _MAX_OUTPUTS_PER_CALL // n_out)
+    for start in range(0, batch, chunk):
+        stop = min(batch, start + chunk)
+        buffer, run = _mapped(function, stop - start, threads or available_threads()).buffer()
+        for k, array in enumerate([*inputs, steps_h]):
+            buffer.set_arg(k, memoryview(array[start:stop]))
+        buffer.set_res(0, memoryview(traj[start:stop]))
+        run()
+    return traj

@@ -9,21 +9,28 @@ performance through :func:`pendulum.simulate_batch`.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
-from pendulum.admissible import is_admissible
-from pendulum.controller import GAIN_NAMES, Unified
-from pendulum.linearization import eigenvalues
-from pendulum.params import Params
+from pendulum._validate import real_number
+from pendulum.model import Controller, Params, Unified, check_controller, check_params, gain_rows
+from pendulum.stability._admissible import is_admissible
+from pendulum.stability._linearization import eigenvalues
 
-__all__ = ["DEFAULT_RANGES", "RANK_BY", "GainSearch", "search_gains"]
+__all__ = ["DEFAULT_RANGES", "MAX_SAMPLES", "RANK_BY", "GainSearch", "search_gains"]
+
+#: Most gain sets one search may draw (each costs about 100 bytes while it is judged).
+MAX_SAMPLES = 10_000_000
 
 #: The box searched by default: around the paper's gains (2, 140, 6, 60); c and x_ref fixed at theirs.
-DEFAULT_RANGES: dict[str, tuple[float, float]] = {"k1": (0.0, 20.0), "k2": (0.0, 300.0),
-                                                  "k3": (0.0, 20.0), "k4": (0.0, 150.0)}
+DEFAULT_RANGES: dict[str, tuple[float, float]] = {
+    "k1": (0.0, 20.0),
+    "k2": (0.0, 300.0),
+    "k3": (0.0, 20.0),
+    "k4": (0.0, 150.0),
+}
 
 #: Ranking criteria of :func:`search_gains`, each sorted ascending (best first).
 #: "decay_rate" ranks by -max Re(eigenvalue) of the upright linearisation (larger is better);
@@ -38,8 +45,8 @@ class GainSearch:
 
     Attributes
     ----------
-    gains : numpy.ndarray, shape (K, 6)
-        Admissible gain sets ``[k1, k2, k3, k4, c, x_ref]``.
+    gains : numpy.ndarray, shape (K, k)
+        Admissible gain sets, ordered as ``controller.gain_names``.
     decay_rate : numpy.ndarray, shape (K,)
         ``-max Re`` of the upright eigenvalues, 1/s (positive: admissible).
     score : numpy.ndarray, shape (K,) or None
@@ -51,10 +58,12 @@ class GainSearch:
         How many gain sets were drawn.
     ranges : dict
         The box: gain name -> (low, high); names absent were fixed.
+    controller : Controller
+        The law searched (its gains are the fixed values).
 
     Examples
     --------
-    >>> found = search_gains(Params(), {"k2": (0, 300)}, n=200, seed=1)
+    >>> found = search_gains({"k2": (0, 300)}, n=200, seed=1)
     >>> found.gains.shape[1], bool(found.decay_rate.min() > 0)
     (6, True)
     """
@@ -65,6 +74,7 @@ class GainSearch:
     rank_by: str | None
     n_sampled: int
     ranges: dict
+    controller: Controller = Unified()
 
     def __len__(self) -> int:
         return self.gains.shape[0]
@@ -74,37 +84,39 @@ class GainSearch:
         """Admissible fraction of the sampled box."""
         return len(self) / self.n_sampled
 
-    def controllers(self) -> list[Unified]:
-        """The admissible gain sets as :class:`Unified` controllers, in order."""
-        return [Unified(**dict(zip(GAIN_NAMES, row, strict=True))) for row in self.gains]
+    def controllers(self) -> list[Controller]:
+        """The admissible gain sets as controllers (``controller.with_gains``), in order."""
+        return [self.controller.with_gains(row) for row in self.gains]
 
 
-def _box(ranges: Mapping | None) -> dict[str, tuple[float, float]]:
+def _box(ranges: Mapping | None, names: tuple[str, ...]) -> dict[str, tuple[float, float]]:
     ranges = DEFAULT_RANGES if ranges is None else ranges
     if not isinstance(ranges, Mapping) or not ranges:
         raise ValueError("ranges must be a non-empty mapping of gain name -> (low, high)")
     box = {}
     for name, bounds in ranges.items():
-        if name not in GAIN_NAMES:
-            raise ValueError(f"ranges: unknown gain {name!r}; expected one of {', '.join(GAIN_NAMES)}")
-        try:
-            low, high = (float(b) for b in bounds)
-        except (TypeError, ValueError):
-            raise ValueError(f"ranges: {name} must be a pair (low, high) of numbers, got {bounds!r}") from None
-        if not (math.isfinite(low) and math.isfinite(high) and low <= high):
-            raise ValueError(f"ranges: {name} needs finite low <= high, got ({low}, {high})")
+        if name not in names:
+            raise ValueError(f"ranges: unknown gain {name!r}; expected one of {', '.join(names)}")
+        if isinstance(bounds, (str, bytes)) or not isinstance(bounds, Sequence) or len(bounds) != 2:
+            raise ValueError(f"ranges: {name} must be a pair (low, high) of numbers, got {bounds!r}")
+        low, high = (real_number("ranges", name, b) for b in bounds)
+        if not low <= high:
+            raise ValueError(f"ranges: {name} needs low <= high, got ({low}, {high})")
+        with np.errstate(over="ignore"):
+            if not math.isfinite(high - low):
+                raise ValueError(f"ranges: {name} spans ({low:g}, {high:g}), too wide to sample in float64")
         box[name] = (low, high)
     return box
 
 
 def search_gains(
-    params: Params = Params(),
     ranges: Mapping | None = None,
     *,
+    params: Params = Params(),
+    controller: Controller = Unified(),
     n: int = 10_000,
     rank_by: str | None = None,
     seed: int | None = None,
-    base: Unified = Unified(),
     x0=(0.01, math.pi, 0.0, 0.0),
     t_final: float = 20.0,
     dt: float = 1e-3,
@@ -113,21 +125,24 @@ def search_gains(
 
     Parameters
     ----------
-    params : Params
-        The plant.
     ranges : mapping of str to (float, float), optional
         Box to sample uniformly, gain name -> (low, high); gains not named are
-        fixed at their value in ``base``.  Default :data:`DEFAULT_RANGES`.
+        fixed at their value in ``controller``.  Default :data:`DEFAULT_RANGES`.
+    params : Params
+        The plant.
+    controller : Controller
+        The law, and the values of the gains that are not sampled (default:
+        law (9) with the paper's gains).  Its closed-loop analysis must be
+        emitted (admissibility is decided by Routh-Hurwitz).
     n : int
-        Number of gain sets drawn (> 0).
+        Number of gain sets drawn (1 <= n <= :data:`MAX_SAMPLES`).
     rank_by : str, optional
         One of :data:`RANK_BY`; None keeps the sampling order.  The simulated
         criteria integrate every admissible set from ``x0`` for ``t_final``
         seconds with :func:`pendulum.simulate_batch` (step ``dt``).
     seed : int, optional
-        Seed of :func:`numpy.random.default_rng`, for a reproducible search.
-    base : Unified
-        Values of the gains that are not sampled.
+        Seed of :func:`numpy.random.default_rng` (a non-negative integer), for
+        a reproducible search.
     x0 : array_like, shape (4,)
         Initial state of the simulated swing-up (the paper's case 1 by default).
     t_final, dt : float
@@ -139,8 +154,11 @@ def search_gains(
 
     Raises
     ------
+    TypeError
+        If ``params`` or ``controller`` has the wrong type.
     ValueError
-        For a bad box, ``n < 1`` or an unknown ``rank_by``.
+        For a bad box, ``n`` out of range, a bad seed or ``t_final``, or an
+        unknown ``rank_by``.
 
     Examples
     --------
@@ -148,34 +166,48 @@ def search_gains(
     >>> 0.2 < found.fraction < 0.8, bool(np.all(np.diff(found.score) >= 0))
     (True, True)
     """
-    box = _box(ranges)
-    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
-        raise ValueError(f"n must be a positive integer, got {n!r}")
+    params, controller = check_params(params), check_controller(controller)
+    names = tuple(controller.gain_names)
+    box = _box(ranges, names)
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or not 1 <= n <= MAX_SAMPLES:
+        raise ValueError(f"n must be an integer from 1 to {MAX_SAMPLES:,}, got {n!r}")
     if rank_by is not None and rank_by not in RANK_BY:
         raise ValueError(f"rank_by must be one of {', '.join(RANK_BY)} or None, got {rank_by!r}")
+    if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0):
+        raise ValueError(f"seed must be a non-negative integer or None, got {seed!r}")
+    t_final = real_number("search_gains", "t_final", t_final)
+    if t_final <= 0:
+        raise ValueError(f"t_final must be positive, got {t_final!r}")
     rng = np.random.default_rng(seed)
-    gains = np.repeat(base.vector()[None, :], n, axis=0)
+    gains = np.repeat(gain_rows(controller)[0], n, axis=0)
     for name, (low, high) in box.items():
-        gains[:, GAIN_NAMES.index(name)] = rng.uniform(low, high, n)
-    gains = gains[is_admissible(params, gains)]
-    decay = -eigenvalues("up", params, gains).real.max(axis=1) if len(gains) else np.zeros(0)
+        gains[:, names.index(name)] = rng.uniform(low, high, n)
+    gains = gains[is_admissible(gains, params=params, controller=controller)]
+    if len(gains):
+        decay = -eigenvalues("up", params=params, controller=controller, gains=gains).real.max(axis=1)
+    else:
+        decay = np.zeros(0)
     score = None
     if rank_by == "decay_rate":
         score = -decay
     elif rank_by is not None and len(gains):
-        score = _simulated(rank_by, params, gains, x0, t_final, dt)
+        score = _simulated(rank_by, params, controller, gains, x0, t_final, dt)
     if score is not None:
         order = np.argsort(score, kind="stable")
         gains, decay, score = gains[order], decay[order], score[order]
-    return GainSearch(gains=gains, decay_rate=decay, score=score, rank_by=rank_by, n_sampled=int(n), ranges=box)
+    return GainSearch(
+        gains=gains, decay_rate=decay, score=score, rank_by=rank_by, n_sampled=int(n), ranges=box, controller=controller
+    )
 
 
-def _simulated(rank_by: str, params: Params, gains: np.ndarray, x0, t_final: float, dt: float) -> np.ndarray:
+def _simulated(
+    rank_by: str, params: Params, controller: Controller, gains: np.ndarray, x0, t_final: float, dt: float
+) -> np.ndarray:
     """Per-run score from a batch simulation; inf where the run did not converge."""
-    from pendulum.batch import simulate_batch
+    from pendulum.simulation import simulate_batch
 
-    n_points = round(t_final / 0.01) + 1  # metrics on a 10 ms output grid
-    result = simulate_batch(x0, t_final, dt=dt, params=params, gains=gains, n_points=n_points)
+    n_points = max(2, round(t_final / 0.01) + 1)  # metrics on a 10 ms output grid
+    result = simulate_batch(x0, t_final, dt=dt, params=params, controller=controller, gains=gains, n_points=n_points)
     metrics = result.metrics()
     if rank_by == "swing_up_time":
         score = metrics["swing_up_time"]

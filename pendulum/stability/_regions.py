@@ -1,9 +1,10 @@
 """Figures of the admissible gain region: 2-D slices and the upright root locus (Agg canvas, no pyplot).
 
-The boundary curves are the zero sets of the emitted Routh-Hurwitz condition
-expressions (``charpoly_up`` coefficients a1..a4 and ``hurwitz_up``
-determinants Delta2, Delta3), evaluated on the grid; beneath them, the
-verdict of the eigenvalues of the generated Jacobians is shaded.  The two are
+The boundary curves are the zero sets of the Routh-Hurwitz conditions (the
+emitted ``charpoly_<law>_up`` coefficients a1..a4 and the Hurwitz
+determinants Delta2, Delta3 of :mod:`pendulum.stability._hurwitz` on them),
+evaluated on the grid; beneath them, the verdict of the eigenvalues of the
+generated Jacobians is shaded.  The two are
 computed independently, so a reader sees them agree.
 """
 
@@ -15,27 +16,35 @@ from matplotlib.colors import ListedColormap
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
-from pendulum.admissible import admissible_intervals
-from pendulum.controller import GAIN_NAMES, Unified
-from pendulum.functions import numpy_expressions
-from pendulum.linearization import _params, eigenvalues
-from pendulum.params import Params
+from pendulum.model import Controller, Params, Unified, check_controller, check_params
+from pendulum.stability._admissible import admissible_intervals
+from pendulum.stability._hurwitz import quartic_determinants
+from pendulum.stability._linearization import coefficient_rows, eigenvalues, emitted_name
 
-__all__ = ["GAIN_UNITS", "region_figure", "rootlocus_figure", "slice_grid"]
+__all__ = ["GAIN_UNITS", "MAX_RESOLUTION", "region_figure", "rootlocus_figure", "slice_grid"]
+
+#: Most grid points per axis of a region slice (the grid holds resolution^2 gain sets).
+MAX_RESOLUTION = 2001
 
 #: Units of the gains of law (9), for axis labels.
 GAIN_UNITS = {"k1": "N/m", "k2": "N", "k3": "N s/m", "k4": "N s/rad"}
 
 _DEFAULT_SPAN = {"k1": (-2.0, 20.0), "k2": (-30.0, 300.0), "k3": (-2.0, 20.0), "k4": (-15.0, 150.0)}
 _PAPER = Unified()
-_CONDITION_STYLE = {"a1": "tab:blue", "a2": "tab:orange", "a3": "tab:green", "a4": "tab:purple",
-                    "Delta2": "tab:gray", "Delta3": "tab:red"}
+_CONDITION_STYLE = {
+    "a1": "tab:blue",
+    "a2": "tab:orange",
+    "a3": "tab:green",
+    "a4": "tab:purple",
+    "Delta2": "tab:gray",
+    "Delta3": "tab:red",
+}
 
 
-def _gain(name: str) -> int:
-    if name not in GAIN_UNITS:
+def _gain(name: str, controller: Controller) -> int:
+    if name not in GAIN_UNITS or name not in controller.gain_names:
         raise ValueError(f"gain must be one of {', '.join(GAIN_UNITS)}, got {name!r}")
-    return GAIN_NAMES.index(name)
+    return controller.gain_names.index(name)
 
 
 def _span(name: str, given) -> tuple[float, float]:
@@ -45,29 +54,32 @@ def _span(name: str, given) -> tuple[float, float]:
     return low, high
 
 
-def slice_grid(x: str, y: str, controller: Unified = Unified(), x_range=None, y_range=None,
-               resolution: int = 241) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def slice_grid(
+    x: str, y: str, *, controller: Controller = Unified(), x_range=None, y_range=None, resolution: int = 241
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Grid of gains for a 2-D slice: axes values and the (ny, nx, 6) gain array.
 
     Parameters
     ----------
     x, y : {"k1", "k2", "k3", "k4"}
         The gains on the horizontal and vertical axes (different).
-    controller : Unified
-        Values of the other gains.
+    controller : Controller
+        Values of the other gains (law (9) by default).
     x_range, y_range : (float, float), optional
         Axis limits; defaults span the paper's design with a margin below zero.
     resolution : int
-        Grid points per axis (>= 3).
+        Grid points per axis (3 <= resolution <= :data:`MAX_RESOLUTION`).
 
     Returns
     -------
     xs : numpy.ndarray, shape (nx,)
     ys : numpy.ndarray, shape (ny,)
-    gains : numpy.ndarray, shape (ny, nx, 6)
+    gains : numpy.ndarray, shape (ny, nx, k)
 
     Raises
     ------
+    TypeError
+        If ``controller`` is not a controller.
     ValueError
         For unknown or equal gain names, bad ranges or resolution.
 
@@ -77,32 +89,35 @@ def slice_grid(x: str, y: str, controller: Unified = Unified(), x_range=None, y_
     >>> gains.shape, float(gains[0, 0, 0])
     ((5, 5, 6), 2.0)
     """
-    ix, iy = _gain(x), _gain(y)
+    controller = check_controller(controller)
+    ix, iy = _gain(x, controller), _gain(y, controller)
     if ix == iy:
         raise ValueError(f"x and y must be different gains, got {x!r} twice")
-    if isinstance(resolution, bool) or not isinstance(resolution, (int, np.integer)) or resolution < 3:
-        raise ValueError(f"resolution must be an integer >= 3, got {resolution!r}")
-    if not isinstance(controller, Unified):
-        raise ValueError(f"controller must be a pendulum.Unified, got {type(controller).__name__}")
+    if (
+        isinstance(resolution, bool)
+        or not isinstance(resolution, (int, np.integer))
+        or not 3 <= resolution <= MAX_RESOLUTION
+    ):
+        raise ValueError(f"resolution must be an integer from 3 to {MAX_RESOLUTION}, got {resolution!r}")
     xs, ys = np.linspace(*_span(x, x_range), resolution), np.linspace(*_span(y, y_range), resolution)
     gains = np.tile(controller.vector(), (resolution, resolution, 1))
     gains[:, :, ix], gains[:, :, iy] = xs[None, :], ys[:, None]
     return xs, ys, gains
 
 
-def _conditions(gains: np.ndarray, params: np.ndarray) -> dict[str, np.ndarray]:
-    """The emitted upright conditions (each meaning > 0) on a (..., 6) gain array."""
-    flat = np.ascontiguousarray(gains.reshape(-1, 6).T)
-    a = numpy_expressions("charpoly_up")(flat, params, np)[0]
-    deltas = numpy_expressions("hurwitz_up")(flat, params, np)[0]
+def _conditions(emitted: str, gains: np.ndarray, params: np.ndarray) -> dict[str, np.ndarray]:
+    """The upright Routh-Hurwitz conditions (each meaning > 0) on a (..., k) gain array."""
+    flat = np.ascontiguousarray(gains.reshape(-1, gains.shape[-1]).T)
+    a = coefficient_rows(emitted, "up", flat, params)
+    deltas = quartic_determinants(*a[1:5])
     values = {f"a{i}": a[i] for i in range(1, 5)} | {"Delta2": deltas[1], "Delta3": deltas[2]}
     return {k: np.broadcast_to(v, flat.shape[1]).reshape(gains.shape[:-1]) for k, v in values.items()}
 
 
-def _verdict_by_eigenvalues(gains: np.ndarray, params: Params) -> np.ndarray:
-    flat = gains.reshape(-1, 6)
-    up = eigenvalues("up", params, flat).real.max(axis=1)
-    down = eigenvalues("down", params, flat).real.max(axis=1)
+def _verdict_by_eigenvalues(gains: np.ndarray, params: Params, controller: Controller) -> np.ndarray:
+    flat = gains.reshape(-1, gains.shape[-1])
+    up = eigenvalues("up", params=params, controller=controller, gains=flat).real.max(axis=1)
+    down = eigenvalues("down", params=params, controller=controller, gains=flat).real.max(axis=1)
     return ((up < 0) & (down > 0)).reshape(gains.shape[:-1])
 
 
@@ -110,8 +125,16 @@ def _label(name: str) -> str:
     return f"{name} ({GAIN_UNITS[name]})"
 
 
-def region_figure(params: Params = Params(), x: str = "k2", y: str = "k4", controller: Unified = Unified(),
-                  x_range=None, y_range=None, resolution: int = 241) -> Figure:
+def region_figure(
+    x: str = "k2",
+    y: str = "k4",
+    *,
+    params: Params = Params(),
+    controller: Controller = Unified(),
+    x_range=None,
+    y_range=None,
+    resolution: int = 241,
+) -> Figure:
     """A 2-D slice of gain space: eigenvalue verdict shaded, exact Routh-Hurwitz boundaries drawn.
 
     Shaded: gains for which the eigenvalues of the generated Jacobians give a
@@ -121,12 +144,12 @@ def region_figure(params: Params = Params(), x: str = "k2", y: str = "k4", contr
 
     Parameters
     ----------
-    params : Params
-        The plant.
     x, y : {"k1", "k2", "k3", "k4"}
         Gains on the axes.
-    controller : Unified
-        The other gains (default: the paper's).
+    params : Params
+        The plant.
+    controller : Controller
+        The other gains (default: the paper's law (9)).
     x_range, y_range : (float, float), optional
         Axis limits (see :func:`slice_grid`).
     resolution : int
@@ -140,8 +163,10 @@ def region_figure(params: Params = Params(), x: str = "k2", y: str = "k4", contr
 
     Raises
     ------
+    TypeError
+        If ``params`` or ``controller`` has the wrong type.
     ValueError
-        As for :func:`slice_grid`.
+        As for :func:`slice_grid`, or for a controller without an emitted analysis.
 
     Examples
     --------
@@ -149,42 +174,71 @@ def region_figure(params: Params = Params(), x: str = "k2", y: str = "k4", contr
     >>> fig.axes[0].get_xlabel(), fig.axes[0].get_ylabel()
     ('k2 (N)', 'k4 (N s/rad)')
     """
-    xs, ys, gains = slice_grid(x, y, controller, x_range, y_range, resolution)
-    verdict = _verdict_by_eigenvalues(gains, params)
+    params, controller = check_params(params), check_controller(controller)
+    emitted = emitted_name(controller, "region_figure")
+    xs, ys, gains = slice_grid(x, y, controller=controller, x_range=x_range, y_range=y_range, resolution=resolution)
+    verdict = _verdict_by_eigenvalues(gains, params, controller)
     fig = Figure(figsize=(7.5, 6), layout="constrained")
     FigureCanvasAgg(fig)
     ax = fig.subplots()
-    ax.imshow(verdict.astype(float), origin="lower", aspect="auto", extent=(xs[0], xs[-1], ys[0], ys[-1]),
-              cmap=ListedColormap(["#f4f4f4", "#b9e3b9"]), vmin=0, vmax=1, interpolation="nearest")
+    ax.imshow(
+        verdict.astype(float),
+        origin="lower",
+        aspect="auto",
+        extent=(xs[0], xs[-1], ys[0], ys[-1]),
+        cmap=ListedColormap(["#f4f4f4", "#b9e3b9"]),
+        vmin=0,
+        vmax=1,
+        interpolation="nearest",
+    )
     handles = [Line2D([], [], color="#b9e3b9", lw=8, label="admissible by eigenvalues")]
     X, Y = np.meshgrid(xs, ys)
-    for name, value in _conditions(gains, _params(params)).items():
+    for name, value in _conditions(emitted, gains, params.vector()).items():
         if np.all(value > 0) or np.all(value < 0) or np.ptp(value) == 0:
             continue  # no boundary of this condition in the window
-        contour = ax.contour(X, Y, value, levels=[0.0], colors=_CONDITION_STYLE[name], linewidths=1.4,
-                             linestyles="--" if name == "Delta2" else "-")
+        contour = ax.contour(
+            X,
+            Y,
+            value,
+            levels=[0.0],
+            colors=_CONDITION_STYLE[name],
+            linewidths=1.4,
+            linestyles="--" if name == "Delta2" else "-",
+        )
         contour.set_gid(name)
-        handles.append(Line2D([], [], color=_CONDITION_STYLE[name], ls="--" if name == "Delta2" else "-",
-                              label=f"{name} = 0"))
-    px, py = _PAPER.vector()[GAIN_NAMES.index(x)], _PAPER.vector()[GAIN_NAMES.index(y)]
+        handles.append(
+            Line2D([], [], color=_CONDITION_STYLE[name], ls="--" if name == "Delta2" else "-", label=f"{name} = 0")
+        )
+    px, py = getattr(_PAPER, x), getattr(_PAPER, y)
     others = [g for g in GAIN_UNITS if g not in (x, y)]
-    in_slice = all(getattr(controller, g) == getattr(_PAPER, g) for g in others)
+    values = dict(zip(controller.gain_names, controller.vector(), strict=True))
+    in_slice = all(values[g] == getattr(_PAPER, g) for g in others)
     ax.plot(px, py, marker="*", ms=14, color="k", ls="none")
-    handles.append(Line2D([], [], marker="*", ms=12, color="k", ls="none",
-                          label="paper's gains" + ("" if in_slice else " (projected; other gains differ)")))
+    handles.append(
+        Line2D(
+            [],
+            [],
+            marker="*",
+            ms=12,
+            color="k",
+            ls="none",
+            label="paper's gains" + ("" if in_slice else " (projected; other gains differ)"),
+        )
+    )
     ax.set_xlim(xs[0], xs[-1])
     ax.set_ylim(ys[0], ys[-1])
     ax.set_xlabel(_label(x))
     ax.set_ylabel(_label(y))
-    fixed = ", ".join(f"{g} = {getattr(controller, g):g}" for g in others)
+    fixed = ", ".join(f"{g} = {values[g]:g}" for g in others)
     plant = ", ".join(f"{k}={v:g}" for k, v in zip(("M", "m", "l", "g", "β", "J"), params.vector(), strict=True))
     ax.set_title(f"Admissible gains (up stable, down unstable), {fixed}\n{plant}", fontsize=10)
     ax.legend(handles=handles, loc="upper left", fontsize=8, framealpha=0.9)
     return fig
 
 
-def rootlocus_figure(params: Params = Params(), gain: str = "k2", values=None,
-                     controller: Unified = Unified()) -> Figure:
+def rootlocus_figure(
+    gain: str = "k2", values=None, *, params: Params = Params(), controller: Controller = Unified()
+) -> Figure:
     """Root locus of the upright equilibrium as one gain varies, with its spectral abscissa.
 
     Left: the four eigenvalues of the upright linearisation for each value,
@@ -195,13 +249,13 @@ def rootlocus_figure(params: Params = Params(), gain: str = "k2", values=None,
 
     Parameters
     ----------
-    params : Params
-        The plant.
     gain : {"k1", "k2", "k3", "k4"}
         The gain that varies.
     values : array_like, optional
         Its values (default: 600 points across the default span).
-    controller : Unified
+    params : Params
+        The plant.
+    controller : Controller
         The other gains, and the marked point.
 
     Returns
@@ -210,6 +264,8 @@ def rootlocus_figure(params: Params = Params(), gain: str = "k2", values=None,
 
     Raises
     ------
+    TypeError
+        If ``params`` or ``controller`` has the wrong type.
     ValueError
         For an unknown gain or non-finite values.
 
@@ -219,20 +275,22 @@ def rootlocus_figure(params: Params = Params(), gain: str = "k2", values=None,
     >>> fig.axes[1].get_xlabel()
     'k4 (N s/rad)'
     """
-    column = _gain(gain)
+    params, controller = check_params(params), check_controller(controller)
+    column = _gain(gain, controller)
     values = np.linspace(*_DEFAULT_SPAN[gain], 600) if values is None else np.asarray(values, dtype=float)
     if values.ndim != 1 or values.size < 2 or not np.all(np.isfinite(values)):
         raise ValueError("values must be a 1-D array of at least two finite numbers")
     gains = np.tile(controller.vector(), (values.size, 1))
     gains[:, column] = values
-    eig = eigenvalues("up", params, gains)
+    eig = eigenvalues("up", params=params, controller=controller, gains=gains)
     fig = Figure(figsize=(12, 5), layout="constrained")
     FigureCanvasAgg(fig)
     locus, abscissa = fig.subplots(1, 2, width_ratios=(1.3, 1))
     points = locus.scatter(eig.real.ravel(), eig.imag.ravel(), c=np.repeat(values, 4), s=4, cmap="viridis")
     fig.colorbar(points, ax=locus, label=_label(gain))
-    here = eigenvalues("up", params, controller)
-    locus.plot(here.real, here.imag, "kx", ms=9, mew=2, label=f"{gain} = {getattr(controller, gain):g}")
+    here = eigenvalues("up", params=params, controller=controller)
+    current = float(controller.vector()[column])
+    locus.plot(here.real, here.imag, "kx", ms=9, mew=2, label=f"{gain} = {current:g}")
     locus.axvline(0.0, color="k", lw=0.8)
     locus.set_xscale("symlog", linthresh=1.0)
     locus.set_xlabel("Re s (1/s)")
@@ -241,10 +299,10 @@ def rootlocus_figure(params: Params = Params(), gain: str = "k2", values=None,
     locus.legend(loc="best", fontsize=8)
     locus.grid(alpha=0.3)
     abscissa.plot(values, eig.real.max(axis=1), color="k", lw=1.2)
-    for lo, hi in admissible_intervals(gain, params, controller):
+    for lo, hi in admissible_intervals(gain, params=params, controller=controller):
         abscissa.axvspan(max(lo, values.min()), min(hi, values.max()), color="#b9e3b9", label="admissible")
     abscissa.axhline(0.0, color="k", lw=0.8)
-    abscissa.axvline(getattr(controller, gain), color="k", ls=":", lw=1)
+    abscissa.axvline(current, color="k", ls=":", lw=1)
     abscissa.set_xlabel(_label(gain))
     abscissa.set_ylabel("max Re s (1/s)")
     abscissa.set_title("Largest real part of the upright eigenvalues", fontsize=10)

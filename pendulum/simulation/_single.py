@@ -1,16 +1,18 @@
-"""Single runs of the closed loop: :func:`simulate` and the :class:`Trajectory` it returns.
+"""Single runs of any closed loop: :func:`simulate` and the :class:`Trajectory` it returns.
 
-The right-hand side is the generated ``f_cl`` (law (9) substituted into
-eqs. (1)-(2)); nothing here re-derives the model.  The default integrator is
-CVODES (BDF with Newton iterations and the exact Jacobian from CasADi's
-algorithmic differentiation); ``method="rk4"`` is the fixed-step classical
-Runge-Kutta scheme also used by :func:`pendulum.simulate_batch`.
+The right-hand side is the composed closed loop ``f(x, u(x))`` of the
+controller (:func:`pendulum.model.closed_loop_of`); nothing here re-derives
+the model.  The default integrator is CVODES (BDF with Newton iterations and
+the exact Jacobian from CasADi's algorithmic differentiation);
+``method="rk4"`` is the fixed-step classical Runge-Kutta scheme also used by
+:func:`pendulum.simulate_batch`.
 """
 
 from __future__ import annotations
 
 import math
 import re
+import warnings
 from dataclasses import dataclass, field
 from functools import lru_cache
 from typing import TYPE_CHECKING
@@ -19,19 +21,37 @@ import casadi as ca
 import numpy as np
 
 from pendulum._validate import finite_array, real_number
-from pendulum.compiled import rk4_graph
-from pendulum.controller import Unified
 from pendulum.errors import SimulationError
-from pendulum.functions import casadi_function, numpy_expressions
-from pendulum.params import Params
+from pendulum.model import (
+    STATE_NAMES,
+    ClosedLoop,
+    Controller,
+    Params,
+    Unified,
+    check_controller,
+    check_params,
+    closed_loop_of,
+    evaluate_function,
+)
+from pendulum.simulation._compiled import rk4_graph
+from pendulum.simulation._limits import check_output_size, check_steps
 
 if TYPE_CHECKING:
-    from pendulum.metrics import Metrics
+    from pendulum.simulation._metrics import Metrics
 
-__all__ = ["METHODS", "Trajectory", "rk4_grid", "simulate", "wrap_angle"]
+__all__ = ["MAX_ANGLE", "METHODS", "Trajectory", "rk4_grid", "simulate", "wrap_angle"]
 
 #: Integration methods accepted by :func:`simulate`.
 METHODS = ("cvodes", "rk4")
+
+#: Largest |theta0| accepted, rad: beyond it float64 resolves the angle worse than 1e-10 rad.
+MAX_ANGLE = 1e6
+
+# RK4 is stable on a linear mode lambda while |h lambda| stays below about 2.785 (its stability boundary on
+# the negative real axis).
+_RK4_STABILITY = 2.785
+
+_N = len(STATE_NAMES)
 
 
 def wrap_angle(theta):
@@ -70,11 +90,11 @@ class Trajectory:
         Columns ``[x, theta, xdot, thetadot]`` in m, rad, m/s, rad/s.
         ``theta`` is continuous (not wrapped): a full turn adds 2 pi.
     u : numpy.ndarray, shape (N,)
-        Control force of law (9) at each output time, N.
+        Control force of the controller at each output time, N.
     params : Params
         The plant.
-    controller : Unified
-        The gains.
+    controller : Controller
+        The law and its gains.
     method : str
         ``"cvodes"`` or ``"rk4"``.
     info : dict
@@ -93,7 +113,7 @@ class Trajectory:
     states: np.ndarray
     u: np.ndarray
     params: Params
-    controller: Unified
+    controller: Controller
     method: str
     info: dict = field(default_factory=dict, compare=False)
 
@@ -123,7 +143,7 @@ class Trajectory:
         return wrap_angle(self.states[:, 1])
 
     def metrics(self, **options) -> Metrics:
-        """The metrics of this run; see :func:`pendulum.metrics.compute_metrics` for definitions and options.
+        """The metrics of this run; see :func:`pendulum.simulation.compute_metrics` for definitions and options.
 
         Examples
         --------
@@ -132,15 +152,20 @@ class Trajectory:
         >>> bool(m.swing_up_time < 2.0)
         True
         """
-        from pendulum.metrics import compute_metrics
+        from pendulum.simulation._metrics import compute_metrics
 
         return compute_metrics(self.t, self.states, self.u, x_ref=self.controller.x_ref, **options)
 
 
 def _x0(x0) -> np.ndarray:
-    array = finite_array("x0", x0, "of shape (4,)")
-    if array.shape != (4,):
-        raise ValueError(f"x0 must have shape (4,) ordered [x, theta, xdot, thetadot], got shape {array.shape}")
+    array = finite_array("x0", x0, f"of shape ({_N},)")
+    if array.shape != (_N,):
+        raise ValueError(f"x0 must have shape ({_N},) ordered [{', '.join(STATE_NAMES)}], got shape {array.shape}")
+    if abs(array[1]) > MAX_ANGLE:
+        raise ValueError(
+            f"x0: theta = {array[1]:.6g} rad is beyond {MAX_ANGLE:g} rad, where float64 no longer "
+            "resolves the angle; wrap it into [-pi, pi) first (pendulum.wrap_angle)"
+        )
     return np.array(array, dtype=float, order="C")  # a contiguous copy, safe to hand to CasADi buffers
 
 
@@ -154,6 +179,7 @@ def _positive(name: str, value) -> float:
 def _n_points(n_points) -> int:
     if isinstance(n_points, bool) or not isinstance(n_points, (int, np.integer)) or n_points < 2:
         raise ValueError(f"n_points must be an integer >= 2, got {n_points!r}")
+    check_output_size(1, int(n_points))
     return int(n_points)
 
 
@@ -178,6 +204,11 @@ def rk4_grid(t_final: float, n_points: int, dt: float) -> tuple[int, float]:
     tuple of (int, float)
         Steps per output interval, and the step.
 
+    Raises
+    ------
+    ValueError
+        If the run would take more than :data:`pendulum.simulation.MAX_RK4_STEPS` steps.
+
     Examples
     --------
     >>> rk4_grid(10.0, 2, 1e-3)
@@ -185,16 +216,41 @@ def rk4_grid(t_final: float, n_points: int, dt: float) -> tuple[int, float]:
     >>> rk4_grid(1.0, 4, 0.1)[0]
     4
     """
+    check_steps(t_final, dt)
     interval = t_final / (n_points - 1)
     steps = max(1, math.ceil(interval / dt * (1 - 1e-12)))
     return steps, interval / steps
 
 
+def rk4_stability_warning(
+    loop: ClosedLoop, state0: np.ndarray, gains: np.ndarray, plant: np.ndarray, h: float, x_ref: float
+) -> None:
+    """Warn when the RK4 step is beyond the stability limit of the fastest mode near the run.
+
+    The modes are the eigenvalues of the closed-loop Jacobian at the initial
+    state and at the upright and hanging states at ``x_ref``.
+    """
+    points = np.array([state0, [x_ref, 0.0, 0.0, 0.0], [x_ref, math.pi, 0.0, 0.0]])
+    with np.errstate(all="ignore"):
+        (jacobians,) = evaluate_function(loop.jacobian, points, gains, plant)
+        if not np.isfinite(jacobians).all():
+            return
+        fastest = float(np.abs(np.linalg.eigvals(jacobians)).max())
+    if h * fastest > _RK4_STABILITY:
+        warnings.warn(
+            f"RK4 step h = {h:.3g} s is beyond the stability limit {_RK4_STABILITY / fastest:.3g} s of the "
+            f"fastest mode near this run (|lambda| = {fastest:.3g} 1/s); the result may be meaningless: "
+            "use a smaller dt",
+            RuntimeWarning,
+            stacklevel=3,
+        )
+
+
 @lru_cache(maxsize=128)  # bounded: sweeps over plants or horizons must not grow memory without end
-def _cvodes(t_final: float, n_points: int, rtol: float, atol: float, max_steps: int) -> ca.Function:
-    """CVODES on the generated closed loop with the output grid baked in; one per configuration."""
-    f_cl = casadi_function("f_cl")
-    x, p = ca.SX.sym("x", 4), ca.SX.sym("p", 12)  # p = [gains (6), params (6)]
+def _cvodes(loop: ClosedLoop, t_final: float, n_points: int, rtol: float, atol: float, max_steps: int) -> ca.Function:
+    """CVODES on the composed closed loop with the output grid baked in; one per configuration."""
+    k = loop.n_gains
+    x, p = ca.SX.sym("x", _N), ca.SX.sym("p", k + loop.rhs.nnz_in(2))  # p = [gains (k), params]
     grid = np.linspace(0.0, t_final, n_points)[1:]
     options = {
         "reltol": rtol,
@@ -202,8 +258,9 @@ def _cvodes(t_final: float, n_points: int, rtol: float, atol: float, max_steps: 
         "max_num_steps": max_steps,
         "disable_internal_warnings": True,
     }
-    return ca.integrator("pendulum_cvodes", "cvodes", {"x": x, "p": p, "ode": f_cl(x, p[:6], p[6:])}, 0.0,
-                         list(grid), options)
+    return ca.integrator(
+        "pendulum_cvodes", "cvodes", {"x": x, "p": p, "ode": loop.rhs(x, p[:k], p[k:])}, 0.0, list(grid), options
+    )
 
 
 def _failure(message: str, t_reached: float, t_final: float, method: str) -> SimulationError:
@@ -214,42 +271,54 @@ def _failure(message: str, t_reached: float, t_final: float, method: str) -> Sim
     )
 
 
+def _only_for(method: str, **given) -> None:
+    """Reject options that the chosen method would silently ignore."""
+    ignored = [name for name, value in given.items() if value is not None]
+    if ignored:
+        other = "rk4" if method == "cvodes" else "cvodes"
+        raise ValueError(
+            f"{', '.join(ignored)} {'applies' if len(ignored) == 1 else 'apply'} to method='{other}' "
+            f"only; method='{method}' would ignore {'it' if len(ignored) == 1 else 'them'}"
+        )
+
+
 def simulate(
     x0,
     t_final: float,
     *,
     params: Params = Params(),
-    controller: Unified = Unified(),
+    controller: Controller = Unified(),
     method: str = "cvodes",
-    rtol: float = 1e-8,
-    atol: float = 1e-8,
+    rtol: float | None = None,
+    atol: float | None = None,
     n_points: int = 2001,
-    dt: float = 1e-3,
+    dt: float | None = None,
     max_steps: int = 100_000,
 ) -> Trajectory:
-    """Simulate the pendulum on a cart under the unified controller, law (9).
+    """Simulate the pendulum on a cart under a controller (default: the paper's law (9)).
 
     Parameters
     ----------
     x0 : array_like, shape (4,)
         Initial state ``[x, theta, xdot, thetadot]`` (m, rad, m/s, rad/s);
-        theta = 0 is upright, pi hanging down.
+        theta = 0 is upright, pi hanging down; ``|theta| <= 1e6``.
     t_final : float
         End time, s (> 0).
     params : Params
         The plant (default: the paper's).
-    controller : Unified
-        The gains (default: the paper's, with x_ref = 0).
+    controller : Controller
+        Any controller (default: law (9) with the paper's gains, x_ref = 0).
     method : {"cvodes", "rk4"}
         ``"cvodes"``: variable-step BDF with error control ``rtol``/``atol``.
         ``"rk4"``: fixed-step classical Runge-Kutta with step ``dt`` (or
         slightly less, see :func:`rk4_grid`).
-    rtol, atol : float
-        CVODES relative and absolute tolerances (> 0).
+    rtol, atol : float, optional
+        CVODES relative and absolute tolerances (> 0; default 1e-8 each).
+        Only for ``"cvodes"``.
     n_points : int
         Number of output times, evenly spaced over [0, t_final] (>= 2).
-    dt : float
-        RK4 step, s (> 0); ignored by CVODES.
+    dt : float, optional
+        RK4 step, s (> 0; default 1e-3).  Only for ``"rk4"``.
     max_steps : int
         CVODES step limit between two output times.
 
@@ -260,12 +329,23 @@ def simulate(
 
     Raises
     ------
+    TypeError
+        If ``params`` is not a Params or ``controller`` is not a controller.
     ValueError
         If ``x0`` is not 4 finite numbers, ``t_final``, ``dt``, ``rtol`` or
-        ``atol`` is not positive, ``n_points < 2`` or the method is unknown.
+        ``atol`` is not positive, ``n_points < 2``, the method is unknown, an
+        option is given that the method ignores, or the run exceeds a size
+        limit (:data:`pendulum.simulation.MAX_OUTPUT_VALUES`,
+        :data:`pendulum.simulation.MAX_RK4_STEPS`).
     SimulationError
         If the integration fails or a state becomes non-finite; the message
         and ``error.t_reached`` give the last time reached.
+
+    Warns
+    -----
+    RuntimeWarning
+        With ``"rk4"``, when the step is beyond the stability limit of the
+        fastest mode of the closed loop near the run.
 
     Examples
     --------
@@ -280,29 +360,31 @@ def simulate(
     """
     if method not in METHODS:
         raise ValueError(f"unknown method {method!r}; expected one of {', '.join(METHODS)}")
+    params, controller = check_params(params), check_controller(controller)
     state0 = _x0(x0)
     t_final = _positive("t_final", t_final)
     n_points = _n_points(n_points)
-    if not isinstance(params, Params):
-        raise ValueError(f"params must be a pendulum.Params, got {type(params).__name__}")
-    if not isinstance(controller, Unified):
-        raise ValueError(f"controller must be a pendulum.Unified, got {type(controller).__name__}")
-    gains, plant = controller.vector(), params.vector()
+    loop = closed_loop_of(controller)
+    gains, plant = np.asarray(controller.vector(), dtype=float), params.vector()
     t = np.linspace(0.0, t_final, n_points)
-    states = np.empty((n_points, 4))
+    states = np.empty((n_points, _N))
     states[0] = state0
     if method == "cvodes":
-        rtol, atol = _positive("rtol", rtol), _positive("atol", atol)
-        integrator = _cvodes(t_final, n_points, rtol, atol, int(max_steps))
+        _only_for(method, dt=dt)
+        rtol = 1e-8 if rtol is None else _positive("rtol", rtol)
+        atol = 1e-8 if atol is None else _positive("atol", atol)
+        if isinstance(max_steps, bool) or not isinstance(max_steps, (int, np.integer)) or max_steps < 1:
+            raise ValueError(f"max_steps must be a positive integer, got {max_steps!r}")
+        integrator = _cvodes(loop, t_final, n_points, rtol, atol, int(max_steps))
         # Evaluate through a CasADi buffer: CVODES writes the (4, N-1) column-major output straight
-        # into the rows 1.. of `states` (row-major (N-1, 4)), with no DM conversions (~0.4 ms saved).
-        buffer, evaluate = integrator.buffer()
+        # into the rows 1.. of `states` (row-major (N-1, 4)), with no DM conversions.
+        buffer, run = integrator.buffer()
         p_vector = np.concatenate([gains, plant])
         buffer.set_arg(0, memoryview(state0))
         buffer.set_arg(2, memoryview(p_vector))
         buffer.set_res(0, memoryview(states[1:]))
         try:
-            evaluate()
+            run()
         except RuntimeError as error:
             found = re.search(r'returned "(\w+)"', str(error))
             reason = f"CVODES returned {found.group(1)}" if found else str(error).splitlines()[-1]
@@ -311,14 +393,24 @@ def simulate(
         stats = buffer.stats()
         info = {key: stats[key] for key in ("nsteps", "nfevals", "netfails")}
     else:
-        dt = _positive("dt", dt)
+        _only_for(method, rtol=rtol, atol=atol)
+        dt = 1e-3 if dt is None else _positive("dt", dt)
         steps, h = rk4_grid(t_final, n_points, dt)
-        states[1:] = np.asarray(rk4_graph(steps, n_points - 1)(state0, gains, plant, h)).T
+        rk4_stability_warning(loop, state0, gains, plant, h, controller.x_ref)
+        with np.errstate(all="ignore"):
+            states[1:] = np.asarray(rk4_graph(loop, steps, n_points - 1)(state0, gains, plant, h)).T
         info = {"h": h, "steps": steps * (n_points - 1)}
     finite = np.isfinite(states).all(axis=1)
     if not finite.all():
         first_bad = int(np.argmin(finite))
         raise _failure("the state became non-finite", float(t[first_bad - 1]), t_final, method.upper())
-    (u,) = numpy_expressions("u_unified")(states.T, gains, np)
-    u = np.broadcast_to(np.asarray(u[0], dtype=float), t.shape).copy()
-    return Trajectory(t=t, states=states, u=u, params=params, controller=controller, method=method, info=info)
+    (u,) = evaluate_function(loop.force, states, gains, plant)
+    return Trajectory(
+        t=t,
+        states=states,
+        u=np.ascontiguousarray(u[:, 0]),
+        params=params,
+        controller=controller,
+        method=method,
+        info=info,
+    )

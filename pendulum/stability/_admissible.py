@@ -3,7 +3,7 @@
 The paper asks for gains that make theta = 0 locally asymptotically stable and
 theta = pi unstable.  Both halves are decided exactly from the generated
 characteristic coefficients: the first by Routh-Hurwitz, the second by a
-negative coefficient or Hurwitz determinant (:class:`~pendulum.routh_hurwitz.HurwitzResult`).
+negative coefficient or Hurwitz determinant (:class:`~pendulum.stability.HurwitzResult`).
 The second half is implied by the first: a4 of the upright polynomial is
 ``g k1 l m / D`` and a4 of the hanging one is ``-g k1 l m / D`` with ``D > 0``,
 so upright stability (a4 > 0) forces k1 > 0 and hence a positive real root
@@ -15,36 +15,36 @@ from __future__ import annotations
 import numpy as np
 from numpy.polynomial import Polynomial
 
-from pendulum.controller import GAIN_NAMES, Unified
-from pendulum.linearization import _coefficient_rows, _coefficients, _params, gain_batch
-from pendulum.params import Params
-from pendulum.routh_hurwitz import _quartic_rows
+from pendulum.model import EMITTED_CONTROLLERS, Controller, Params, Unified, check_controller, check_params, gain_rows
+from pendulum.stability._hurwitz import _quartic_rows, quartic_determinants
+from pendulum.stability._linearization import coefficient_rows, emitted_name
 
 __all__ = ["admissible_intervals", "is_admissible"]
 
-_LINEAR_GAINS = GAIN_NAMES[:4]  # c and x_ref do not enter the linearisation at rest
 
-
-def _verdict(gains: np.ndarray, p: np.ndarray) -> np.ndarray:
-    """(B,) admissible for (B, 6) gains; works on contiguous (k, B) rows for speed."""
-    columns = np.ascontiguousarray(gains.T)
-    up = _coefficient_rows("up", columns, p)
-    down = _coefficient_rows("down", columns, p)
+def _verdict(emitted: str, rows: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """(B,) admissible for (B, k) gain rows; works on contiguous (k, B) columns for speed."""
+    columns = np.ascontiguousarray(rows.T)
+    up = coefficient_rows(emitted, "up", columns, p)
+    down = coefficient_rows(emitted, "down", columns, p)
     up_stable = np.logical_and.reduce(_quartic_rows(up) > 0, axis=0)
     down_unstable = np.logical_or.reduce(down < 0, axis=0) | np.logical_or.reduce(_quartic_rows(down) < 0, axis=0)
     return up_stable & down_unstable
 
 
-def is_admissible(params: Params, gains) -> np.ndarray:
+def is_admissible(gains=None, *, params: Params = Params(), controller: Controller = Unified()) -> np.ndarray:
     """Whether the upright equilibrium is stable and the hanging one unstable, vectorised.
 
     Parameters
     ----------
+    gains : array_like, shape (j,) or (B, j), optional
+        A batch of gains, the first j of ``controller.gain_names`` (for law
+        (9) ``[k1, k2, k3, k4]`` suffices), the rest from ``controller``;
+        default: the controller's own gains.
     params : Params
         The plant.
-    gains : Unified, sequence of Unified, or array_like
-        One controller or a batch: shape (4,), (6,), (B, 4) or (B, 6), columns
-        ordered as :data:`pendulum.GAIN_NAMES` (see :func:`pendulum.linearization.gain_batch`).
+    controller : Controller
+        A controller whose closed-loop analysis derive/ emitted (law (9)).
 
     Returns
     -------
@@ -52,23 +52,27 @@ def is_admissible(params: Params, gains) -> np.ndarray:
 
     Raises
     ------
+    TypeError
+        If ``params`` or ``controller`` has the wrong type, or ``gains`` is a controller.
     ValueError
-        For badly shaped or non-finite gains, or params that are not a Params.
+        For badly shaped or non-finite gains, or a controller without an emitted analysis.
 
     Examples
     --------
     >>> from pendulum import Params, Unified
-    >>> bool(is_admissible(Params(), Unified()))     # the paper's design
+    >>> bool(is_admissible())     # the paper's design
     True
-    >>> is_admissible(Params(), [[2, 140, 6, 60], [2, 30, 6, 60], [-2, 140, 6, 60]])
+    >>> is_admissible([[2, 140, 6, 60], [2, 30, 6, 60], [-2, 140, 6, 60]])
     array([ True, False, False])
     """
-    batch, batched = gain_batch(gains)
-    verdict = _verdict(batch, _params(params))
+    params, controller = check_params(params), check_controller(controller)
+    emitted = emitted_name(controller, "is_admissible")
+    rows, batched = gain_rows(controller, gains)
+    verdict = _verdict(emitted, rows, params.vector())
     return verdict if batched else verdict[0]
 
 
-def admissible_intervals(gain: str, params: Params = Params(), controller: Unified = Unified()) -> tuple:
+def admissible_intervals(gain: str, *, params: Params = Params(), controller: Controller = Unified()) -> tuple:
     """The values of one gain, the others fixed, for which the gains are admissible.
 
     Each characteristic coefficient is affine in each gain, so every
@@ -78,11 +82,11 @@ def admissible_intervals(gain: str, params: Params = Params(), controller: Unifi
 
     Parameters
     ----------
-    gain : {"k1", "k2", "k3", "k4"}
-        The gain to vary.
+    gain : str
+        The gain to vary: one that enters the linearisation (for law (9): k1..k4).
     params : Params
         The plant.
-    controller : Unified
+    controller : Controller
         The other gains (and the starting value of ``gain``, which does not matter).
 
     Returns
@@ -93,8 +97,10 @@ def admissible_intervals(gain: str, params: Params = Params(), controller: Unifi
 
     Raises
     ------
+    TypeError
+        If ``params`` or ``controller`` has the wrong type.
     ValueError
-        For another gain name, or a controller that is not a Unified.
+        For another gain name, or a controller without an emitted analysis.
 
     Examples
     --------
@@ -105,24 +111,25 @@ def admissible_intervals(gain: str, params: Params = Params(), controller: Unifi
     >>> [(round(lo, 3), round(hi, 3)) for lo, hi in admissible_intervals("k1")]
     [(0.0, 11.987)]
     """
-    if gain not in _LINEAR_GAINS:
-        raise ValueError(f"gain must be one of {', '.join(_LINEAR_GAINS)}, got {gain!r}")
-    if not isinstance(controller, Unified):
-        raise ValueError(f"controller must be a pendulum.Unified, got {type(controller).__name__}")
-    p = _params(params)
-    column = GAIN_NAMES.index(gain)
+    params, controller = check_params(params), check_controller(controller)
+    emitted = emitted_name(controller, "admissible_intervals")
+    varied = EMITTED_CONTROLLERS[emitted]["linear_gains"]
+    if gain not in varied:
+        raise ValueError(
+            f"gain must be one of {', '.join(varied)} (the gains that enter the linearisation), got {gain!r}"
+        )
+    p = params.vector()
+    column = controller.gain_names.index(gain)
     probe = np.repeat(controller.vector()[None, :], 3, axis=0)
     probe[:, column] = [0.0, 1.0, 2.0]
     breaks = []
     for which in ("up", "down"):
-        values = _coefficients(which, probe, p)
+        values = coefficient_rows(emitted, which, np.ascontiguousarray(probe.T), p).T
         slope, offset = values[1] - values[0], values[0]
         if not np.allclose(values[2], offset + 2 * slope, rtol=1e-9, atol=1e-12):
             raise RuntimeError(f"coefficients of {which!r} are not affine in {gain}; regenerate derive/")
         a = [Polynomial([offset[i], slope[i]]) for i in range(1, 5)]
-        d2 = a[0] * a[1] - a[2]
-        d3 = a[2] * d2 - a[0] ** 2 * a[3]
-        for poly in (*a, d2, d3):
+        for poly in (*a, *quartic_determinants(*a)[1:3]):
             roots = poly.trim().roots() if poly.trim().degree() > 0 else []
             breaks.extend(r.real for r in roots if abs(r.imag) <= 1e-7 * (1 + abs(r.real)))
     edges = np.unique(breaks)
@@ -135,7 +142,7 @@ def admissible_intervals(gain: str, params: Params = Params(), controller: Unifi
         bounds = list(zip(np.concatenate([[-np.inf], edges]), np.concatenate([edges, [np.inf]]), strict=True))
     trial = np.repeat(controller.vector()[None, :], inside.size, axis=0)
     trial[:, column] = inside
-    keep = _verdict(trial, p)
+    keep = _verdict(emitted, trial, p)
     intervals: list[tuple[float, float]] = []
     for (lo, hi), ok in zip(bounds, keep, strict=True):
         if not ok:

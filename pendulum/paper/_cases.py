@@ -7,8 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pendulum.controller import Unified
-from pendulum.params import Params
+from pendulum.model import Params, Unified
 
 __all__ = ["CASES", "Case", "paper_case"]
 
@@ -52,8 +51,14 @@ class Case:
 
 def _case(number: int, x_ref: float) -> Case:
     # Section IV: x(0) = 0.01 m, theta(0) = 180 deg, velocities zero; x_ref = 0 (case 1) or 3 m (case 2).
-    return Case(number=number, figure=number + 1, x0=(0.01, math.pi, 0.0, 0.0), t_final=30.0, params=Params(),
-                controller=Unified(x_ref=x_ref))
+    return Case(
+        number=number,
+        figure=number + 1,
+        x0=(0.01, math.pi, 0.0, 0.0),
+        t_final=30.0,
+        params=Params(),
+        controller=Unified(x_ref=x_ref),
+    )
 
 
 #: Case 1 (Fig. 2, x_ref = 0) and case 2 (Fig. 3, x_ref = 3 m), keyed by number.

@@ -62,6 +62,6 @@ def response_figure(traj: Trajectory, title: str | None = None) -> Figure:
     high = math.floor((traj.theta.max() + 0.5) / (2 * math.pi))
     for k in range(low, high + 1):  # the upright angles within the plotted range
         axes[0, 1].axhline(2 * math.pi * k, color="k", ls=":", lw=0.8)
-    fig.suptitle(title or f"k1={c.k1:g}, k2={c.k2:g}, k3={c.k3:g}, k4={c.k4:g}, c={c.c:g}, x_ref={c.x_ref:g} m "
-                          f"({traj.method})")
+    gains = ", ".join(f"{name}={value:g}" for name, value in zip(c.gain_names, c.vector(), strict=True))
+    fig.suptitle(title or f"{c.name}: {gains}, x_ref={c.x_ref:g} m ({traj.method})")
     return fig

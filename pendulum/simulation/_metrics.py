@@ -46,14 +46,14 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-__all__ = ["METRIC_NAMES", "Metrics", "compute_metrics", "metric_arrays"]
+__all__ = ["METRIC_NAMES", "Metrics", "compute_metrics", "metric_arrays", "metrics_at"]
 
 _DEG = math.pi / 180
 
 
 @dataclass(frozen=True)
 class Metrics:
-    """Metrics of one run; each field is defined in :mod:`pendulum.metrics`.
+    """Metrics of one run; each field is defined in :mod:`pendulum.simulation._metrics`.
 
     Times in s, lengths in m, angles in rad, force in N.  NaN marks a metric
     that does not exist for the run (e.g. no swing-up).
@@ -195,7 +195,7 @@ def metric_arrays(t, states, u, x_ref, *, threshold: float = _DEG) -> dict[str, 
 
 
 def compute_metrics(t, states, u, *, x_ref: float = 0.0, threshold: float = _DEG) -> Metrics:
-    """The :class:`Metrics` of one run (definitions in :mod:`pendulum.metrics`).
+    """The :class:`Metrics` of one run (definitions in :mod:`pendulum.simulation._metrics`).
 
     Parameters
     ----------
@@ -235,5 +235,29 @@ def compute_metrics(t, states, u, *, x_ref: float = 0.0, threshold: float = _DEG
         raise ValueError(
             f"expected t (N,), states (N, 4), u (N,) with N >= 2; got {t.shape}, {states.shape}, {u.shape}"
         )
-    arrays = metric_arrays(t, states[None], u[None], x_ref, threshold=threshold)
-    return Metrics(**{k: int(v[0]) if k in _INTEGER else float(v[0]) for k, v in arrays.items()})
+    return metrics_at(metric_arrays(t, states[None], u[None], x_ref, threshold=threshold), 0)
+
+
+def metrics_at(arrays: dict[str, np.ndarray], i: int) -> Metrics:
+    """Run ``i`` of the arrays of :func:`metric_arrays` as a :class:`Metrics` (integers as int).
+
+    Parameters
+    ----------
+    arrays : dict of str to numpy.ndarray
+        As returned by :func:`metric_arrays`.
+    i : int
+        Index of the run.
+
+    Returns
+    -------
+    Metrics
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> t = np.linspace(0, 1, 3)
+    >>> states = np.zeros((1, 3, 4)); states[0, :, 1] = [3.0, 1.0, 0.0]
+    >>> metrics_at(metric_arrays(t, states, np.zeros((1, 3)), 0.0), 0).swing_up_time
+    0.5
+    """
+    return Metrics(**{k: int(v[i]) if k in _INTEGER else float(v[i]) for k, v in arrays.items()})

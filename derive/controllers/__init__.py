@@ -1,0 +1,89 @@
+"""Control laws, each a separate specification: a symbolic ``u(state, gains, params)``.
+
+A :class:`ControlLaw` names its gains (with meaning and unit), gives the law
+as a SymPy expression in the plant's state and parameters and its own gains,
+and, for a smooth law, the named closed-loop equilibria at which derive/
+linearises it.  ``derive/emit.py`` writes, for every law in :data:`LAWS`:
+
+- ``u_<name>(state, gains, params) -> u``, always;
+- for a smooth law with equilibria: the closed-loop Jacobians
+  ``A_<name>_<equilibrium>(gains, params)`` and characteristic polynomials
+  ``charpoly_<name>_<equilibrium>(gains, params)``, and in
+  ``generated/conditions.py`` its Routh-Hurwitz conditions and Descartes
+  patterns.
+
+Adding a controller is one module here that defines a ``ControlLaw`` and its
+entry in :data:`LAWS`.
+"""
+
+from dataclasses import dataclass, field
+
+import sympy as sp
+
+NONSMOOTH = (sp.Piecewise, sp.Max, sp.Min, sp.Abs, sp.sign, sp.Heaviside)
+
+
+@dataclass(frozen=True)
+class ControlLaw:
+    """One controller: its name, gains and symbolic law.
+
+    Attributes
+    ----------
+    name : str
+        Emitted as ``u_<name>``; a Python identifier.
+    summary : str
+        One line for the generated docstrings.
+    gains : tuple of sympy.Symbol
+        The gain vector, in order.
+    gain_doc : dict of str to str
+        Meaning and unit of each gain.
+    law : sympy.Expr
+        ``u`` in terms of the plant state, the plant parameters and ``gains``.
+    equilibria : dict of str to dict
+        Named closed-loop equilibria (state symbol -> value) at which a smooth
+        law is linearised; empty for none.
+    paper_assumptions : dict
+        Extra substitutions of the paper's simplified form (besides the plant's).
+    bound_gain, partial_gain : sympy.Symbol or None
+        Delta3 > 0 is reduced to a lower bound on ``bound_gain``, written as
+        partial fractions in ``partial_gain`` (see derive.stability.delta3_bound_terms).
+    """
+
+    name: str
+    summary: str
+    gains: tuple[sp.Symbol, ...]
+    gain_doc: dict[str, str]
+    law: sp.Expr
+    equilibria: dict[str, dict] = field(default_factory=dict)
+    paper_assumptions: dict = field(default_factory=dict)
+    bound_gain: sp.Symbol | None = None
+    partial_gain: sp.Symbol | None = None
+
+    def __post_init__(self) -> None:
+        if not self.name.isidentifier():
+            raise ValueError(f"controller name {self.name!r} is not an identifier")
+        if set(self.gain_doc) != {s.name for s in self.gains}:
+            raise ValueError(f"{self.name}: gain_doc must document exactly the gains {self.gains}")
+
+    @property
+    def smooth(self) -> bool:
+        """True when the law has no switching or kink (no Piecewise, Max, Min, Abs, sign)."""
+        return not self.law.has(*NONSMOOTH)
+
+    @property
+    def analysed(self) -> bool:
+        """Whether derive/ emits the closed-loop linearisation (a smooth law with named equilibria)."""
+        return self.smooth and bool(self.equilibria)
+
+    def __hash__(self) -> int:  # dict fields: hash by name, which is unique in LAWS
+        return hash(self.name)
+
+
+def _laws() -> tuple[ControlLaw, ...]:
+    from derive.controllers import unified
+
+    return (unified.UNIFIED,)
+
+
+#: Every controller emitted into generated/, by name.
+LAWS: dict[str, ControlLaw] = {law.name: law for law in _laws()}

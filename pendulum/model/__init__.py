@@ -1,0 +1,77 @@
+"""The model: plant parameters, controllers, the closed loop and the generated Functions.
+
+Controllers implement one protocol (:class:`Controller`; see
+``pendulum/model/_controllers.py``): a name, gain names, the gains as a
+vector, the CasADi law ``(state, gains, params) -> u``, a way to swap the
+gains, the commanded cart position and the name of its emitted analysis.
+:class:`Unified` is law (9); :class:`CasadiController` wraps a law of your own.
+"""
+
+from pendulum.model._closed_loop import ClosedLoop, closed_loop_of
+from pendulum.model._controllers import (
+    GAIN_NAMES,
+    CasadiController,
+    Controller,
+    Unified,
+    check_controller,
+    gain_rows,
+    x_refs,
+)
+from pendulum.model._dynamics import (
+    OPEN_LOOP_EQUILIBRIA,
+    closed_loop,
+    closed_loop_jacobian,
+    control_force,
+    dynamics,
+    energy,
+    energy_rate,
+    open_loop_linearization,
+)
+from pendulum.model._functions import (
+    EMITTED_CONTROLLERS,
+    FUNCTION_NAMES,
+    NUMPY_OPS,
+    PARAM_NAMES,
+    SIGNATURES,
+    STATE_NAMES,
+    casadi_function,
+    evaluate,
+    evaluate_function,
+    function_key,
+    numpy_expressions,
+)
+from pendulum.model._params import Params, check_params, plant_rows
+
+__all__ = [
+    "EMITTED_CONTROLLERS",
+    "FUNCTION_NAMES",
+    "GAIN_NAMES",
+    "NUMPY_OPS",
+    "OPEN_LOOP_EQUILIBRIA",
+    "PARAM_NAMES",
+    "SIGNATURES",
+    "STATE_NAMES",
+    "CasadiController",
+    "ClosedLoop",
+    "Controller",
+    "Params",
+    "Unified",
+    "casadi_function",
+    "check_controller",
+    "check_params",
+    "closed_loop",
+    "closed_loop_jacobian",
+    "closed_loop_of",
+    "control_force",
+    "dynamics",
+    "energy",
+    "energy_rate",
+    "evaluate",
+    "evaluate_function",
+    "function_key",
+    "gain_rows",
+    "numpy_expressions",
+    "open_loop_linearization",
+    "plant_rows",
+    "x_refs",
+]

@@ -1,0 +1,130 @@
+"""The closed loop of any controller, composed in CasADi as ``f(x, u(x))``: the one place it is built.
+
+Every simulator (single runs, the compiled batch, the numpy fallback) and the
+state-space wrappers take their right-hand side from :func:`closed_loop_of`.
+That composition is also where an optional force limit ``|u| <= u_max`` is
+applied, so that what is simulated is the saturated law.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from functools import lru_cache
+
+import casadi as ca
+import numpy as np
+
+from pendulum.model._controllers import Controller, check_controller
+from pendulum.model._functions import (
+    PARAM_NAMES,
+    STATE_NAMES,
+    casadi_function,
+    function_key,
+    numpy_expressions,
+)
+
+__all__ = ["ClosedLoop", "closed_loop_of"]
+
+
+@dataclass(frozen=True, eq=False)
+class ClosedLoop:
+    """The composed closed loop of one control law (see :func:`closed_loop_of`).
+
+    Attributes
+    ----------
+    key : str
+        Content hash of the law and the force limit: equal laws, equal keys
+        (names compiled code and in-process caches).
+    rhs : casadi.Function
+        ``(state, gains, params) -> state_dot``.
+    force : casadi.Function
+        ``(state, gains, params) -> u``, the (saturated) force.
+    jacobian : casadi.Function
+        ``(state, gains, params) -> A``, the state Jacobian of ``rhs`` by
+        algorithmic differentiation.
+    n_gains : int
+        Size of the gain vector.
+    numpy_rhs : callable or None
+        ``numpy_rhs(state_rows, gain_rows, param_rows)`` on (size, B) rows,
+        where the law's numpy expressions were emitted; else None.
+
+    Examples
+    --------
+    >>> from pendulum import Params, Unified
+    >>> loop = closed_loop_of(Unified())
+    >>> loop.rhs([0.0, 0.0, 0.0, 0.0], Unified().vector(), Params().vector()).full().ravel().tolist()
+    [0.0, 0.0, 0.0, 0.0]
+    """
+
+    key: str
+    rhs: ca.Function
+    force: ca.Function
+    jacobian: ca.Function
+    n_gains: int
+    numpy_rhs: Callable | None
+
+
+def closed_loop_of(controller: Controller, u_max: float | None = None) -> ClosedLoop:
+    """The closed loop ``f(x, sat(u(x)))`` of a controller, built once per law and force limit.
+
+    Parameters
+    ----------
+    controller : Controller
+        Any controller (its ``law()`` is composed with the generated plant ``f``).
+    u_max : float, optional
+        Force limit, N: the law's force is clipped to ``[-u_max, u_max]``.
+
+    Returns
+    -------
+    ClosedLoop
+
+    Raises
+    ------
+    TypeError
+        If ``controller`` is not a controller.
+
+    Examples
+    --------
+    >>> from pendulum import Unified
+    >>> loop = closed_loop_of(Unified())
+    >>> loop.rhs.name_in(), loop.n_gains
+    (['state', 'gains', 'params'], 6)
+    """
+    controller = check_controller(controller)
+    return _compose(controller.law(), controller.emitted, None if u_max is None else float(u_max))
+
+
+@lru_cache(maxsize=128)  # bounded: one entry per law and limit
+def _compose(law: ca.Function, emitted: str | None, u_max: float | None) -> ClosedLoop:
+    f = casadi_function("f")
+    n_gains = law.nnz_in(1)
+    state = ca.SX.sym("state", len(STATE_NAMES))
+    gains = ca.SX.sym("gains", n_gains)
+    params = ca.SX.sym("params", len(PARAM_NAMES))
+    u = law(state, gains, params)
+    if u_max is not None:
+        u = ca.fmin(ca.fmax(u, -u_max), u_max)
+    state_dot = ca.cse(f(state, u, params))
+    names = (["state", "gains", "params"],)
+    key = function_key(law) + ("" if u_max is None else f"-sat{u_max!r}")
+    rhs = ca.Function(f"closed_loop_{law.name()}", [state, gains, params], [state_dot], *names, ["state_dot"])
+    force = ca.Function(f"force_{law.name()}", [state, gains, params], [u], *names, ["u"])
+    jacobian = ca.Function(
+        f"jacobian_{law.name()}", [state, gains, params], [ca.jacobian(state_dot, state)], *names, ["A"]
+    )
+    numpy_rhs = _numpy_rhs(emitted, u_max) if emitted is not None else None
+    return ClosedLoop(key=key, rhs=rhs, force=force, jacobian=jacobian, n_gains=n_gains, numpy_rhs=numpy_rhs)
+
+
+def _numpy_rhs(emitted: str, u_max: float | None) -> Callable:
+    """The same composition over the generated numpy expressions, for the no-compiler batch path."""
+    law, plant = numpy_expressions(f"u_{emitted}"), numpy_expressions("f")
+
+    def rhs(state, gains, params):
+        (u,) = law(state, gains, params)[0]
+        if u_max is not None:
+            u = np.clip(u, -u_max, u_max)
+        return plant(state, [u], params)[0]
+
+    return rhs

@@ -1,0 +1,366 @@
+"""The controller seam: one protocol for every control law, law (9) as :class:`Unified`, and user laws.
+
+A controller is anything with these members (checked by :func:`check_controller`):
+
+``name`` : str
+    A short identifier (``"unified"``).
+``gain_names`` : tuple of str
+    The names of its gain vector, in order.
+``vector()`` -> numpy.ndarray
+    Its gains as a vector ordered like ``gain_names``.
+``law()`` -> casadi.Function
+    The control law ``(state[4], gains[k], params[6]) -> u``, the force on the
+    cart in N.  Every simulator composes the closed loop ``f(x, u(x))`` from it.
+``with_gains(gains)`` -> controller
+    The same law with another gain vector (used to rebuild per-run controllers).
+``x_ref`` : float
+    The commanded cart position, m, that metrics and run statuses measure
+    against.  Where one of the gains is named ``"x_ref"``, per-run gain rows
+    carry it in that column.
+``emitted`` : str or None
+    The name under which derive/ emitted this law's closed-loop linearisation
+    (``A_<emitted>_up``, ``charpoly_<emitted>_up``, ...); None for a law with
+    none, to which the closed-form stability analysis does not apply.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, fields, replace
+from typing import ClassVar, Protocol, runtime_checkable
+
+import casadi as ca
+import numpy as np
+
+from pendulum._validate import finite_array, real_number
+from pendulum.model._functions import EMITTED_CONTROLLERS, PARAM_NAMES, STATE_NAMES, casadi_function
+from pendulum.model._params import Params
+
+__all__ = ["GAIN_NAMES", "CasadiController", "Controller", "Unified", "check_controller", "gain_rows", "x_refs"]
+
+#: Order of the gains vector of law (9), as emitted by derive/.
+GAIN_NAMES: tuple[str, ...] = tuple(EMITTED_CONTROLLERS["unified"]["gains"])
+
+
+@runtime_checkable
+class Controller(Protocol):
+    """The protocol every controller implements (see :mod:`pendulum.model` for the members).
+
+    Examples
+    --------
+    >>> isinstance(Unified(), Controller)
+    True
+    """
+
+    name: str
+    gain_names: tuple[str, ...]
+    x_ref: float
+    emitted: str | None
+
+    def vector(self) -> np.ndarray: ...
+
+    def law(self) -> ca.Function: ...
+
+    def with_gains(self, gains) -> Controller: ...
+
+
+def check_controller(value: object, name: str = "controller") -> Controller:
+    """``value`` if it implements the controller protocol, else TypeError naming the argument.
+
+    Parameters
+    ----------
+    value : object
+        What the caller passed.
+    name : str
+        The argument's name, for the message.
+
+    Returns
+    -------
+    Controller
+
+    Raises
+    ------
+    TypeError
+        If ``value`` is not a controller (for example a Params passed in its place).
+
+    Examples
+    --------
+    >>> check_controller(Unified()).name
+    'unified'
+    >>> check_controller(Params())
+    Traceback (most recent call last):
+    ...
+    TypeError: controller must be a controller (pendulum.Unified, pendulum.CasadiController, ...), got Params
+    """
+    if isinstance(value, Params) or not isinstance(value, Controller):
+        raise TypeError(
+            f"{name} must be a controller (pendulum.Unified, pendulum.CasadiController, ...), "
+            f"got {type(value).__name__}"
+        )
+    return value
+
+
+@dataclass(frozen=True)
+class Unified:
+    """Gains of the unified state feedback, eq. (9) with the command of Section IV.
+
+    ``u = k1 (x - x_ref) + k2 sin(theta) + (k3 - c thetadot^2) xdot + k4 thetadot``
+
+    Defaults are the paper's gains (k1 = 2, k2 = 140, k3 = 6, k4 = 60, c = 3)
+    with ``x_ref = 0`` (case 1).  Any finite values are accepted, so that
+    gain regions can be explored on both sides of the stability boundary; the
+    paper's design takes all gains positive.
+
+    Parameters
+    ----------
+    k1 : float
+        Cart position gain, N/m.
+    k2 : float
+        Gain on sin(theta), N.
+    k3 : float
+        Cart velocity gain, N s/m.
+    k4 : float
+        Angular velocity gain, N s/rad.
+    c : float
+        Coupled-dissipation coefficient, N s^3/(m rad^2).
+    x_ref : float
+        Commanded cart position, m.
+
+    Raises
+    ------
+    ValueError
+        If a value is not a finite real number (the message names the field).
+
+    Examples
+    --------
+    >>> Unified().vector()
+    array([  2., 140.,   6.,  60.,   3.,   0.])
+    >>> Unified(x_ref=3.0).x_ref
+    3.0
+    """
+
+    name: ClassVar[str] = "unified"
+    gain_names: ClassVar[tuple[str, ...]] = GAIN_NAMES
+    emitted: ClassVar[str | None] = "unified"
+
+    k1: float = 2.0
+    k2: float = 140.0
+    k3: float = 6.0
+    k4: float = 60.0
+    c: float = 3.0
+    x_ref: float = 0.0
+
+    def __post_init__(self) -> None:
+        for field in fields(self):
+            object.__setattr__(self, field.name, real_number("Unified", field.name, getattr(self, field.name)))
+
+    def vector(self) -> np.ndarray:
+        """The gains as the vector ``[k1, k2, k3, k4, c, x_ref]`` the generated code takes."""
+        return np.array([getattr(self, name) for name in GAIN_NAMES], dtype=float)
+
+    def law(self) -> ca.Function:
+        """The generated law (9), ``u_unified(state, gains, params) -> u``."""
+        return casadi_function("u_unified")
+
+    def with_gains(self, gains) -> Unified:
+        """A :class:`Unified` with the gain vector ``gains`` ordered as :data:`GAIN_NAMES`."""
+        values = finite_array("gains", gains, f"of shape ({len(GAIN_NAMES)},)")
+        if values.shape != (len(GAIN_NAMES),):
+            raise ValueError(
+                f"gains must have shape ({len(GAIN_NAMES)},) ordered {list(GAIN_NAMES)}, got {values.shape}"
+            )
+        return replace(self, **dict(zip(GAIN_NAMES, values.tolist(), strict=True)))
+
+
+class CasadiController:
+    """A control law of your own, given as a CasADi Function, behind the same seam as :class:`Unified`.
+
+    Parameters
+    ----------
+    function : casadi.Function
+        ``u = function(state, gains, params)`` with inputs of sizes 4 (``[x,
+        theta, xdot, thetadot]``), k and 6 (``[M, m, l, g, beta, J]``) and one
+        scalar output, the force on the cart in N.  SX or MX (an MX Function
+        is expanded to SX, so it must be expandable).  ``if_else``, ``fmin``,
+        ``fmax`` and the like are welcome: the simulators integrate them.
+    gains : sequence of float
+        The k gain values.
+    gain_names : sequence of str, optional
+        Names of the gains (default ``gain0, gain1, ...``).  A gain named
+        ``"x_ref"`` is taken as the commanded cart position.
+    x_ref : float, optional
+        Commanded cart position, m, when no gain is named ``"x_ref"`` (default 0).
+    name : str, optional
+        Identifier of the law (default: the Function's name).
+
+    Raises
+    ------
+    TypeError
+        If ``function`` is not a casadi.Function.
+    ValueError
+        If its inputs or output have the wrong sizes, the gains are not k finite
+        numbers, or the names do not match.
+
+    Examples
+    --------
+    A linear state feedback about upright, ``u = -K (x - [x_ref, 0, 0, 0])``:
+
+    >>> import casadi as ca
+    >>> state, K, params = ca.SX.sym("state", 4), ca.SX.sym("K", 4), ca.SX.sym("params", 6)
+    >>> law = ca.Function("lqr", [state, K, params], [-ca.dot(K, state)])
+    >>> controller = CasadiController(law, [-1.0, -40.0, -2.0, -8.0])
+    >>> controller.gain_names, controller.emitted
+    (('gain0', 'gain1', 'gain2', 'gain3'), None)
+    """
+
+    emitted = None
+
+    def __init__(
+        self,
+        function: ca.Function,
+        gains: Sequence[float],
+        *,
+        gain_names: Sequence[str] | None = None,
+        x_ref: float | None = None,
+        name: str | None = None,
+    ) -> None:
+        if not isinstance(function, ca.Function):
+            raise TypeError(f"function must be a casadi.Function, got {type(function).__name__}")
+        if function.n_in() != 3 or function.n_out() < 1:
+            raise ValueError(
+                f"function must map (state, gains, params) to u; {function.name()} has "
+                f"{function.n_in()} inputs and {function.n_out()} outputs"
+            )
+        state_size, param_size = len(STATE_NAMES), len(PARAM_NAMES)
+        sizes = [function.size_in(i) for i in range(3)]
+        if sizes[0] != (state_size, 1) or sizes[2] != (param_size, 1) or sizes[1][1] != 1:
+            raise ValueError(
+                f"function inputs must be column vectors of sizes {state_size}, k and {param_size} "
+                f"(state, gains, params); {function.name()} has {sizes}"
+            )
+        if function.size_out(0) != (1, 1):
+            raise ValueError(f"function output must be the scalar force u, got shape {function.size_out(0)}")
+        if function.is_a("MXFunction"):
+            function = function.expand()  # SX: the closed loop is composed and code-generated as one graph
+        values = finite_array("gains", gains, f"of shape ({sizes[1][0]},)")
+        if values.shape != (sizes[1][0],):
+            raise ValueError(f"gains must be {sizes[1][0]} numbers for {function.name()}, got shape {values.shape}")
+        names = tuple(f"gain{i}" for i in range(values.size)) if gain_names is None else tuple(gain_names)
+        if len(names) != values.size or len(set(names)) != len(names) or not all(isinstance(n, str) for n in names):
+            raise ValueError(f"gain_names must be {values.size} distinct strings, got {gain_names!r}")
+        if x_ref is not None and "x_ref" in names:
+            raise ValueError("x_ref is one of the gains; give it there, not as x_ref=")
+        self._function = function
+        self._gains = values
+        self.gain_names = names
+        self.name = name or function.name()
+        if not self.name.isidentifier():
+            raise ValueError(f"name must be an identifier, got {self.name!r}")
+        self._x_ref = real_number("CasadiController", "x_ref", 0.0 if x_ref is None else x_ref)
+
+    @property
+    def x_ref(self) -> float:
+        """Commanded cart position, m (the gain named ``x_ref`` where there is one)."""
+        if "x_ref" in self.gain_names:
+            return float(self._gains[self.gain_names.index("x_ref")])
+        return self._x_ref
+
+    def vector(self) -> np.ndarray:
+        """The gains as a vector, ordered like :attr:`gain_names`."""
+        return self._gains.copy()
+
+    def law(self) -> ca.Function:
+        """The law ``(state, gains, params) -> u`` as given (MX expanded to SX)."""
+        return self._function
+
+    def with_gains(self, gains) -> CasadiController:
+        """The same law with the gain vector ``gains``."""
+        x_ref = None if "x_ref" in self.gain_names else self._x_ref
+        return CasadiController(self._function, gains, gain_names=self.gain_names, x_ref=x_ref, name=self.name)
+
+    def __repr__(self) -> str:
+        values = ", ".join(f"{n}={v:g}" for n, v in zip(self.gain_names, self._gains, strict=True))
+        return f"CasadiController({self.name}: {values})"
+
+
+def gain_rows(controller: Controller, gains=None) -> tuple[np.ndarray, bool]:
+    """Per-run gains as a (B, k) array for ``controller``, and whether a batch was given.
+
+    The one parser of gain arrays: ``None`` means the controller's own gains;
+    an array of shape (j,) or (B, j) with ``1 <= j <= k`` gives the first j
+    gains of each run (in the order of ``controller.gain_names``) and takes the
+    rest from ``controller``.
+
+    Parameters
+    ----------
+    controller : Controller
+        Supplies the gain order and the values of gains not given.
+    gains : array_like, shape (j,) or (B, j), optional
+        Per-run gains.
+
+    Returns
+    -------
+    rows : numpy.ndarray, shape (B, k)
+    batched : bool
+        True for a 2-D ``gains``.
+
+    Raises
+    ------
+    TypeError
+        If ``gains`` is a controller or a Params (pass those by keyword).
+    ValueError
+        For another shape, an empty batch, or non-finite values.
+
+    Examples
+    --------
+    >>> rows, batched = gain_rows(Unified(), [[2.0, 140.0, 6.0, 60.0]])
+    >>> rows, batched
+    (array([[  2., 140.,   6.,  60.,   3.,   0.]]), True)
+    """
+    controller = check_controller(controller)
+    base = np.asarray(controller.vector(), dtype=float)
+    k = base.size
+    if gains is None:
+        return base[None, :].copy(), False
+    if isinstance(gains, (Params, Controller)):
+        raise TypeError(
+            f"gains must be an array of gain values, got {type(gains).__name__}; "
+            "pass a controller as controller= and a plant as params="
+        )
+    array = finite_array("gains", gains, f"of shape (j,) or (B, j) with j <= {k}")
+    if array.ndim not in (1, 2) or array.size == 0 or not 1 <= array.shape[-1] <= k:
+        raise ValueError(
+            f"gains must have shape (j,) or (B, j) with 1 <= j <= {k} (columns "
+            f"{', '.join(controller.gain_names)}; the rest from the controller), got {array.shape}"
+        )
+    batched = array.ndim == 2
+    array = np.atleast_2d(array)
+    if array.shape[1] < k:
+        rest = np.broadcast_to(base[array.shape[1] :], (array.shape[0], k - array.shape[1]))
+        array = np.concatenate([array, rest], axis=1)
+    return np.ascontiguousarray(array), batched
+
+
+def x_refs(controller: Controller, rows: np.ndarray) -> np.ndarray:
+    """The commanded cart position of each gain row (B,): its ``x_ref`` column, else ``controller.x_ref``.
+
+    Parameters
+    ----------
+    controller : Controller
+        Whose gains the rows are.
+    rows : numpy.ndarray, shape (B, k)
+        Gain rows, as from :func:`gain_rows`.
+
+    Returns
+    -------
+    numpy.ndarray, shape (B,)
+
+    Examples
+    --------
+    >>> x_refs(Unified(), np.array([[2, 140, 6, 60, 3, 0.5]])).tolist()
+    [0.5]
+    """
+    controller = check_controller(controller)
+    if "x_ref" in controller.gain_names:
+        return rows[:, controller.gain_names.index("x_ref")].astype(float)
+    return np.full(rows.shape[0], float(controller.x_ref))

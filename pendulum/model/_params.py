@@ -1,0 +1,194 @@
+"""Plant parameters of the cart-pole (Section II of the paper), and their one set of rules."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+
+import numpy as np
+
+from pendulum._validate import finite_array, real_number
+from pendulum.model._functions import PARAM_NAMES
+
+__all__ = ["PARAM_NAMES", "Params", "check_params", "plant_rows"]
+
+# The rules every plant obeys, per parameter: masses, length and gravity positive; friction and inertia not negative.
+_POSITIVE = ("M", "m", "l", "g")
+_NON_NEGATIVE = ("beta", "J")
+
+
+def _derived_problem(M: float, m: float, l: float, g: float, J: float) -> str | None:
+    """Which derived quantity of the model overflows, if any (the model divides by det D and multiplies m g l)."""
+    with np.errstate(over="ignore"):
+        derived = {
+            "J + m l^2": J + m * l * l,
+            "(M + m)(J + m l^2)": (M + m) * (J + m * l * l),
+            "m g l": m * g * l,
+            "(m l)^2": (m * l) ** 2,
+        }
+    for name, value in derived.items():
+        if not math.isfinite(value):
+            return name
+    return None
+
+
+@dataclass(frozen=True)
+class Params:
+    """Physical parameters of the inverted pendulum on a cart.
+
+    Defaults are the paper's plant (Section IV): M = m = 1 kg, l = 0.3 m,
+    beta = 1e-4 N s/m, g = 9.81 m/s^2 and J = m l^2 / 3.
+
+    Parameters
+    ----------
+    M : float
+        Cart mass, kg (> 0).
+    m : float
+        Pendulum mass, kg (> 0).
+    l : float
+        Distance from the pivot to the pendulum's centre of mass, m (> 0).
+    g : float
+        Gravitational acceleration, m/s^2 (> 0).
+    beta : float
+        Viscous friction coefficient of the cart, N s/m (>= 0).
+    J : float or None
+        Pendulum moment of inertia about its centre of mass, kg m^2 (>= 0).
+        ``None`` (the default) means a uniform rod, ``m l**2 / 3``, as in the
+        paper; the resolved number is stored.
+
+    Raises
+    ------
+    ValueError
+        If a value is not a finite real number, a mass, the length or g is not
+        positive, beta or J is negative, or a quantity the model is built from
+        (``m l^2 / 3``, ``(M + m)(J + m l^2)``, ``m g l``) overflows.  The
+        message names the field.
+
+    Examples
+    --------
+    >>> p = Params()
+    >>> round(p.J, 6)
+    0.03
+    >>> Params(l=-1.0)
+    Traceback (most recent call last):
+    ...
+    ValueError: Params.l must be positive, got -1.0
+    """
+
+    M: float = 1.0
+    m: float = 1.0
+    l: float = 0.3
+    g: float = 9.81
+    beta: float = 1e-4
+    J: float | None = None
+
+    def __post_init__(self) -> None:
+        for field in fields(self):
+            value = getattr(self, field.name)
+            if field.name == "J" and value is None:
+                continue
+            value = real_number("Params", field.name, value)
+            if field.name in _POSITIVE and value <= 0:
+                raise ValueError(f"Params.{field.name} must be positive, got {value!r}")
+            if field.name in _NON_NEGATIVE and value < 0:
+                raise ValueError(f"Params.{field.name} must be non-negative, got {value!r}")
+            object.__setattr__(self, field.name, value)
+        if self.J is None:
+            with np.errstate(over="ignore"):
+                rod = self.m * self.l * self.l / 3
+            if not math.isfinite(rod):
+                raise ValueError(f"Params.J: the rod inertia m l^2/3 overflows for m = {self.m!r}, l = {self.l!r}")
+            object.__setattr__(self, "J", rod)
+        problem = _derived_problem(self.M, self.m, self.l, self.g, self.J)
+        if problem:
+            raise ValueError(f"Params: {problem} overflows for {self}; use values of a physical plant")
+
+    def vector(self) -> np.ndarray:
+        """The parameters as the vector ``[M, m, l, g, beta, J]`` the generated code takes."""
+        return np.array([getattr(self, name) for name in PARAM_NAMES], dtype=float)
+
+
+def check_params(value: object, name: str = "params") -> Params:
+    """``value`` if it is a :class:`Params`, else TypeError naming the argument.
+
+    Parameters
+    ----------
+    value : object
+        What the caller passed.
+    name : str
+        The argument's name, for the message.
+
+    Returns
+    -------
+    Params
+
+    Raises
+    ------
+    TypeError
+        If ``value`` is not a Params (for example a controller passed in its place).
+
+    Examples
+    --------
+    >>> check_params(Params()).l
+    0.3
+    >>> check_params("M=1")
+    Traceback (most recent call last):
+    ...
+    TypeError: params must be a pendulum.Params, got str
+    """
+    if not isinstance(value, Params):
+        raise TypeError(f"{name} must be a pendulum.Params, got {type(value).__name__}")
+    return value
+
+
+def plant_rows(plants: object, name: str = "plants") -> np.ndarray:
+    """Per-run plants ``[M, m, l, g, beta, J]`` as a (B, 6) array, checked by the rules of :class:`Params`.
+
+    Parameters
+    ----------
+    plants : array_like, shape (6,) or (B, 6)
+        One plant or one per run, columns ordered as :data:`PARAM_NAMES`.
+    name : str
+        The argument's name, for messages.
+
+    Returns
+    -------
+    numpy.ndarray, shape (B, 6)
+
+    Raises
+    ------
+    ValueError
+        For a bad shape, a non-finite value, a value that breaks a rule of
+        :class:`Params` (the row and field are named), or an overflowing
+        derived quantity.
+
+    Examples
+    --------
+    >>> plant_rows([[1, 1, 0.3, 9.81, 0, 0.03], [2, 1, 0.5, 9.81, 0.1, 0.08]]).shape
+    (2, 6)
+    >>> plant_rows([1, 1, -0.3, 9.81, 0, 0.03])
+    Traceback (most recent call last):
+    ...
+    ValueError: plants[0] l must be positive, got -0.3
+    """
+    size = len(PARAM_NAMES)
+    array = finite_array(name, plants, f"of shape ({size},) or (B, {size})")
+    if array.ndim == 1:
+        array = array[None, :]
+    if array.ndim != 2 or array.shape[1] != size or array.shape[0] == 0:
+        raise ValueError(
+            f"{name} must have shape ({size},) or (B, {size}) ordered [{', '.join(PARAM_NAMES)}], "
+            f"got {np.shape(plants)}"
+        )
+    for k, field in enumerate(PARAM_NAMES):
+        bad = array[:, k] <= 0 if field in _POSITIVE else array[:, k] < 0
+        if bad.any():
+            row = int(np.argmax(bad))
+            kind = "positive" if field in _POSITIVE else "non-negative"
+            raise ValueError(f"{name}[{row}] {field} must be {kind}, got {float(array[row, k])!r}")
+    # Every derived quantity grows with each parameter, so the column maxima bound them all.
+    largest = dict(zip(PARAM_NAMES, array.max(axis=0), strict=True))
+    problem = _derived_problem(*(float(largest[k]) for k in ("M", "m", "l", "g", "J")))
+    if problem:
+        raise ValueError(f"{name}: {problem} overflows for the largest values given")
+    return array

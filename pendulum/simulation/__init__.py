@@ -1,0 +1,58 @@
+"""Simulation of any closed loop: single runs, batches, the compiled-code cache, metrics.
+
+- :func:`simulate` / :class:`Trajectory`: one run (CVODES or RK4).
+- :func:`simulate_batch` / :class:`BatchResult` / :class:`Tolerance`: many runs
+  in compiled C, with per-run statuses.
+- :func:`compute_metrics` / :func:`metric_arrays` / :class:`Metrics`: swing-up
+  and settling metrics (definitions in ``pendulum/simulation/_metrics.py``).
+- The limits on what a run may ask for: :data:`MAX_OUTPUT_VALUES`,
+  :data:`MAX_RK4_STEPS`, :data:`MAX_RUNS`.
+"""
+
+from pendulum.simulation._batch import (
+    BATCH_METHODS,
+    STATUSES,
+    BatchResult,
+    Tolerance,
+    available_threads,
+    simulate_batch,
+)
+from pendulum.simulation._cache import CFLAGS, CompilerError, cache_dir, find_compiler, library_path, load_function
+from pendulum.simulation._compiled import MAX_FOLD, rk4_compiled, rk4_graph, rk4_numpy, rk4_source
+from pendulum.simulation._limits import MAX_OUTPUT_VALUES, MAX_RK4_STEPS, MAX_RUNS
+from pendulum.simulation._metrics import METRIC_NAMES, Metrics, compute_metrics, metric_arrays, metrics_at
+from pendulum.simulation._single import MAX_ANGLE, METHODS, Trajectory, rk4_grid, simulate, wrap_angle
+
+__all__ = [
+    "BATCH_METHODS",
+    "CFLAGS",
+    "MAX_ANGLE",
+    "MAX_FOLD",
+    "MAX_OUTPUT_VALUES",
+    "MAX_RK4_STEPS",
+    "MAX_RUNS",
+    "METHODS",
+    "METRIC_NAMES",
+    "STATUSES",
+    "BatchResult",
+    "CompilerError",
+    "Metrics",
+    "Tolerance",
+    "Trajectory",
+    "available_threads",
+    "cache_dir",
+    "compute_metrics",
+    "find_compiler",
+    "library_path",
+    "load_function",
+    "metric_arrays",
+    "metrics_at",
+    "rk4_compiled",
+    "rk4_graph",
+    "rk4_grid",
+    "rk4_numpy",
+    "rk4_source",
+    "simulate",
+    "simulate_batch",
+    "wrap_angle",
+]

@@ -1,0 +1,205 @@
+"""Linearisation of the closed loop (eq. (11)): Jacobians, characteristic polynomials, eigenvalues.
+
+At the named equilibria of a controller whose analysis derive/ emitted
+(for law (9): ``"up"``, theta = 0, and ``"down"``, theta = pi, at rest at
+``x_ref``, eq. (10)) the Jacobians and the monic coefficients of their
+characteristic polynomials are the generated closed forms (general J and
+beta).  At any other state, and for any controller, the Jacobian is the
+algorithmic derivative of the composed closed loop, and its polynomial comes
+from Newton's identities.
+
+Every function takes ``params`` and ``controller`` by keyword, and an optional
+``gains`` batch (B, j): the first j gains of each run, the rest from
+``controller`` (:func:`pendulum.model.gain_rows`).  Results carry a leading
+batch axis exactly when a batch was given (in ``gains`` or in the state).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from pendulum._validate import vector_or_batch
+from pendulum.model import (
+    STATE_NAMES,
+    Controller,
+    Params,
+    Unified,
+    check_controller,
+    check_params,
+    closed_loop_of,
+    evaluate,
+    evaluate_function,
+    gain_rows,
+    numpy_expressions,
+)
+
+__all__ = ["EQUILIBRIA", "charpoly", "eigenvalues", "emitted_name", "linearize"]
+
+#: The named equilibria of law (9), eq. (10): theta = 0 (up) and theta = pi (down), at rest, x = x_ref.
+EQUILIBRIA = ("up", "down")
+
+
+def emitted_name(controller: Controller, what: str) -> str:
+    """The name of the controller's emitted analysis, or ValueError saying ``what`` does not apply to it."""
+    if controller.emitted is None:
+        raise ValueError(
+            f"{what} needs the closed-form linearisation that derive/ emits for its controllers; "
+            f"controller {controller.name!r} has none (linearize or eigenvalues at a state array "
+            "work for any controller)"
+        )
+    return controller.emitted
+
+
+def _equilibrium(equilibrium) -> str | np.ndarray:
+    if isinstance(equilibrium, str):
+        if equilibrium not in EQUILIBRIA:
+            raise ValueError(f"equilibrium must be 'up', 'down' or a state array, got {equilibrium!r}")
+        return equilibrium
+    return vector_or_batch("equilibrium state", equilibrium, len(STATE_NAMES))
+
+
+def coefficient_rows(emitted: str, equilibrium: str, columns: np.ndarray, params: np.ndarray) -> np.ndarray:
+    """Monic coefficients (n + 1, B) at a named equilibrium for gains given as (k, B) rows, unvalidated.
+
+    Vectorised numpy evaluation of the generated ``charpoly_<emitted>_<equilibrium>``.
+    """
+    rows = numpy_expressions(f"charpoly_{emitted}_{equilibrium}")(columns, params)[0]
+    return np.stack(np.broadcast_arrays(*rows, columns[0])[:-1]).astype(float, copy=False)
+
+
+def linearize(equilibrium, *, params: Params = Params(), controller: Controller = Unified(), gains=None) -> np.ndarray:
+    """Closed-loop Jacobian at an equilibrium or any state, eq. (11) for general J and beta.
+
+    Parameters
+    ----------
+    equilibrium : {"up", "down"} or array_like, shape (4,) or (B, 4)
+        A named equilibrium of eq. (10) (controllers with an emitted analysis)
+        or a state ``[x, theta, xdot, thetadot]`` (any controller).
+    params : Params
+        The plant.
+    controller : Controller
+        The law and its gains (default: the paper's law (9)).
+    gains : array_like, shape (j,) or (B, j), optional
+        A batch of gains (see :func:`pendulum.model.gain_rows`).
+
+    Returns
+    -------
+    numpy.ndarray, shape (4, 4) or (B, 4, 4)
+
+    Raises
+    ------
+    TypeError
+        If ``params`` or ``controller`` has the wrong type.
+    ValueError
+        For an unknown equilibrium name, a named equilibrium of a controller
+        without an emitted analysis, badly shaped or non-finite input, or
+        batches of different sizes.
+
+    Examples
+    --------
+    >>> A = linearize("up")
+    >>> A[3].round(3)   # last row of A_1 in eq. (11) at the paper's gains and plant
+    array([  -4.  , -240.76,  -12.  , -120.  ])
+    """
+    params, controller = check_params(params), check_controller(controller)
+    where = _equilibrium(equilibrium)
+    rows, batched = gain_rows(controller, gains)
+    arg = rows if batched else rows[0]
+    if isinstance(where, str):
+        return evaluate(f"A_{emitted_name(controller, 'a named equilibrium')}_{where}", arg, params.vector())[0]
+    return evaluate_function(closed_loop_of(controller).jacobian, where, arg, params.vector())[0]
+
+
+def charpoly(equilibrium, *, params: Params = Params(), controller: Controller = Unified(), gains=None) -> np.ndarray:
+    """Monic characteristic polynomial of the closed-loop Jacobian: ``[1, a1, a2, a3, a4]``.
+
+    For ``"up"``/``"down"`` the coefficients are the generated closed forms;
+    for a state they come from the Jacobian through Newton's identities
+    (traces of its powers), vectorised over the batch.
+
+    Parameters
+    ----------
+    equilibrium : {"up", "down"} or array_like, shape (4,) or (B, 4)
+        As for :func:`linearize`.
+    params : Params
+        The plant.
+    controller : Controller
+        The law and its gains.
+    gains : array_like, shape (j,) or (B, j), optional
+        A batch of gains.
+
+    Returns
+    -------
+    numpy.ndarray, shape (5,) or (B, 5)
+        Highest power first.
+
+    Raises
+    ------
+    TypeError, ValueError
+        As for :func:`linearize`.
+
+    Examples
+    --------
+    >>> charpoly("up", params=Params(beta=0.0))   # the paper's gains and plant
+    array([  1.  , 115.2 , 239.16, 117.72,  39.24])
+    >>> bool(charpoly("down")[-1] < 0)     # a4 < 0 for k1 > 0: a positive real root
+    True
+    """
+    params, controller = check_params(params), check_controller(controller)
+    where = _equilibrium(equilibrium)
+    rows, batched = gain_rows(controller, gains)
+    if isinstance(where, str):
+        name = emitted_name(controller, "a named equilibrium")
+        coeffs = coefficient_rows(name, where, np.ascontiguousarray(rows.T), params.vector()).T
+        return coeffs if batched else coeffs[0]
+    return _newton(linearize(where, params=params, controller=controller, gains=rows if batched else None))
+
+
+def _newton(A: np.ndarray) -> np.ndarray:
+    """Monic characteristic coefficients of a (..., n, n) stack from traces of powers."""
+    n = A.shape[-1]
+    power = A
+    traces = []
+    for _ in range(n):
+        traces.append(np.trace(power, axis1=-2, axis2=-1))
+        power = power @ A
+    e = [np.ones_like(traces[0])]  # elementary symmetric functions of the eigenvalues
+    for k in range(1, n + 1):
+        e.append(sum((-1) ** (i - 1) * e[k - i] * traces[i - 1] for i in range(1, k + 1)) / k)
+    return np.stack([(-1) ** k * e[k] for k in range(n + 1)], axis=-1)
+
+
+def eigenvalues(
+    equilibrium, *, params: Params = Params(), controller: Controller = Unified(), gains=None
+) -> np.ndarray:
+    """Eigenvalues of the closed-loop Jacobian (:func:`linearize`), sorted by real part.
+
+    Parameters
+    ----------
+    equilibrium : {"up", "down"} or array_like, shape (4,) or (B, 4)
+        As for :func:`linearize`.
+    params : Params
+        The plant.
+    controller : Controller
+        The law and its gains.
+    gains : array_like, shape (j,) or (B, j), optional
+        A batch of gains.
+
+    Returns
+    -------
+    numpy.ndarray of complex, shape (4,) or (B, 4)
+        From ``numpy.linalg.eigvals`` of the Jacobian.
+
+    Raises
+    ------
+    TypeError, ValueError
+        As for :func:`linearize`.
+
+    Examples
+    --------
+    >>> bool(eigenvalues("up").real.max() < 0), bool(eigenvalues("down").real.max() > 0)
+    (True, True)
+    """
+    eig = np.linalg.eigvals(linearize(equilibrium, params=params, controller=controller, gains=gains)).astype(complex)
+    order = np.argsort(eig.real, axis=-1, kind="stable")
+    return np.take_along_axis(eig, order, axis=-1)
