@@ -71,6 +71,12 @@ def random_states(rng, n):
 
 def random_gains(rng, n):
     return np.column_stack(
-        [rng.uniform(0, 10, n), rng.uniform(0, 300, n), rng.uniform(0, 20, n), rng.uniform(0, 100, n),
-         rng.uniform(0, 5, n), rng.uniform(-3, 3, n)]
+        [
+            rng.uniform(0, 10, n),
+            rng.uniform(0, 300, n),
+            rng.uniform(0, 20, n),
+            rng.uniform(0, 100, n),
+            rng.uniform(0, 5, n),
+            rng.uniform(-3, 3, n),
+        ]
     )

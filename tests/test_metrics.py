@@ -1,11 +1,11 @@
-"""pendulum.metrics on hand-made signals whose metrics are known in closed form."""
+"""The metrics of pendulum.simulation on hand-made signals whose metrics are known in closed form."""
 
 import math
 
 import numpy as np
 import pytest
 
-from pendulum.metrics import METRIC_NAMES, Metrics, compute_metrics, metric_arrays
+from pendulum.simulation import METRIC_NAMES, Metrics, compute_metrics, metric_arrays
 
 
 def run(t, x=None, theta=None, xdot=None, thetadot=None, u=None, x_ref=0.0, **options):
@@ -74,22 +74,38 @@ def test_settling_time_is_nan_when_the_band_is_not_reached_within_the_horizon():
 
 def test_peaks_and_final_error():
     t = np.linspace(0.0, 1.0, 5)
-    metrics = run(t, x=np.array([0.0, -2.0, 1.0, 0.5, 0.2]), xdot=np.array([0, 3.0, -4.0, 0, 0.1]),
-                  thetadot=np.array([0, 0, -7.0, 1, 0.0]), u=np.array([0, -300.0, 200, 0, 0]))
+    metrics = run(
+        t,
+        x=np.array([0.0, -2.0, 1.0, 0.5, 0.2]),
+        xdot=np.array([0, 3.0, -4.0, 0, 0.1]),
+        thetadot=np.array([0, 0, -7.0, 1, 0.0]),
+        u=np.array([0, -300.0, 200, 0, 0]),
+    )
     assert (metrics.peak_x, metrics.peak_xdot, metrics.peak_thetadot, metrics.peak_u) == (2.0, 4.0, 7.0, 300.0)
     assert metrics.final_error == pytest.approx(0.2)
 
 
-def test_batch_arrays_equal_single_run_metrics():
-    t = np.linspace(0.0, 5.0, 501)
+def test_each_row_of_a_batch_gets_the_metrics_of_its_own_closed_form_signal_and_x_ref():
+    # Two runs in one call, with different signals and commands, and metrics known by hand: so the rows
+    # are neither mixed nor given each other's x_ref.  Crossing times on a grid of spacing dt are the
+    # first output time after the crossing: in (t, t + dt].
+    t = np.linspace(0.0, 5.0, 5001)
+    dt = t[1] - t[0]
     states = np.zeros((2, t.size, 4))
-    states[0, :, 1] = np.pi * np.exp(-t)
-    states[1, :, 0] = 1 + np.exp(-t)
+    states[0, :, 1] = np.pi * np.exp(-t)  # |phi| < pi/2 from ln 2 on, within 2 % of pi from ln 50; x = 0 = x_ref
+    states[1, :, 0] = 1 + np.exp(-t)  # upright throughout; e_x = exp(-t) for x_ref = 1: within 2 % from ln 50
     arrays = metric_arrays(t, states, np.zeros((2, t.size)), [0.0, 1.0])
     assert tuple(arrays) == METRIC_NAMES
-    for i in range(2):
-        single = compute_metrics(t, states[i], np.zeros(t.size), x_ref=[0.0, 1.0][i])
-        np.testing.assert_equal(single.as_dict(), {k: v[i] for k, v in arrays.items()})
+    assert math.log(2) < arrays["swing_up_time"][0] <= math.log(2) + dt and arrays["swing_up_time"][1] == 0.0
+    assert math.log(50) < arrays["settling_time_theta"][0] <= math.log(50) + dt
+    assert math.log(50) < arrays["settling_time_x"][1] <= math.log(50) + dt
+    assert arrays["settling_time_x"][0] == 0.0 and arrays["settling_time_theta"][1] == 0.0
+    assert arrays["peak_x"].tolist() == [0.0, 2.0]
+    assert arrays["peak_deviation"].tolist() == [0.0, 1.0]
+    assert arrays["overshoot"].tolist() == [0.0, 0.0]  # row 1 approaches x_ref from above and never passes it
+    # to rounding: (1 + e^-5) - 1, and the wrap (theta + pi) mod 2 pi - pi, are not exact in floating point
+    np.testing.assert_allclose(arrays["final_x_error"], [0.0, math.exp(-5.0)], rtol=0, atol=1e-14)
+    np.testing.assert_allclose(arrays["final_theta_error"], [np.pi * math.exp(-5.0), 0.0], rtol=0, atol=1e-14)
 
 
 def test_metrics_is_frozen_and_validates_shapes():
