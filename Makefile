@@ -1,38 +1,54 @@
-# pendulum: every target runs inside .venv (created by `make install`).
+# pendulum: every target runs inside .venv, and first makes sure the package is installed there
+# (a stamp file records the install; it is redone when pyproject.toml changes).
 PYTHON ?= python3
 VENV   := .venv
 PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.installed-dev
+BENCH_STAMP := $(VENV)/.installed-bench
 
-.PHONY: install derive test lint check demo bench figures clean
+.PHONY: install derive test lint format check demo bench figures clean
 
 $(PY):
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 
-install: $(PY)  ## create .venv and install the package with dev extras (editable)
+$(STAMP): pyproject.toml | $(PY)
 	$(PY) -m pip install --quiet -e ".[dev]"
+	touch $@
 
-derive: $(PY)  ## regenerate generated/ from the symbolic model in derive/
+$(BENCH_STAMP): pyproject.toml $(STAMP)
+	$(PY) -m pip install --quiet -e ".[dev,bench]" || echo "make: some benchmark peers did not install; bench runs the others"
+	touch $@
+
+install:  ## create .venv and install the package with dev extras (editable)
+	rm -f $(STAMP)
+	$(MAKE) --no-print-directory $(STAMP)
+
+derive: $(STAMP)  ## regenerate generated/ from the symbolic model in derive/
 	$(PY) -m derive
 
-test: $(PY)  ## run the test suite
+test: $(STAMP)  ## run the test suite
 	$(PY) -m pytest
 
-lint: $(PY)  ## ruff: lint and formatting
+lint: $(STAMP)  ## ruff: lint rules, and that every file is formatted (ruff format --check)
 	$(PY) -m ruff check .
+	$(PY) -m ruff format --check .
+
+format: $(STAMP)  ## apply ruff's formatting
+	$(PY) -m ruff format .
 
 check: lint test  ## what to run before each commit
 
-demo: $(PY)  ## the main job: stability of the paper's design, then its two simulated cases
+demo: $(STAMP)  ## the main job: stability of the paper's design, then its two simulated cases
 	$(VENV)/bin/pendulum equilibria
 	mkdir -p figures
 	$(VENV)/bin/pendulum simulate --case 1 --plot figures/fig2.png
 	$(VENV)/bin/pendulum simulate --case 2 --plot figures/fig3.png
 
-bench: $(PY)  ## speed benchmarks; writes bench/results.json
+bench: $(BENCH_STAMP)  ## speed benchmarks against the peers; writes bench/results.json; fails below a floor
 	$(PY) -m bench
 
-figures: $(PY)  ## the paper's Figures 2 and 3
+figures: $(STAMP)  ## the paper's Figures 2 and 3
 	mkdir -p figures
 	$(VENV)/bin/pendulum simulate --case 1 --plot figures/fig2.png > /dev/null
 	$(VENV)/bin/pendulum simulate --case 2 --plot figures/fig3.png > /dev/null

@@ -14,6 +14,7 @@ import argparse
 import importlib
 import sys
 import traceback
+import warnings
 from collections.abc import Sequence
 
 from pendulum.errors import PendulumError
@@ -63,6 +64,7 @@ def _version() -> str:
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; return the exit status."""
     argv = list(sys.argv[1:] if argv is None else argv)
+    warnings.showwarning = _show_warning
     try:
         args = build_parser().parse_args(argv)
         return int(args.run(args) or 0)
@@ -91,6 +93,11 @@ def main(argv: Sequence[str] | None = None) -> int:
             file=sys.stderr,
         )
         return 3
+
+
+def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    """Warnings as one line on stderr, like errors (no source line)."""
+    print(f"warning: {message}", file=sys.stderr if file is None else file)
 
 
 def _one_line(error: BaseException) -> str:

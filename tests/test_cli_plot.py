@@ -51,7 +51,7 @@ def test_rootlocus_writes_a_pdf(tmp_path):
         (["region", "--fix", "k9=1"], "--fix: unknown name 'k9'"),
         (["region", "--x", "c"], "invalid choice"),
         (["rootlocus", "--range", "a:b"], "--range: expected low:high"),
-        (["rootlocus", "--points", "1"], "--points must be at least 2"),
+        (["rootlocus", "--points", "1"], "--points must be from 2 to 100000"),
         (["region", "--resolution", "2"], "resolution must be an integer from 3 to"),
     ],
 )
@@ -79,4 +79,4 @@ def test_real_process_reports_an_unwritable_output_without_traceback(tmp_path):
         timeout=120,
     )
     assert done.returncode == 2 and "Traceback" not in done.stderr
-    assert done.stderr.startswith("error: -o/--output: cannot write")
+    assert done.stderr.startswith("error: -o/--output: the directory")

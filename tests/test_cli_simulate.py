@@ -70,8 +70,8 @@ def test_rk4_method_and_text_table(capsys):
     ("argv", "message", "status"),
     [
         (["simulate", "--x0", "1,2,3"], "--x0: expected 4 comma-separated numbers", 2),
-        (["simulate", "--x0", "1,2,3,zz"], "--x0: 'zz' is not a number", 2),
-        (["simulate", "--x0", "1,nan,0,0"], "--x0: 'nan' is not finite", 2),
+        (["simulate", "--x0", "1,2,3,zz"], "--x0: thetadot='zz' is not a number", 2),
+        (["simulate", "--x0", "1,nan,0,0"], "--x0: theta='nan' is not finite", 2),
         (["simulate", "--t-final", "-1"], "--t-final must be a positive number", 2),
         (["simulate", "--t-final", "0"], "--t-final must be a positive number", 2),
         (["simulate", "--method", "rk4", "--dt", "0"], "dt must be positive", 2),
@@ -79,7 +79,11 @@ def test_rk4_method_and_text_table(capsys):
         (["simulate", "--case", "3"], "invalid choice", 2),
         (["simulate", "--params", "l=-1"], "Params.l must be positive", 2),
         (["simulate", "--k2", "abc"], "invalid float value", 2),
-        (["simulate", "--plot", "/nonexistent-dir/fig.png", "--t-final", "1"], "--plot: cannot write", 2),
+        (
+            ["simulate", "--plot", "/nonexistent-dir/fig.png", "--t-final", "1"],
+            "--plot: the directory '/nonexistent-dir' does not exist",
+            2,
+        ),
         (["simulate", "--c", "-100", "--t-final", "5"], "failed at t = ", 1),
     ],
 )

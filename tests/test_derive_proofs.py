@@ -112,5 +112,27 @@ def test_energy_rate_is_input_power_minus_friction_loss():
     assert zero(proofs.prove_energy_rate())
 
 
-def test_every_identity_holds():
-    assert proofs.check_all() == {name: True for name in proofs.check_all()}
+def test_every_identity_the_readme_lists_is_checked_and_holds():
+    # The list is written here, from derive/README.md: a proof dropped from check_all fails this test.
+    expected = {
+        "D symmetric",
+        "det D as printed",
+        "Ddot - 2C skew-symmetric",
+        "dP/dtheta = -m g l sin(theta)",
+        "eq. (3) = Euler-Lagrange",
+        "Euler-Lagrange = eqs. (1)-(2)",
+        "equilibria theta in pi Z",
+        "eq. (8) x* = -k2 theta*/k1",
+        "eq. (10) x* = x_ref",
+        "closed loop (7) vanishes on eq. (8)",
+        "closed loop (9) vanishes on eq. (10)",
+        "A_up = A_1 of eq. (11)",
+        "A_down = A_2 of eq. (11)",
+        "dE/dt = u xdot - beta xdot^2",
+        "Delta3 > 0 iff k2 > bound (up)",
+        "Delta3 > 0 iff k2 > bound (down)",
+        "Delta2 > 0 implied by a3, a4, Delta3 > 0",
+    }
+    results = proofs.check_all()
+    assert set(results) == expected
+    assert [name for name, holds in results.items() if holds is not True] == []

@@ -40,3 +40,47 @@ def parse_assignments(text: str, allowed: Iterable[str], option: str) -> dict[st
             raise ValueError(f"{option}: {name} given twice")
         values[name] = parse_number(raw, f"{option}: {name}={raw!r}")
     return values
+
+
+#: Largest --dpi accepted: a 12 x 7 inch figure at 1200 dpi is about 120 megapixels.
+MAX_DPI = 1200
+
+
+def parse_vector(text: str, names: tuple[str, ...], option: str) -> list[float]:
+    """``"0.01,3.14,0,0"`` as one finite number per name, else ValueError naming the option and the piece."""
+    pieces = [p.strip() for p in text.split(",")]
+    if len(pieces) != len(names) or not all(pieces):
+        raise ValueError(f"{option}: expected {len(names)} comma-separated numbers {','.join(names)}, got {text!r}")
+    return [parse_number(piece, f"{option}: {name}={piece!r}") for name, piece in zip(names, pieces, strict=True)]
+
+
+def figure_path(path: str, option: str) -> str:
+    """Check, before any work is done, that a figure can be written to ``path``; return it.
+
+    The name must be a file (not a directory), in an existing directory, with an
+    extension matplotlib can write; else ValueError naming the option.
+    """
+    import os
+
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    if not path or not path.strip():
+        raise ValueError(f"{option}: give a file name, e.g. figure.png")
+    if os.path.isdir(path):
+        example = os.path.join(path, "figure.png")
+        raise ValueError(f"{option}: {path!r} is a directory; give a file name, e.g. {example}")
+    folder = os.path.dirname(path) or "."
+    if not os.path.isdir(folder):
+        raise ValueError(f"{option}: the directory {folder!r} does not exist")
+    extension = os.path.splitext(path)[1].lstrip(".").lower()
+    formats = FigureCanvasBase.get_supported_filetypes()
+    if extension not in formats:
+        raise ValueError(f"{option}: cannot write {path!r}: the extension must be one of {', '.join(sorted(formats))}")
+    return path
+
+
+def check_dpi(dpi: int, option: str = "--dpi") -> int:
+    """``dpi`` if 10 <= dpi <= :data:`MAX_DPI`, else ValueError naming the option."""
+    if not 10 <= dpi <= MAX_DPI:
+        raise ValueError(f"{option} must be from 10 to {MAX_DPI}, got {dpi}")
+    return dpi

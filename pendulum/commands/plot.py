@@ -5,10 +5,11 @@ from __future__ import annotations
 import argparse
 import math
 
-from pendulum.commands._options import parse_assignments
+from pendulum.commands._options import MAX_DPI, check_dpi, figure_path, parse_assignments
 from pendulum.model import GAIN_NAMES, PARAM_NAMES
 
 _GAINS = GAIN_NAMES[:4]
+MAX_POINTS = 100_000  # values of the gain on a root locus (4 eigenvalues each)
 
 
 def register(subparsers) -> None:
@@ -49,7 +50,7 @@ def _common(parser: argparse.ArgumentParser, default_output: str) -> None:
     parser.add_argument("--fix", default="", help="the other gains, e.g. k1=2,k3=6 (default: the paper's)")
     parser.add_argument("--params", default="", help="plant, e.g. M=1,m=1,l=0.3 (default: the paper's)")
     parser.add_argument("-o", "--output", default=default_output, help="file to write (default: %(default)s)")
-    parser.add_argument("--dpi", type=int, default=150)
+    parser.add_argument("--dpi", type=int, default=150, help=f"resolution, 10 to {MAX_DPI} (default: %(default)s)")
 
 
 def _span(text: str | None, option: str) -> tuple[float, float] | None:
@@ -65,18 +66,26 @@ def _span(text: str | None, option: str) -> tuple[float, float] | None:
     return pair
 
 
-def _inputs(args: argparse.Namespace):
+def _inputs(args: argparse.Namespace, axes: tuple[str, ...]):
     from pendulum import Params, Unified
 
+    _check_output(args)
+    fixed = parse_assignments(args.fix, GAIN_NAMES, "--fix")
+    if set(fixed) & set(axes):
+        raise ValueError(f"--fix: {', '.join(sorted(set(fixed) & set(axes)))} is on an axis; fix only the other gains")
     return (
         Params(**parse_assignments(args.params, PARAM_NAMES, "--params")),
-        Unified(**parse_assignments(args.fix, GAIN_NAMES, "--fix")),
+        Unified(**fixed),
     )
 
 
+def _check_output(args: argparse.Namespace) -> None:
+    """The output file and resolution, checked before the figure is computed."""
+    figure_path(args.output, "-o/--output")
+    check_dpi(args.dpi)
+
+
 def _save(fig, path: str, dpi: int) -> int:
-    if dpi < 10:
-        raise ValueError(f"--dpi must be at least 10, got {dpi}")
     try:
         fig.savefig(path, dpi=dpi)
     except (OSError, ValueError) as error:  # unwritable path or unknown extension
@@ -90,7 +99,7 @@ def run_region(args: argparse.Namespace) -> int:
 
     if args.x == args.y:
         raise ValueError(f"--x and --y must be different gains, got {args.x} twice")
-    params, controller = _inputs(args)
+    params, controller = _inputs(args, (args.x, args.y))
     fig = region_figure(
         args.x,
         args.y,
@@ -108,9 +117,9 @@ def run_rootlocus(args: argparse.Namespace) -> int:
 
     from pendulum.stability import rootlocus_figure
 
-    params, controller = _inputs(args)
-    if args.points < 2:
-        raise ValueError(f"--points must be at least 2, got {args.points}")
+    params, controller = _inputs(args, (args.gain,))
+    if not 2 <= args.points <= MAX_POINTS:
+        raise ValueError(f"--points must be from 2 to {MAX_POINTS}, got {args.points}")
     span = _span(args.span, "--range")
     values = None if span is None else np.linspace(*span, args.points)
     fig = rootlocus_figure(args.gain, values, params=params, controller=controller)

@@ -11,7 +11,7 @@ import argparse
 import json
 import math
 
-from pendulum.commands._options import parse_assignments, parse_number
+from pendulum.commands._options import figure_path, parse_assignments, parse_vector
 from pendulum.model import GAIN_NAMES, PARAM_NAMES
 
 _UNITS = {
@@ -31,13 +31,6 @@ _UNITS = {
     "final_error": "",
     "turns": "",
 }
-
-
-def _x0(text: str) -> list[float]:
-    pieces = [p.strip() for p in text.split(",") if p.strip()]
-    if len(pieces) != 4:
-        raise ValueError(f"--x0: expected 4 comma-separated numbers x,theta,xdot,thetadot, got {text!r}")
-    return [parse_number(piece, f"--x0: {piece!r}") for piece in pieces]
 
 
 def register(subparsers) -> None:
@@ -83,19 +76,29 @@ def register(subparsers) -> None:
 def run(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
-    from pendulum.model import Params
+    from pendulum.model import STATE_NAMES, Params
     from pendulum.paper import paper_case
-    from pendulum.simulation import simulate
+    from pendulum.simulation import MAX_OUTPUT_VALUES, simulate
 
     case = paper_case(args.case or 1)
-    x0 = _x0(args.x0) if args.x0 is not None else list(case.x0)
+    if args.plot is not None:
+        figure_path(args.plot, "--plot")  # before the simulation, not after it
+    x0 = parse_vector(args.x0, STATE_NAMES, "--x0") if args.x0 is not None else list(case.x0)
     t_final = args.t_final if args.t_final is not None else case.t_final
     overrides = {name: getattr(args, name) for name in GAIN_NAMES if getattr(args, name) is not None}
     controller = replace(case.controller, **overrides)
     params = Params(**parse_assignments(args.params, PARAM_NAMES, "--params")) if args.params else case.params
     if not (isinstance(t_final, float) and math.isfinite(t_final) and t_final > 0):
         raise ValueError(f"--t-final must be a positive number of seconds, got {t_final!r}")
-    n_points = args.n_points if args.n_points is not None else max(2, math.ceil(200 * t_final) + 1)
+    if args.n_points is not None:
+        n_points = args.n_points
+    elif 200 * t_final + 1 <= MAX_OUTPUT_VALUES // 4:
+        n_points = max(2, math.ceil(200 * t_final) + 1)
+    else:
+        raise ValueError(
+            f"--t-final {t_final:g} s at the default 200 output times per second is more than "
+            f"{MAX_OUTPUT_VALUES // 4:.3g} output times; give --n-points"
+        )
     if args.method == "cvodes":
         if args.dt is not None:
             raise ValueError("--dt applies to --method rk4 only (cvodes chooses its own steps; set --rtol/--atol)")

@@ -19,7 +19,8 @@ _NON_NEGATIVE = ("beta", "J")
 
 def _derived_problem(M: float, m: float, l: float, g: float, J: float) -> str | None:
     """Which derived quantity of the model overflows, if any (the model divides by det D and multiplies m g l)."""
-    with np.errstate(over="ignore"):
+    M, m, l, g, J = (np.float64(v) for v in (M, m, l, g, J))  # numpy floats overflow to inf, not OverflowError
+    with np.errstate(over="ignore", invalid="ignore"):
         derived = {
             "J + m l^2": J + m * l * l,
             "(M + m)(J + m l^2)": (M + m) * (J + m * l * l),
@@ -95,7 +96,7 @@ class Params:
             object.__setattr__(self, field.name, value)
         if self.J is None:
             with np.errstate(over="ignore"):
-                rod = self.m * self.l * self.l / 3
+                rod = float(np.float64(self.m) * self.l * self.l / 3)
             if not math.isfinite(rod):
                 raise ValueError(f"Params.J: the rod inertia m l^2/3 overflows for m = {self.m!r}, l = {self.l!r}")
             object.__setattr__(self, "J", rod)

@@ -257,6 +257,7 @@ def _cvodes(loop: ClosedLoop, t_final: float, n_points: int, rtol: float, atol: 
         "abstol": atol,
         "max_num_steps": max_steps,
         "disable_internal_warnings": True,
+        "show_eval_warnings": False,  # a non-finite state is reported once, as a SimulationError
     }
     return ca.integrator(
         "pendulum_cvodes", "cvodes", {"x": x, "p": p, "ode": loop.rhs(x, p[:k], p[k:])}, 0.0, list(grid), options

@@ -3,7 +3,7 @@
 The paper asks for gains that make theta = 0 locally asymptotically stable and
 theta = pi unstable.  Both halves are decided exactly from the generated
 characteristic coefficients: the first by Routh-Hurwitz, the second by a
-negative coefficient or Hurwitz determinant (:class:`~pendulum.stability.HurwitzResult`).
+negative coefficient or the exact root count of :func:`~pendulum.stability.hurwitz`.
 The second half is implied by the first: a4 of the upright polynomial is
 ``g k1 l m / D`` and a4 of the hanging one is ``-g k1 l m / D`` with ``D > 0``,
 so upright stability (a4 > 0) forces k1 > 0 and hence a positive real root
@@ -16,19 +16,25 @@ import numpy as np
 from numpy.polynomial import Polynomial
 
 from pendulum.model import EMITTED_CONTROLLERS, Controller, Params, Unified, check_controller, check_params, gain_rows
-from pendulum.stability._hurwitz import _quartic_rows, quartic_determinants
+from pendulum.stability._hurwitz import hurwitz, quartic_determinants, stable_columns
 from pendulum.stability._linearization import coefficient_rows, emitted_name
 
 __all__ = ["admissible_intervals", "is_admissible"]
 
 
 def _verdict(emitted: str, rows: np.ndarray, p: np.ndarray) -> np.ndarray:
-    """(B,) admissible for (B, k) gain rows; works on contiguous (k, B) columns for speed."""
+    """(B,) admissible for (B, k) gain rows; works on contiguous (k, B) columns for speed.
+
+    Both halves are exact (:func:`~pendulum.stability.stable_columns` and the exact
+    :func:`~pendulum.stability.hurwitz` for the rows a negative coefficient does not decide).
+    """
     columns = np.ascontiguousarray(rows.T)
-    up = coefficient_rows(emitted, "up", columns, p)
+    up_stable = stable_columns(coefficient_rows(emitted, "up", columns, p))
     down = coefficient_rows(emitted, "down", columns, p)
-    up_stable = np.logical_and.reduce(_quartic_rows(up) > 0, axis=0)
-    down_unstable = np.logical_or.reduce(down < 0, axis=0) | np.logical_or.reduce(_quartic_rows(down) < 0, axis=0)
+    down_unstable = np.logical_or.reduce(down < 0, axis=0)  # a negative coefficient: a root with Re > 0
+    rest = up_stable & ~down_unstable  # none for law (9): up stable forces a4 < 0 down
+    if rest.any():
+        down_unstable[rest] = hurwitz(down[:, rest].T).unstable
     return up_stable & down_unstable
 
 

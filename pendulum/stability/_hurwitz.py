@@ -53,7 +53,7 @@ from numpy.typing import ArrayLike
 
 from pendulum._validate import polynomial_rows
 
-__all__ = ["HurwitzResult", "hurwitz", "hurwitz_determinants", "quartic_determinants"]
+__all__ = ["HurwitzResult", "hurwitz", "hurwitz_determinants", "quartic_determinants", "stable_columns"]
 
 _EPS = float(np.finfo(float).eps)  # 2u, u the unit roundoff
 # Closed forms: at most 6 roundings on any path (one for normalising by a0), so
@@ -205,6 +205,36 @@ def _closed_form_verdict(columns: np.ndarray, raw_columns: np.ndarray) -> tuple[
     certain &= ~np.any((magnitudes < _LOWEST) & (raw_columns != 0), axis=0)
     right, first_failure = _count_from_signs(deltas < 0)
     return deltas, right, first_failure, certain
+
+
+def stable_columns(columns: np.ndarray) -> np.ndarray:
+    """Exactly whether every root is in the open left half-plane, for monic (n + 1, B) columns, n <= 4.
+
+    The fast path of :func:`hurwitz` without validation or counting: rows whose
+    determinants all clear their rounding-error bound are decided in float, the
+    others exactly (see the module docstring).
+
+    Parameters
+    ----------
+    columns : numpy.ndarray, shape (n + 1, B)
+        Monic coefficients, highest power first, one polynomial per column, finite.
+
+    Returns
+    -------
+    numpy.ndarray of bool, shape (B,)
+
+    Examples
+    --------
+    >>> stable_columns(np.array([[1.0, 1.0], [3.0, 0.0], [3.0, 0.0], [1.0, 0.0], [0.5, 1.0]]))  # s^4 + 1: unstable
+    array([ True, False])
+    """
+    raw = columns
+    deltas, _, _, certain = _closed_form_verdict(columns, raw)
+    stable = certain & np.all(deltas > 0, axis=0)
+    unsure = ~certain
+    if unsure.any():
+        stable[unsure] = hurwitz(columns[:, unsure].T).stable
+    return stable
 
 
 def _count_from_signs(negative: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
