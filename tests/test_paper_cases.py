@@ -201,21 +201,12 @@ QUANTITIES = {
 }
 
 
-def not_confirmed(reason):
-    """A README number the reference does not give: expected to fail, and to be corrected in the README."""
-    return pytest.mark.xfail(strict=True, reason=f"README not confirmed: {reason}")
-
-
 # (case, quantity, the README's number, its decimals), from "Simulation of Section IV's two cases".
 README = [
     (1, "swing_up_time", 1.24, 2),
-    pytest.param(
-        2,
-        "swing_up_time",
-        1.20,
-        2,
-        marks=not_confirmed("reference 1.1916 s (the project on the 1 ms grid: 1.192 s), i.e. 1.19"),
-    ),
+    (2, "swing_up_time", 1.19, 2),  # the README said 1.20 s (a 15 ms grid); corrected
+    (1, "swing_up_time", 1.239, 3),
+    (2, "swing_up_time", 1.192, 3),
     (1, "swing_reversals", 2, 0),
     (2, "swing_reversals", 2, 0),
     (1, "oscillations", 1, 0),
@@ -238,9 +229,10 @@ README = [
     (1, "time of min x after swing-up", 5.1, 1),
     (1, "overshoot", 0.26, 2),
     (2, "min x", -0.82, 2),
-    # "is at -0.37 m after swing-up": -0.37 m is where the cart turns back after swing-up (next entry)
-    pytest.param(2, "x at swing-up", -0.37, 2, marks=not_confirmed("at swing-up (1.19 s) the cart is at +1.41 m")),
+    # The README said "-0.37 m after swing-up"; it now says +1.41 m at swing-up, turning back at -0.37 m.
+    (2, "x at swing-up", 1.41, 2),
     (2, "min x after swing-up", -0.37, 2),
+    (2, "time of min x after swing-up", 2.34, 2),
     (2, "overshoot", 0.55, 2),
     (2, "overshoot, % of the command", 18, 0),
     (2, "time of max x after swing-up", 9.2, 1),

@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import math
-
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
+from typing import TYPE_CHECKING
 
 from pendulum.simulation import Trajectory
+
+if TYPE_CHECKING:  # matplotlib is imported when a figure is drawn, not with the package
+    from matplotlib.figure import Figure
 
 __all__ = ["response_figure"]
 
@@ -39,6 +40,9 @@ def response_figure(traj: Trajectory, title: str | None = None) -> Figure:
     >>> [ax.get_ylabel() for ax in fig.axes]
     ['cart position x (m)', 'pendulum angle θ (rad)', 'cart velocity ẋ (m/s)', 'angular velocity θ̇ (rad/s)']
     """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
     fig = Figure(figsize=(10, 7), layout="constrained")
     FigureCanvasAgg(fig)
     axes = fig.subplots(2, 2, sharex=True)

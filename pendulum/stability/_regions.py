@@ -10,16 +10,17 @@ computed independently, so a reader sees them agree.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.colors import ListedColormap
-from matplotlib.figure import Figure
-from matplotlib.lines import Line2D
 
 from pendulum.model import Controller, Params, Unified, check_controller, check_params
 from pendulum.stability._admissible import admissible_intervals
 from pendulum.stability._hurwitz import quartic_determinants
 from pendulum.stability._linearization import coefficient_rows, eigenvalues, emitted_name
+
+if TYPE_CHECKING:  # matplotlib is imported when a figure is drawn, not with the package
+    from matplotlib.figure import Figure
 
 __all__ = ["GAIN_UNITS", "MAX_RESOLUTION", "region_figure", "rootlocus_figure", "slice_grid"]
 
@@ -121,6 +122,16 @@ def _verdict_by_eigenvalues(gains: np.ndarray, params: Params, controller: Contr
     return ((up < 0) & (down > 0)).reshape(gains.shape[:-1])
 
 
+def _agg_figure(figsize: tuple[float, float]) -> Figure:
+    """A constrained-layout Figure on an Agg canvas (matplotlib imported here, not with the package)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=figsize, layout="constrained")
+    FigureCanvasAgg(fig)
+    return fig
+
+
 def _label(name: str) -> str:
     return f"{name} ({GAIN_UNITS[name]})"
 
@@ -178,8 +189,10 @@ def region_figure(
     emitted = emitted_name(controller, "region_figure")
     xs, ys, gains = slice_grid(x, y, controller=controller, x_range=x_range, y_range=y_range, resolution=resolution)
     verdict = _verdict_by_eigenvalues(gains, params, controller)
-    fig = Figure(figsize=(7.5, 6), layout="constrained")
-    FigureCanvasAgg(fig)
+    from matplotlib.colors import ListedColormap
+    from matplotlib.lines import Line2D
+
+    fig = _agg_figure(figsize=(7.5, 6))
     ax = fig.subplots()
     ax.imshow(
         verdict.astype(float),
@@ -283,8 +296,7 @@ def rootlocus_figure(
     gains = np.tile(controller.vector(), (values.size, 1))
     gains[:, column] = values
     eig = eigenvalues("up", params=params, controller=controller, gains=gains)
-    fig = Figure(figsize=(12, 5), layout="constrained")
-    FigureCanvasAgg(fig)
+    fig = _agg_figure(figsize=(12, 5))
     locus, abscissa = fig.subplots(1, 2, width_ratios=(1.3, 1))
     points = locus.scatter(eig.real.ravel(), eig.imag.ravel(), c=np.repeat(values, 4), s=4, cmap="viridis")
     fig.colorbar(points, ax=locus, label=_label(gain))
