@@ -42,6 +42,10 @@ from pendulum.cli import main
         (["plot", "region", "-o", "region.xyz"], "the extension must be one of"),
         (["plot", "region", "--fix", "k2=3"], "--fix: k2 is on an axis"),
         (["plot", "rootlocus", "--points", "10000000"], "--points must be from 2 to 100000"),
+        (["plot", "rootlocus", "--range", "0:1e308"], "the closed-loop Jacobian overflows"),
+        (["plot", "region", "--xlim=-1e308:1e308"], "too wide for float64"),
+        (["equilibria", "--gains", "k2=1e308"], "the closed-loop Jacobian overflows"),
+        (["conditions", "--gains", "k1=1e308,k2=1,k3=1,k4=1"], "the characteristic polynomial overflows"),
     ],
 )
 def test_bad_command_lines_give_one_line_naming_the_problem_and_exit_2(capsys, argv, message):
@@ -148,3 +152,8 @@ def test_the_latex_document_compiles_with_pdflatex(tmp_path, capsys):
         )
         assert result.returncode == 0, result.stdout[-2000:]
         assert (tmp_path / "conditions.pdf").stat().st_size > 10_000
+
+
+def test_overflowing_gains_are_an_error_not_a_verdict():
+    with pytest.raises(ValueError, match=r"gains\[1\]: the characteristic polynomial overflows"):
+        pendulum.is_admissible([[2.0, 140.0, 6.0, 60.0], [1e308, 1e308, 1e308, 1e308]])

@@ -29,8 +29,11 @@ def _verdict(emitted: str, rows: np.ndarray, p: np.ndarray) -> np.ndarray:
     :func:`~pendulum.stability.hurwitz` for the rows a negative coefficient does not decide).
     """
     columns = np.ascontiguousarray(rows.T)
-    up_stable = stable_columns(coefficient_rows(emitted, "up", columns, p))
-    down = coefficient_rows(emitted, "down", columns, p)
+    up, down = coefficient_rows(emitted, "up", columns, p), coefficient_rows(emitted, "down", columns, p)
+    if not (np.isfinite(up).all() and np.isfinite(down).all()):
+        bad = int(np.argmin(np.isfinite(up).all(axis=0) & np.isfinite(down).all(axis=0)))
+        raise ValueError(f"gains[{bad}]: the characteristic polynomial overflows (a value too large for float64)")
+    up_stable = stable_columns(up)
     down_unstable = np.logical_or.reduce(down < 0, axis=0)  # a negative coefficient: a root with Re > 0
     rest = up_stable & ~down_unstable  # none for law (9): up stable forces a4 < 0 down
     if rest.any():

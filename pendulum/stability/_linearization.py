@@ -58,12 +58,23 @@ def _equilibrium(equilibrium) -> str | np.ndarray:
     return vector_or_batch("equilibrium state", equilibrium, len(STATE_NAMES))
 
 
+def _finite(values: np.ndarray, what: str) -> np.ndarray:
+    """``values`` if finite, else ValueError: a gain or parameter too large for float64 overflowed."""
+    if not np.all(np.isfinite(values)):
+        raise ValueError(
+            f"{what} overflows at these gains and plant (a value too large for float64); "
+            "use gains and parameters of a physical design"
+        )
+    return values
+
+
 def coefficient_rows(emitted: str, equilibrium: str, columns: np.ndarray, params: np.ndarray) -> np.ndarray:
     """Monic coefficients (n + 1, B) at a named equilibrium for gains given as (k, B) rows, unvalidated.
 
     Vectorised numpy evaluation of the generated ``charpoly_<emitted>_<equilibrium>``.
     """
-    rows = numpy_expressions(f"charpoly_{emitted}_{equilibrium}")(columns, params)[0]
+    with np.errstate(over="ignore", invalid="ignore"):  # overflow is checked by the callers that must be finite
+        rows = numpy_expressions(f"charpoly_{emitted}_{equilibrium}")(columns, params)[0]
     return np.stack(np.broadcast_arrays(*rows, columns[0])[:-1]).astype(float, copy=False)
 
 
@@ -92,8 +103,8 @@ def linearize(equilibrium, *, params: Params = Params(), controller: Controller 
         If ``params`` or ``controller`` has the wrong type.
     ValueError
         For an unknown equilibrium name, a named equilibrium of a controller
-        without an emitted analysis, badly shaped or non-finite input, or
-        batches of different sizes.
+        without an emitted analysis, badly shaped or non-finite input,
+        batches of different sizes, or a Jacobian that overflows.
 
     Examples
     --------
@@ -106,8 +117,10 @@ def linearize(equilibrium, *, params: Params = Params(), controller: Controller 
     rows, batched = gain_rows(controller, gains)
     arg = rows if batched else rows[0]
     if isinstance(where, str):
-        return evaluate(f"A_{emitted_name(controller, 'a named equilibrium')}_{where}", arg, params.vector())[0]
-    return evaluate_function(closed_loop_of(controller).jacobian, where, arg, params.vector())[0]
+        A = evaluate(f"A_{emitted_name(controller, 'a named equilibrium')}_{where}", arg, params.vector())[0]
+    else:
+        A = evaluate_function(closed_loop_of(controller).jacobian, where, arg, params.vector())[0]
+    return _finite(A, "the closed-loop Jacobian")
 
 
 def charpoly(equilibrium, *, params: Params = Params(), controller: Controller = Unified(), gains=None) -> np.ndarray:
@@ -150,7 +163,10 @@ def charpoly(equilibrium, *, params: Params = Params(), controller: Controller =
     rows, batched = gain_rows(controller, gains)
     if isinstance(where, str):
         name = emitted_name(controller, "a named equilibrium")
-        coeffs = coefficient_rows(name, where, np.ascontiguousarray(rows.T), params.vector()).T
+        coeffs = _finite(
+            coefficient_rows(name, where, np.ascontiguousarray(rows.T), params.vector()).T,
+            "the characteristic polynomial",
+        )
         return coeffs if batched else coeffs[0]
     return _newton(linearize(where, params=params, controller=controller, gains=rows if batched else None))
 

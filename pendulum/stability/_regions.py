@@ -52,6 +52,10 @@ def _span(name: str, given) -> tuple[float, float]:
     low, high = _DEFAULT_SPAN[name] if given is None else (float(given[0]), float(given[1]))
     if not (np.isfinite(low) and np.isfinite(high) and low < high):
         raise ValueError(f"range of {name} needs finite low < high, got ({low}, {high})")
+    with np.errstate(over="ignore"):
+        width = np.float64(high) - low
+    if not np.isfinite(width):
+        raise ValueError(f"range of {name} ({low:g}, {high:g}) is too wide for float64")
     return low, high
 
 
