@@ -16,8 +16,14 @@ $(STAMP): pyproject.toml | $(PY)
 	$(PY) -m pip install --quiet -e ".[dev]"
 	touch $@
 
+# numbalsoda builds from source and needs a Fortran compiler: installed with apt-get where we can.
 $(BENCH_STAMP): pyproject.toml $(STAMP)
-	$(PY) -m pip install --quiet -e ".[dev,bench]" || echo "make: some benchmark peers did not install; bench runs the others"
+	@command -v gfortran >/dev/null || { [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null && \
+	  (apt-get update -qq && apt-get install -y -qq --no-install-recommends gfortran >/dev/null); } || \
+	  echo "make: no gfortran; numbalsoda will not build and bench skips it"
+	$(PY) -m pip install --quiet -e ".[dev,bench]" || \
+	  { echo "make: some benchmark peers did not install; bench runs the others"; \
+	    $(PY) -m pip install --quiet numba jax diffrax || true; }
 	touch $@
 
 install:  ## create .venv and install the package with dev extras (editable)

@@ -149,6 +149,16 @@ def controller_specs(law: ControlLaw) -> list[Spec]:
                 (("coeffs", sp.Matrix(stability.charpoly(law, which))),),
             ),
         ]
+        affine = stability.affine_in_gains(stability.charpoly(law, which), law.gains)
+        if affine is not None:
+            out.append(
+                Spec(
+                    f"charpoly_{law.name}_{which}_affine",
+                    f"charpoly_{law.name}_{which} as an affine map of the gains: coeffs = C[:, 0] + C[:, 1:] gains.",
+                    _arguments("params"),
+                    (("C", affine),),
+                )
+            )
     return out
 
 

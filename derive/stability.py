@@ -144,3 +144,21 @@ def _oriented(num: sp.Expr, den: sp.Expr, gains: tuple[sp.Symbol, ...]) -> tuple
 def descartes_pattern(coeffs) -> list[tuple[str, sp.Expr]]:
     """For each coefficient, its sign where fixed and otherwise the condition for '+'."""
     return [sign_condition(a) for a in coeffs]
+
+
+def affine_in_gains(coeffs, gains: tuple[sp.Symbol, ...]) -> sp.Matrix | None:
+    """The coefficients as an affine map of the gains, ``coeffs = C[:, 0] + C[:, 1:] @ gains``, or None.
+
+    A single-input closed loop linearised at rest has ``A = A0 + b k^T`` with ``k``
+    linear in the gains, and ``det(s I - A0 - b k^T)`` is affine in ``k`` (a rank-one
+    update), so for law (9) every coefficient is affine in the gains jointly.  This
+    is checked, not assumed: every second derivative must vanish, else None.
+    """
+    rows = []
+    for a in coeffs:
+        slopes = [sp.simplify(sp.diff(a, g)) for g in gains]
+        if any(sp.simplify(sp.diff(slope, g)) != 0 for slope in slopes for g in gains):
+            return None
+        constant = sp.simplify(a.subs({g: 0 for g in gains}))
+        rows.append([constant, *slopes])
+    return sp.Matrix(rows)

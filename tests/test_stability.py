@@ -285,3 +285,22 @@ def test_closed_form_k2_bound_of_the_readme_is_the_exact_lower_edge(rng):
         bound = (M + m) * g + k1 * k4 / (k3 - beta) + g * D * (k3 - beta) / (l * m * k4 - (J + m * l**2) * (k3 - beta))
         ((lo, hi),) = pendulum.admissible_intervals("k2", params=params, controller=Unified(k1=k1, k3=k3, k4=k4))
         assert lo == pytest.approx(bound, rel=1e-9) and hi == np.inf
+
+
+def test_the_fused_compiled_verdict_equals_the_eigenvalues_and_is_exact_on_the_boundary(rng):
+    from pendulum.stability._verdict import NO, UNSURE, verdict_codes
+
+    gains = random_gains(rng, 20_000)
+    gains[:50, 0] = 0.0  # k1 = 0: a root exactly at 0, never admissible
+    gains[50:100, 2] = Params().beta  # k3 = beta: a3 = 0 exactly, so Delta3 = -a1^2 a4 < 0: certainly unstable
+    codes = verdict_codes("unified", gains, gains[0], Params().vector())
+    assert codes is not None
+    assert (codes[:50] == UNSURE).all()  # Delta4 = a4 Delta3 = 0: sent to the exact count, not decided in float
+    assert (codes[50:100] == NO).all()
+    four = verdict_codes("unified", gains[:, :4], gains[0], Params().vector())  # c, x_ref filled from the base
+    np.testing.assert_array_equal(four, codes)
+    admissible = pendulum.is_admissible(gains)
+    assert not admissible[:100].any()
+    max_real = reference_max_real("up", gains, Params().vector()[None])
+    clear = np.abs(max_real) > 1e-7
+    np.testing.assert_array_equal(admissible[clear], max_real[clear] < 0)

@@ -283,7 +283,7 @@ class CasadiController:
         return f"CasadiController({self.name}: {values})"
 
 
-def gain_rows(controller: Controller, gains=None) -> tuple[np.ndarray, bool]:
+def gain_rows(controller: Controller, gains=None, *, complete: bool = True) -> tuple[np.ndarray, bool]:
     """Per-run gains as a (B, k) array for ``controller``, and whether a batch was given.
 
     The one parser of gain arrays: ``None`` means the controller's own gains;
@@ -297,10 +297,13 @@ def gain_rows(controller: Controller, gains=None) -> tuple[np.ndarray, bool]:
         Supplies the gain order and the values of gains not given.
     gains : array_like, shape (j,) or (B, j), optional
         Per-run gains.
+    complete : bool
+        Fill columns j.. from the controller (default); False returns the
+        validated (B, j) rows as given, for callers that fill them themselves.
 
     Returns
     -------
-    rows : numpy.ndarray, shape (B, k)
+    rows : numpy.ndarray, shape (B, k), or (B, j) with ``complete=False``
     batched : bool
         True for a 2-D ``gains``.
 
@@ -335,7 +338,7 @@ def gain_rows(controller: Controller, gains=None) -> tuple[np.ndarray, bool]:
         )
     batched = array.ndim == 2
     array = np.atleast_2d(array)
-    if array.shape[1] < k:
+    if array.shape[1] < k and complete:
         rest = np.broadcast_to(base[array.shape[1] :], (array.shape[0], k - array.shape[1]))
         array = np.concatenate([array, rest], axis=1)
     return np.ascontiguousarray(array), batched

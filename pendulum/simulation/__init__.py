@@ -17,7 +17,15 @@ from pendulum.simulation._batch import (
     available_threads,
     simulate_batch,
 )
-from pendulum.simulation._cache import CFLAGS, CompilerError, cache_dir, find_compiler, library_path, load_function
+from pendulum.simulation._cache import (
+    CFLAGS,
+    CompilerError,
+    cache_dir,
+    compiled_library,
+    find_compiler,
+    library_path,
+    load_function,
+)
 from pendulum.simulation._compiled import MAX_FOLD, rk4_compiled, rk4_graph, rk4_numpy, rk4_source
 from pendulum.simulation._limits import MAX_OUTPUT_VALUES, MAX_RK4_STEPS, MAX_RUNS
 from pendulum.simulation._metrics import METRIC_NAMES, Metrics, compute_metrics, metric_arrays, metrics_at
@@ -41,6 +49,7 @@ __all__ = [
     "Trajectory",
     "available_threads",
     "cache_dir",
+    "compiled_library",
     "compute_metrics",
     "find_compiler",
     "library_path",

@@ -3,7 +3,9 @@
 :func:`load_function` turns C source emitted by ``casadi.CodeGenerator``
 into a ``casadi.Function``: it compiles the source once into a shared
 library in :func:`cache_dir`, named by a hash of everything that determines
-the library, and loads it with ``casadi.external``.
+the library, and loads it with ``casadi.external``.  :func:`compiled_library`
+does the same for any C source compiled with extra flags, and returns the
+path of the verified library (for ``ctypes``).
 
 A damaged library must never reach ``casadi.external``: ``dlopen`` maps the
 file, and a library truncated on disk kills the interpreter with SIGBUS when
@@ -15,10 +17,11 @@ match.  Each entry of the cache directory is three files::
     <name>_<key>.so.json   {"size": ..., "sha256": ...} of the library, written after it
     <name>_<key>.so.lock   empty; serialises rebuilds of this entry across processes
 
-A bad entry (damaged, missing its checksum, or refused by ``casadi.external``)
-is rebuilt with one ``RuntimeWarning``.  If the cache directory cannot be
-written, compiled code goes to a private temporary directory, removed at
-exit, with one ``RuntimeWarning``.
+A bad entry (damaged, missing its checksum, or refused by ``casadi.external``,
+respectively by the dynamic loader for :func:`compiled_library`) is rebuilt
+with one ``RuntimeWarning``.  If the cache directory cannot be written,
+compiled code goes to a private temporary directory, removed at exit, with
+one ``RuntimeWarning``.
 
 Concurrency: files are published with ``os.replace`` (atomic), so no process
 sees half a file.  A reader checks an entry without a lock; only if the check
@@ -32,6 +35,7 @@ from __future__ import annotations
 
 import atexit
 import contextlib
+import ctypes
 import hashlib
 import json
 import os
@@ -41,7 +45,7 @@ import subprocess
 import tempfile
 import threading
 import warnings
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator, Sequence
 from functools import lru_cache
 from pathlib import Path
 
@@ -54,7 +58,7 @@ try:
 except ImportError:  # pragma: no cover - Windows: no cross-process lock; publication stays atomic
     fcntl = None
 
-__all__ = ["CFLAGS", "CompilerError", "cache_dir", "find_compiler", "library_path", "load_function"]
+__all__ = ["CFLAGS", "CompilerError", "cache_dir", "compiled_library", "find_compiler", "library_path", "load_function"]
 
 #: Flags the generated C is compiled with.  No ``-march=native`` (a cached
 #: library must run on any machine sharing the cache directory) and no
@@ -139,13 +143,13 @@ def cache_dir() -> Path:
     return Path(base).expanduser() / "pendulum"
 
 
-def library_path(name: str, source: str, compiler: str) -> Path:
+def library_path(name: str, source: str, compiler: str, flags: Sequence[str] = ()) -> Path:
     """Path of the cached shared library for ``source`` compiled by ``compiler``.
 
     The file name is ``name`` and the first 16 hex digits of the SHA-256 of
-    the source, the compiler, :data:`CFLAGS` and the CasADi version.  It lies
-    in :func:`cache_dir`, or in this process's private temporary directory
-    if the cache directory turned out unwritable.
+    the source, the compiler, :data:`CFLAGS`, the extra ``flags`` and the
+    CasADi version.  It lies in :func:`cache_dir`, or in this process's
+    private temporary directory if the cache directory turned out unwritable.
 
     Parameters
     ----------
@@ -155,6 +159,8 @@ def library_path(name: str, source: str, compiler: str) -> Path:
         The C source, as returned by ``casadi.CodeGenerator.dump()``.
     compiler : str
         Path of the C compiler.
+    flags : sequence of str
+        Compiler options added after :data:`CFLAGS` (default none).
 
     Returns
     -------
@@ -164,7 +170,7 @@ def library_path(name: str, source: str, compiler: str) -> Path:
     Raises
     ------
     ValueError
-        If ``name`` is not a C identifier.
+        If ``name`` is not a C identifier or ``flags`` is not a sequence of options.
 
     Examples
     --------
@@ -173,10 +179,68 @@ def library_path(name: str, source: str, compiler: str) -> Path:
     (True, '.so', 19)
     >>> path == library_path("sq", "/* other C source */", "gcc")
     False
+    >>> path == library_path("sq", "/* C source */", "gcc", flags=("-fopenmp",))
+    False
     """
     _check_name(name)
-    digest = hashlib.sha256("\0".join([source, compiler, *CFLAGS, ca.__version__]).encode()).hexdigest()
+    flags = _check_flags(flags)
+    digest = hashlib.sha256("\0".join([source, compiler, *CFLAGS, *flags, ca.__version__]).encode()).hexdigest()
     return _directory(cache_dir()) / f"{name}_{digest[:16]}.so"
+
+
+def compiled_library(name: str, source: str, compiler: str, flags: Sequence[str] = ()) -> Path:
+    """The shared library of any C ``source``, compiled (once) with extra ``flags``, verified, and its path.
+
+    The same content-addressed, verified cache as :func:`load_function`
+    (named by :func:`library_path`, checked against its size and SHA-256,
+    rebuilt under a lock when damaged), for C that is called through
+    ``ctypes`` instead of ``casadi.external``.  The build is
+    ``compiler CFLAGS flags source.c -o library -lm``; an entry that the
+    dynamic loader refuses is rebuilt like a damaged one.  A verified path is
+    remembered for the life of the process.
+
+    Parameters
+    ----------
+    name : str
+        Name of the library (a C identifier; the file name starts with it).
+    source : str
+        The whole C translation unit.
+    compiler : str
+        Path of the C compiler (see :func:`find_compiler`).
+    flags : sequence of str
+        Compiler options added after :data:`CFLAGS`, e.g. ``("-fopenmp",)``;
+        part of the library's name.
+
+    Returns
+    -------
+    pathlib.Path
+        The library, whole and loadable (``ctypes.CDLL(path)``).
+
+    Raises
+    ------
+    CompilerError
+        If the compiler cannot be run or fails (for instance on an option it
+        does not know), if the library it built cannot be loaded, or if no
+        directory at all can be written.
+    ValueError
+        If ``name`` is not a C identifier or ``flags`` is not a sequence of options.
+
+    Warns
+    -----
+    RuntimeWarning
+        As :func:`load_function`.
+
+    Examples
+    --------
+    >>> import ctypes
+    >>> source = "double twice(double x) { return 2 * x; }"
+    >>> path = compiled_library("twice", source, find_compiler(), flags=("-fno-math-errno",))
+    >>> twice = ctypes.CDLL(str(path)).twice
+    >>> twice.restype, twice.argtypes = ctypes.c_double, [ctypes.c_double]
+    >>> twice(1.5)
+    3.0
+    """
+    return _cached(name, source, compiler, _check_flags(flags), _checked_library, "it")
 
 
 def load_function(name: str, source: str, compiler: str) -> ca.Function:
@@ -226,21 +290,30 @@ def load_function(name: str, source: str, compiler: str) -> ca.Function:
     >>> float(sq(3.0))
     9.0
     """
+    return _cached(name, source, compiler, (), lambda path: _load(path, name), f"function {name!r}")
+
+
+def _cached(name: str, source: str, compiler: str, flags: tuple[str, ...], opener: Callable[[str], object], what: str):
+    """``opener(path)`` of the verified cache entry, built first if missing or bad (the core of both loaders).
+
+    ``opener`` verifies and loads the library at a path, raising _Missing or _Unusable; ``what`` names what it
+    loads, for the error raised when a fresh build cannot be loaded.
+    """
     configured = cache_dir()
-    path = library_path(name, source, compiler)
+    path = library_path(name, source, compiler, flags)
     try:
-        return _load(str(path), name)  # fast path: loaded before, or verified without a lock
+        return opener(str(path))  # fast path: loaded before, or verified without a lock
     except (_Missing, _Unusable):
         pass
     try:
-        return _repair(path, name, source, compiler)
+        return _repair(path, name, source, compiler, flags, opener, what)
     except OSError as error:
         if path.parent != configured:  # already the private directory
             raise CompilerError(f"cannot write compiled code to {path.parent} ({_reason(error)})") from None
         fallback = _fall_back(configured, error)
     path = fallback / path.name
     try:
-        return _repair(path, name, source, compiler)
+        return _repair(path, name, source, compiler, flags, opener, what)
     except OSError as error:
         raise CompilerError(
             f"cannot write compiled code to {configured} nor to {fallback} ({_reason(error)}); "
@@ -251,6 +324,15 @@ def load_function(name: str, source: str, compiler: str) -> ca.Function:
 def _check_name(name: str) -> None:
     if not (isinstance(name, str) and name.isidentifier() and name.isascii()):
         raise ValueError(f"name must be the C identifier of the generated function, got {name!r}")
+
+
+def _check_flags(flags) -> tuple[str, ...]:
+    if isinstance(flags, (str, bytes)) or not isinstance(flags, Sequence):
+        raise ValueError(f"flags must be a sequence of compiler options such as ('-fopenmp',), got {flags!r}")
+    for flag in flags:
+        if not (isinstance(flag, str) and flag.startswith("-") and "\0" not in flag):
+            raise ValueError(f"flags must be compiler options starting with '-', got {flag!r}")
+    return tuple(flags)
 
 
 def _directory(configured: Path) -> Path:
@@ -273,6 +355,17 @@ def _load(path: str, name: str) -> ca.Function:
         return ca.external(name, path)
     except RuntimeError as error:
         raise _Unusable(f"casadi.external cannot load it ({_casadi_reason(str(error), path)})") from None
+
+
+@lru_cache(maxsize=128)  # bounded: sweeps over configurations must not grow memory without end
+def _checked_library(path: str) -> Path:
+    """Verify the library at ``path`` and that the dynamic loader takes it (raises _Missing or _Unusable)."""
+    _verify(Path(path))
+    try:
+        ctypes.CDLL(path)
+    except OSError as error:
+        raise _Unusable(f"the dynamic loader cannot load it ({str(error).strip()[:300]})") from None
+    return Path(path)
 
 
 def _verify(path: Path) -> None:
@@ -315,11 +408,19 @@ def _locked(path: Path) -> Iterator[None]:
         os.close(fd)  # releases the lock
 
 
-def _repair(path: Path, name: str, source: str, compiler: str) -> ca.Function:
-    """Slow path, under the entry's lock: check again, rebuild a missing or bad entry, load it."""
+def _repair(
+    path: Path,
+    name: str,
+    source: str,
+    compiler: str,
+    flags: tuple[str, ...],
+    opener: Callable[[str], object],
+    what: str,
+):
+    """Slow path, under the entry's lock: check again, rebuild a missing or bad entry, open it."""
     with _locked(path):
         try:
-            return _load(str(path), name)  # another process may have published it while we waited
+            return opener(str(path))  # another process may have published it while we waited
         except _Missing:
             pass
         except _Unusable as bad:
@@ -329,23 +430,21 @@ def _repair(path: Path, name: str, source: str, compiler: str) -> ca.Function:
             )
             path.unlink(missing_ok=True)
             _sidecar(path).unlink(missing_ok=True)
-        _build(path, name, source, compiler)
+        _build(path, name, source, compiler, flags)
         try:
-            return _load(str(path), name)
+            return opener(str(path))
         except (_Missing, _Unusable) as bad:
-            raise CompilerError(
-                f"{compiler} built {path}, but function {name!r} cannot be loaded from it: {bad}"
-            ) from None
+            raise CompilerError(f"{compiler} built {path}, but {what} cannot be loaded: {bad}") from None
 
 
-def _build(path: Path, name: str, source: str, compiler: str) -> None:
+def _build(path: Path, name: str, source: str, compiler: str, flags: tuple[str, ...] = ()) -> None:
     """Compile ``source`` into ``path`` and record its checksum (the caller holds the entry's lock)."""
     with tempfile.TemporaryDirectory(dir=path.parent, prefix=".build-") as build:
         c_file, library, record = Path(build) / f"{name}.c", Path(build) / path.name, Path(build) / "record.json"
         c_file.write_text(source)
         try:
             result = subprocess.run(
-                [compiler, *CFLAGS, str(c_file), "-o", str(library), "-lm"], capture_output=True, text=True
+                [compiler, *CFLAGS, *flags, str(c_file), "-o", str(library), "-lm"], capture_output=True, text=True
             )
         except OSError as error:
             raise CompilerError(f"cannot run the C compiler {compiler!r} ({_reason(error)})") from None

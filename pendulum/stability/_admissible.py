@@ -18,27 +18,56 @@ from numpy.polynomial import Polynomial
 from pendulum.model import EMITTED_CONTROLLERS, Controller, Params, Unified, check_controller, check_params, gain_rows
 from pendulum.stability._hurwitz import hurwitz, quartic_determinants, stable_columns
 from pendulum.stability._linearization import coefficient_rows, emitted_name
+from pendulum.stability._verdict import NONFINITE, UNSURE, YES, verdict_codes
 
 __all__ = ["admissible_intervals", "is_admissible"]
 
 
-def _verdict(emitted: str, rows: np.ndarray, p: np.ndarray) -> np.ndarray:
-    """(B,) admissible for (B, k) gain rows; works on contiguous (k, B) columns for speed.
+def _verdict(emitted: str, rows: np.ndarray, p: np.ndarray, base: np.ndarray | None = None) -> np.ndarray:
+    """(B,) admissible, exactly, for (B, j) gain rows completed from ``base`` (k,) (default: rows are whole).
 
-    Both halves are exact (:func:`~pendulum.stability.stable_columns` and the exact
-    :func:`~pendulum.stability.hurwitz` for the rows a negative coefficient does not decide).
+    The fused compiled pass (:func:`~pendulum.stability._verdict.verdict_codes`) decides the rows whose
+    determinants clear their rounding bound; the others, and every row where no compiler is found,
+    go through the same arithmetic in numpy (:func:`~pendulum.stability.stable_columns`), which hands
+    uncertain rows to the exact count of :func:`~pendulum.stability.hurwitz`.
     """
-    columns = np.ascontiguousarray(rows.T)
+    base = rows[0] if base is None else base
+    codes = verdict_codes(emitted, rows, base, p)
+    if codes is None:
+        return _numpy_verdict(emitted, _whole(rows, base).T, p)
+    if (codes == NONFINITE).any():
+        raise _overflow(int(np.argmax(codes == NONFINITE)))
+    admissible = codes == YES
+    unsure = codes == UNSURE
+    if unsure.any():
+        admissible[unsure] = _numpy_verdict(emitted, _whole(rows[unsure], base).T, p)
+    return admissible
+
+
+def _whole(rows: np.ndarray, base: np.ndarray) -> np.ndarray:
+    """(B, k) rows: the given (B, j) columns, then ``base[j:]``."""
+    if rows.shape[1] == base.size:
+        return np.ascontiguousarray(rows)
+    rest = np.broadcast_to(base[rows.shape[1] :], (rows.shape[0], base.size - rows.shape[1]))
+    return np.ascontiguousarray(np.concatenate([rows, rest], axis=1))
+
+
+def _numpy_verdict(emitted: str, columns: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """The exact verdict on (k, B) gain columns in numpy."""
+    columns = np.ascontiguousarray(columns)
     up, down = coefficient_rows(emitted, "up", columns, p), coefficient_rows(emitted, "down", columns, p)
     if not (np.isfinite(up).all() and np.isfinite(down).all()):
-        bad = int(np.argmin(np.isfinite(up).all(axis=0) & np.isfinite(down).all(axis=0)))
-        raise ValueError(f"gains[{bad}]: the characteristic polynomial overflows (a value too large for float64)")
+        raise _overflow(int(np.argmin(np.isfinite(up).all(axis=0) & np.isfinite(down).all(axis=0))))
     up_stable = stable_columns(up)
     down_unstable = np.logical_or.reduce(down < 0, axis=0)  # a negative coefficient: a root with Re > 0
     rest = up_stable & ~down_unstable  # none for law (9): up stable forces a4 < 0 down
     if rest.any():
         down_unstable[rest] = hurwitz(down[:, rest].T).unstable
     return up_stable & down_unstable
+
+
+def _overflow(row: int) -> ValueError:
+    return ValueError(f"gains[{row}]: the characteristic polynomial overflows (a value too large for float64)")
 
 
 def is_admissible(gains=None, *, params: Params = Params(), controller: Controller = Unified()) -> np.ndarray:
@@ -76,8 +105,8 @@ def is_admissible(gains=None, *, params: Params = Params(), controller: Controll
     """
     params, controller = check_params(params), check_controller(controller)
     emitted = emitted_name(controller, "is_admissible")
-    rows, batched = gain_rows(controller, gains)
-    verdict = _verdict(emitted, rows, params.vector())
+    rows, batched = gain_rows(controller, gains, complete=False)
+    verdict = _verdict(emitted, rows, params.vector(), np.asarray(controller.vector(), dtype=float))
     return verdict if batched else verdict[0]
 
 

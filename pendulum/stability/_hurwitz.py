@@ -60,10 +60,14 @@ _EPS = float(np.finfo(float).eps)  # 2u, u the unit roundoff
 # the error is below gamma_6 ~ 3 eps times the absolute-value formula; 8 eps
 # also covers the rounding of that formula itself.
 _CLOSED_FORM_BOUND = 8 * _EPS
+#: Relative rounding bound of the closed-form determinants: |Delta_k - fl(Delta_k)| <= this * magnitude_k.
+ROUNDING_BOUND = _CLOSED_FORM_BOUND
 # Nonzero coefficients in this range keep every product of up to four of them in
 # the normal range; an underflow after a cancellation (a3 * Delta2) then lies far
 # below the bound, so the bound is rigorous.  Other rows take the exact pass.
 _LOWEST, _HIGHEST = 2.0**-120, 2.0**120
+#: Range of nonzero coefficient magnitudes within which :data:`ROUNDING_BOUND` is rigorous.
+BOUND_RANGE = (_LOWEST, _HIGHEST)
 _TINY = 2.0**-1060  # absolute slack for an underflowing operation (midpoint-radius pass)
 
 
@@ -181,13 +185,37 @@ def _quartic_rows(rows: np.ndarray) -> np.ndarray:
     return np.stack(np.broadcast_arrays(*quartic_determinants(a1, a2, a3, a4))[:n])
 
 
-def _quartic_magnitudes(abs_rows: np.ndarray) -> np.ndarray:
-    """The formulas of :func:`_quartic_rows` on |a_k| with every minus made a plus, (n, B)."""
-    n = abs_rows.shape[0] - 1
-    a1, a2, a3, a4 = (abs_rows[k] if k <= n else 0.0 for k in range(1, 5))
+def quartic_magnitudes(a1, a2, a3, a4):
+    """The formulas of :func:`quartic_determinants` with every minus made a plus, on |a_k|.
+
+    Times :data:`ROUNDING_BOUND` this bounds the rounding error of each determinant
+    (see the module docstring).  Only arithmetic, like :func:`quartic_determinants`.
+
+    Parameters
+    ----------
+    a1, a2, a3, a4
+        Absolute values of the coefficients below the leading 1.
+
+    Returns
+    -------
+    tuple
+        ``(|a1|, |a1||a2| + |a3|, |a3| T2 + a1^2 |a4|, |a4| T3)``.
+
+    Examples
+    --------
+    >>> quartic_magnitudes(3.0, 3.0, 3.0, 2.0)
+    (3.0, 12.0, 54.0, 108.0)
+    """
     t2 = a1 * a2 + a3
     t3 = a3 * t2 + a1 * a1 * a4
-    return np.stack(np.broadcast_arrays(a1, t2, t3, a4 * t3)[:n])
+    return a1, t2, t3, a4 * t3
+
+
+def _quartic_magnitudes(abs_rows: np.ndarray) -> np.ndarray:
+    """:func:`quartic_magnitudes` on (n + 1, B) rows of |a_k|, (n, B)."""
+    n = abs_rows.shape[0] - 1
+    a1, a2, a3, a4 = (abs_rows[k] if k <= n else 0.0 for k in range(1, 5))
+    return np.stack(np.broadcast_arrays(*quartic_magnitudes(a1, a2, a3, a4))[:n])
 
 
 def _closed_form_verdict(columns: np.ndarray, raw_columns: np.ndarray) -> tuple[np.ndarray, ...]:
