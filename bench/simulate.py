@@ -16,7 +16,6 @@ absolute times depend on the machine and its load.
 
 from __future__ import annotations
 
-import importlib
 import math
 import os
 import tempfile
@@ -25,7 +24,14 @@ import time
 import numpy as np
 
 import pendulum
-from pendulum import compiled
+from pendulum.model import closed_loop_of
+from pendulum.simulation import _compiled as compiled
+from pendulum.simulation._cache import compiled_library
+
+#: Floors of the speedups below (``python -m bench`` exits non-zero under them); the floors of the
+#: equal-accuracy comparisons against the compiled peers are in ``bench/floors.py``.
+FLOOR_VS_LSODA = 5.0
+FLOOR_VS_NUMPY_RK4 = 2.5
 
 CASE1 = [0.01, math.pi, 0.0, 0.0]
 M, m, l, g, beta = 1.0, 1.0, 0.3, 9.81, 1e-4
@@ -80,8 +86,9 @@ def single_run() -> dict:
     from scipy.integrate import solve_ivp
 
     t_eval = np.linspace(0.0, 20.0, 2001)
-    from pendulum import simulation as simulation_module
-    simulation_module._cvodes.cache_clear()
+    from pendulum.simulation import _single
+
+    _single._cvodes.cache_clear()
     start = time.perf_counter()
     pendulum.simulate(CASE1, 20.0, rtol=1e-8, atol=1e-8, n_points=2001)
     first = time.perf_counter() - start
@@ -91,11 +98,18 @@ def single_run() -> dict:
         seconds, traj = best_of(lambda: pendulum.simulate(CASE1, 20.0, rtol=1e-8, atol=1e-8, n_points=2001), 20)
         ours = min(ours, seconds)
         for method in ("LSODA", "RK45"):
-            seconds, solution = best_of(lambda method=method: solve_ivp(python_rhs, (0.0, 20.0), CASE1, method=method,
-                                                                        rtol=1e-8, atol=1e-8, t_eval=t_eval), 2)
+            seconds, solution = best_of(
+                lambda method=method: solve_ivp(
+                    python_rhs, (0.0, 20.0), CASE1, method=method, rtol=1e-8, atol=1e-8, t_eval=t_eval
+                ),
+                2,
+            )
             if seconds * 1e3 < scipy[method]["ms"]:
-                scipy[method] = {"ms": seconds * 1e3, "nfev": int(solution.nfev),
-                                 "max_abs_diff_vs_simulate": float(np.abs(solution.y.T - traj.states).max())}
+                scipy[method] = {
+                    "ms": seconds * 1e3,
+                    "nfev": int(solution.nfev),
+                    "max_abs_diff_vs_simulate": float(np.abs(solution.y.T - traj.states).max()),
+                }
     result = {
         "simulate_ms": ours * 1e3,
         "simulate_first_call_ms": first * 1e3,
@@ -107,9 +121,11 @@ def single_run() -> dict:
         "speedup_vs_rk45": scipy["RK45"]["ms"] / (ours * 1e3),
         "scipy": scipy,
     }
-    print(f"single run, case 1, 20 s, rtol=atol=1e-8: simulate {result['simulate_ms']:.2f} ms "
-          f"(first call {result['simulate_first_call_ms']:.1f} ms); LSODA {result['lsoda_ms']:.2f} ms "
-          f"-> {result['speedup_vs_lsoda']:.1f}x; RK45 {result['rk45_ms']:.2f} ms -> {result['speedup_vs_rk45']:.1f}x")
+    print(
+        f"single run, case 1, 20 s, rtol=atol=1e-8: simulate {result['simulate_ms']:.2f} ms "
+        f"(first call {result['simulate_first_call_ms']:.1f} ms); LSODA {result['lsoda_ms']:.2f} ms "
+        f"-> {result['speedup_vs_lsoda']:.1f}x; RK45 {result['rk45_ms']:.2f} ms -> {result['speedup_vs_rk45']:.1f}x"
+    )
     return result
 
 
@@ -129,7 +145,7 @@ def batch_runs(n_runs: int = 10_000) -> dict:
     out = {
         "runs": n_runs,
         "steps_per_run": steps,
-        "threads": importlib.import_module("pendulum.batch")._threads(),
+        "threads": pendulum.simulation.available_threads(),
         "simulate_batch_s": ours,
         "simulate_batch_runs_per_s": n_runs / ours,
         "numpy_rk4_s": baseline,
@@ -140,10 +156,12 @@ def batch_runs(n_runs: int = 10_000) -> dict:
         "max_abs_diff_vs_numpy_rk4": float(np.abs(result.final[finite] - final.T[finite]).max()),
         "status_counts": result.counts(),
     }
-    print(f"batch, {n_runs} runs x 10 s at dt=1e-3: simulate_batch {ours:.2f} s "
-          f"({out['simulate_batch_runs_per_s']:.0f} runs/s); numpy RK4 {baseline:.2f} s "
-          f"({out['numpy_rk4_runs_per_s']:.0f} runs/s) -> {out['speedup_vs_numpy_rk4']:.2f}x; "
-          f"library numpy fallback {fallback:.2f} s; statuses {out['status_counts']}")
+    print(
+        f"batch, {n_runs} runs x 10 s at dt=1e-3: simulate_batch {ours:.2f} s "
+        f"({out['simulate_batch_runs_per_s']:.0f} runs/s); numpy RK4 {baseline:.2f} s "
+        f"({out['numpy_rk4_runs_per_s']:.0f} runs/s) -> {out['speedup_vs_numpy_rk4']:.2f}x; "
+        f"library numpy fallback {fallback:.2f} s; statuses {out['status_counts']}"
+    )
     return out
 
 
@@ -154,15 +172,17 @@ def first_call() -> dict:
         try:
             for cached in (compiled._graph, compiled._source, compiled._step):
                 cached.cache_clear()  # as in a fresh process: the graph and its C code are built anew
-            compiler = compiled.find_compiler()
+            compiler = pendulum.simulation.find_compiler()
             start = time.perf_counter()
-            path, source = compiled.library_path(10_000, 1, compiler, pendulum.Params().vector())
+            name, source = pendulum.simulation.rk4_source(
+                closed_loop_of(pendulum.Unified()), 10_000, 1, pendulum.Params().vector()
+            )
             codegen = time.perf_counter() - start
             start = time.perf_counter()
-            compiled._compile(source, path, compiler)
+            compiled_library(name, source, compiler)
             compile_seconds = time.perf_counter() - start
             start = time.perf_counter()
-            compiled._load(str(path), path.name.rsplit("_", 1)[0])
+            pendulum.simulation.load_function(name, source, compiler)
             load = time.perf_counter() - start
             x0 = np.array([[0.01, 0.5, 0, 0], [0.01, -0.5, 0, 0]])
             start = time.perf_counter()
@@ -173,17 +193,36 @@ def first_call() -> dict:
                 del os.environ["PENDULUM_CACHE_DIR"]
             else:
                 os.environ["PENDULUM_CACHE_DIR"] = previous
-    out = {"codegen_s": codegen, "compile_s": compile_seconds, "load_s": load, "c_source_bytes": len(source),
-           "cached_call_2_runs_s": cached, "compiler": compiler}
-    print(f"first call of simulate_batch: C code generation {codegen * 1e3:.0f} ms, "
-          f"compilation {compile_seconds:.2f} s, loading {load * 1e3:.1f} ms; "
-          f"a later call (library cached) for 2 runs: {cached * 1e3:.1f} ms")
+    out = {
+        "codegen_s": codegen,
+        "compile_s": compile_seconds,
+        "load_s": load,
+        "c_source_bytes": len(source),
+        "cached_call_2_runs_s": cached,
+        "compiler": compiler,
+    }
+    print(
+        f"first call of simulate_batch: C code generation {codegen * 1e3:.0f} ms, "
+        f"compilation {compile_seconds:.2f} s, loading {load * 1e3:.1f} ms; "
+        f"a later call (library cached) for 2 runs: {cached * 1e3:.1f} ms"
+    )
     return out
 
 
 def run() -> dict:
-    return {"single_run": single_run(), "batch": batch_runs(), "first_call": first_call(),
-            "load_average": os.getloadavg()[0]}
+    from bench.floors import check
+
+    result = {
+        "single_run": single_run(),
+        "batch": batch_runs(),
+        "first_call": first_call(),
+        "load_average": os.getloadavg()[0],
+    }
+    result["floor_checks"] = [
+        check("simulate.single_run_vs_lsoda", result["single_run"]["speedup_vs_lsoda"], FLOOR_VS_LSODA),
+        check("simulate.batch_vs_numpy_rk4", result["batch"]["speedup_vs_numpy_rk4"], FLOOR_VS_NUMPY_RK4),
+    ]
+    return result
 
 
 if __name__ == "__main__":

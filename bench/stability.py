@@ -1,56 +1,85 @@
 """Admissibility verdict for 1,000,000 random gain sets: Routh-Hurwitz vs batched eigenvalues.
 
-Both paths start from the same (B, 6) gain array and the paper's plant:
+Both paths start from the same gain array and the paper's plant:
 
-- Routh-Hurwitz: :func:`pendulum.is_admissible` (generated characteristic
-  coefficients of both equilibria, closed-form Hurwitz determinants, numpy);
-- eigenvalues: the generated Jacobians A_up and A_down evaluated with numpy
-  over the batch, then ``numpy.linalg.eigvals`` on each (B, 4, 4) stack;
-  admissible where max Re(up) < 0 < max Re(down).
+- Routh-Hurwitz: :func:`pendulum.is_admissible` (one fused compiled pass over
+  the rows: emitted characteristic coefficients of both equilibria, the
+  closed-form Hurwitz determinants and their rounding bound; exact rational
+  counting for the rows within the bound);
+- eigenvalues: ``numpy.linalg.eigvals`` on the (B, 4, 4) stack of upright
+  Jacobians alone (the hanging half is implied by the upright one); the
+  Jacobians are built beforehand and not counted, so the ratio is the
+  conservative one.
 
-Every timing follows a warm-up run; the Routh-Hurwitz one is the best of
-``REPEATS``, the (slow) eigenvalue one a single run.  The ratio uses the
-eigenvalue step alone (the Jacobian build is reported separately), so it is
-the conservative one.  Run ``python -m bench stability``.
+Warm timings: equal repetitions of both, interleaved, best of each.  The first
+call is measured apart, in a fresh interpreter whose compiled-code cache is
+already filled (the one-time compilation is reported separately, from an
+empty cache).  Run ``python -m bench stability``.
 """
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
+import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 
+from bench.floors import check
 from pendulum import Params, is_admissible
-from pendulum.functions import numpy_expressions
+from pendulum.model import numpy_expressions
 
 N = 1_000_000
 REPEATS = 3
-FLOOR = 20.0
+FLOOR = 50.0
 
 
 def random_gains(rng: np.random.Generator, n: int) -> np.ndarray:
     """(n, 6) gains on both sides of every condition, around the paper's (2, 140, 6, 60)."""
-    return np.column_stack([
-        rng.uniform(-2, 20, n), rng.uniform(0, 400, n), rng.uniform(-2, 30, n),
-        rng.uniform(-10, 200, n), rng.uniform(0, 5, n), np.zeros(n),
-    ])
+    return np.column_stack(
+        [
+            rng.uniform(-2, 20, n),
+            rng.uniform(0, 400, n),
+            rng.uniform(-2, 30, n),
+            rng.uniform(-10, 200, n),
+            rng.uniform(0, 5, n),
+            np.zeros(n),
+        ]
+    )
 
 
 def jacobians(which: str, gains: np.ndarray, params: np.ndarray) -> np.ndarray:
     """(B, 4, 4) generated Jacobians at an equilibrium, evaluated with numpy."""
-    rows = numpy_expressions(f"A_{which}")(gains.T, params, np)[0]
+    rows = numpy_expressions(f"A_unified_{which}")(gains.T, params)[0]
     ref = gains[:, 0]
     return np.stack([np.stack(np.broadcast_arrays(*row, ref)[:4], axis=-1) for row in rows], axis=-2).astype(float)
 
 
-def _best(func, repeats: int = REPEATS):
-    func()  # warm-up: page in the buffers
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        result = func()
-        times.append(time.perf_counter() - start)
-    return min(times), result
+FIRST_CALL = """
+import time, numpy as np
+from bench.stability import random_gains
+from pendulum import Params, is_admissible
+gains = random_gains(np.random.default_rng(4), {n})
+start = time.perf_counter()
+is_admissible(gains, params=Params())
+print(time.perf_counter() - start)
+"""
+
+
+def _first_call(n: int, env: dict) -> float:
+    """Seconds of the first is_admissible call on n rows in a new interpreter."""
+    out = subprocess.run(
+        [sys.executable, "-c", FIRST_CALL.format(n=n)],
+        capture_output=True,
+        text=True,
+        env=env,
+        check=True,
+        cwd=Path(__file__).resolve().parent.parent,
+    )
+    return float(out.stdout.strip().splitlines()[-1])
 
 
 def run(n: int = N) -> dict:
@@ -58,32 +87,50 @@ def run(n: int = N) -> dict:
     gains = random_gains(rng, n)
     params = Params()
     p = params.vector()
-
-    t_rh, rh = _best(lambda: is_admissible(params, gains))
-    t_jac, (A_up, A_down) = _best(lambda: (jacobians("up", gains, p), jacobians("down", gains, p)), repeats=1)
-
-    def by_eigenvalues():
-        up = np.linalg.eigvals(A_up).real.max(axis=1)
-        down = np.linalg.eigvals(A_down).real.max(axis=1)
-        return (up < 0) & (down > 0)
-
-    t_eig, eig = _best(by_eigenvalues, repeats=1)
+    with tempfile.TemporaryDirectory() as empty:
+        env = dict(os.environ, PENDULUM_CACHE_DIR=empty)
+        t_cold = _first_call(n, env)  # compiles the fused kernel into an empty cache
+        t_first = min(_first_call(n, env) for _ in range(REPEATS))  # new process, cache filled
+    start = time.perf_counter()
+    A_up = jacobians("up", gains, p)
+    t_jac = time.perf_counter() - start
+    times = {"routh_hurwitz": [], "eigvals_up": []}
+    rh = eig = None
+    for _ in range(REPEATS):  # interleaved, equal repetitions
+        start = time.perf_counter()
+        rh = is_admissible(gains, params=params)
+        times["routh_hurwitz"].append(time.perf_counter() - start)
+        start = time.perf_counter()
+        eig = np.linalg.eigvals(A_up).real.max(axis=1) < 0
+        times["eigvals_up"].append(time.perf_counter() - start)
+    t_rh, t_eig = min(times["routh_hurwitz"]), min(times["eigvals_up"])
     result = {
         "n": n,
+        "repeats": REPEATS,
         "routh_hurwitz_s": round(t_rh, 4),
-        "eigvals_s": round(t_eig, 4),
-        "jacobians_s": round(t_jac, 4),
+        "routh_hurwitz_first_call_s": round(t_first, 4),
+        "routh_hurwitz_first_call_empty_cache_s": round(t_cold, 4),
+        "eigvals_up_s": round(t_eig, 4),
+        "jacobians_up_s": round(t_jac, 4),
         "speedup": round(t_eig / t_rh, 1),
-        "speedup_including_jacobians": round((t_eig + t_jac) / t_rh, 1),
+        "speedup_first_call": round(t_eig / t_first, 1),
         "floor": FLOOR,
         "verdicts_identical": bool(np.array_equal(rh, eig)),
         "disagreements": int(np.sum(rh != eig)),
         "admissible": int(rh.sum()),
     }
-    print(f"{n:,} gain sets, paper's plant; admissible: {result['admissible']:,}")
-    print(f"  Routh-Hurwitz (is_admissible)    {t_rh:8.4f} s")
-    print(f"  numpy.linalg.eigvals, up + down  {t_eig:8.4f} s   (Jacobians built in {t_jac:.4f} s more)")
-    print(f"  speedup {result['speedup']}x (floor {FLOOR:g}x); verdicts identical: {result['verdicts_identical']}")
+    print(
+        f"{n:,} gain sets, paper's plant; admissible: {result['admissible']:,}; verdicts identical to the "
+        f"eigenvalues: {result['verdicts_identical']}"
+    )
+    print(f"  Routh-Hurwitz (is_admissible), warm   {t_rh:8.4f} s")
+    print(f"  ... first call in a new process        {t_first:8.4f} s  (empty cache, compiling: {t_cold:.3f} s)")
+    print(f"  numpy.linalg.eigvals, upright alone   {t_eig:8.4f} s  (Jacobians built in {t_jac:.3f} s more)")
+    print(f"  speedup {result['speedup']}x warm, {result['speedup_first_call']}x first call (floor {FLOOR:g}x)")
+    result["floor_checks"] = [
+        check("stability.routh_hurwitz_vs_eigvals_up_warm", t_eig / t_rh, FLOOR),
+        check("stability.routh_hurwitz_vs_eigvals_up_first_call", t_eig / t_first, FLOOR),
+    ]
     return result
 
 

@@ -1,0 +1,104 @@
+"""Floors of the equal-accuracy comparisons: ``python -m bench`` exits non-zero when a ratio falls below one.
+
+A ratio here is always "how many times faster ours is" (the peer's time over
+ours), so larger is better and a floor is the smallest accepted value.  The
+floors of the older benchmarks stay in their modules (``bench/simulate.py``,
+``bench/stability.py``); every benchmark reports its checks in the same shape,
+through :func:`check`, under ``"floor_checks"`` in its results, and
+``bench/__main__.py`` fails on any that did not pass.
+
+The entries marked ``placeholder=True`` are NOT goals: they were set to the
+ratio the current code reached when they were written (see ``measured``), less
+a margin, only so that a regression shows; the goal is ``target``.  Raise them
+as the integrator gets faster.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+__all__ = ["FLOORS", "Floor", "check"]
+
+
+@dataclass(frozen=True)
+class Floor:
+    """The smallest accepted speedup of one comparison.
+
+    Attributes
+    ----------
+    ratio : float
+        Smallest accepted speedup (peer time / our time).
+    what : str
+        What is compared, and how the ratio is formed.
+    placeholder : bool
+        True if ``ratio`` is a stand-in set from a measurement (not the goal).
+    measured : float or None
+        The speedup measured when a placeholder was set.
+    target : float or None
+        The floor this comparison is meant to reach.
+    """
+
+    ratio: float
+    what: str
+    placeholder: bool = False
+    measured: float | None = None
+    target: float | None = None
+
+
+FLOORS: dict[str, Floor] = {
+    "work_precision.single_run_vs_numbalsoda": Floor(
+        ratio=0.03,  # PLACEHOLDER: measured 0.055x (loaded machine) minus a margin; the goal is 1.5x
+        what="case 1 (20 s, 2001 outputs) at equal accuracy, max |error| <= 1e-6 in every state vs DOP853 at 1e-12: "
+        "numbalsoda LSODA time / pendulum.simulate time, each its fastest run that reaches it (best of repeats)",
+        placeholder=True,
+        measured=0.055,
+        target=1.5,
+    ),
+    "batch.vs_numba_prange_2_threads": Floor(
+        ratio=0.35,  # PLACEHOLDER: measured 0.50-0.79x (loaded machine) minus a margin; the goal is 5x
+        what="10,000 runs x 10 s, RK4 at dt = 1e-3, final states, 2 threads each: "
+        "numba prange RK4 time / pendulum.simulate_batch time (best of repeats)",
+        placeholder=True,
+        measured=0.65,
+        target=5.0,
+    ),
+}
+
+
+def check(name: str, ratio: float | None, floor: Floor | float | None = None, *, skipped: str | None = None) -> dict:
+    """One floor check, in the shape every benchmark reports under ``"floor_checks"``.
+
+    Parameters
+    ----------
+    name : str
+        The check's name, ``"<benchmark>.<comparison>"``; looked up in :data:`FLOORS` unless ``floor`` is given.
+    ratio : float or None
+        The measured speedup, or None if it could not be measured.
+    floor : Floor or float, optional
+        The floor, for checks kept outside :data:`FLOORS` (the older benchmarks' module constants).
+    skipped : str, optional
+        Why the ratio could not be measured (a peer that is not installed); the check then neither passes nor fails.
+
+    Returns
+    -------
+    dict
+        ``name, ratio, floor, passed`` (None if skipped), ``placeholder``, ``target`` and ``skipped``.
+
+    Examples
+    --------
+    >>> check("x.y", 3.0, 2.0)["passed"], check("x.y", 1.0, 2.0)["passed"]
+    (True, False)
+    """
+    entry = FLOORS[name] if floor is None else floor
+    if not isinstance(entry, Floor):
+        entry = Floor(ratio=float(entry), what=name)
+    passed = None if ratio is None else bool(ratio >= entry.ratio)
+    return {
+        "name": name,
+        "ratio": ratio,
+        "floor": entry.ratio,
+        "passed": passed,
+        "placeholder": entry.placeholder,
+        "target": entry.target,
+        "skipped": skipped if ratio is None else None,
+    }
