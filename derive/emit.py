@@ -293,12 +293,6 @@ def _pack(value):
 def _condition_set(law: ControlLaw, which: str, assumptions: dict) -> dict:
     coeffs = stability.charpoly(law, which, tuple(assumptions.items()))
     conds = stability.routh_hurwitz_conditions(coeffs)
-    degree = len(coeffs) - 1
-    poly_latex = " + ".join(
-        [f"s^{{{degree}}}"]
-        + [rf"\left({sp.latex(a)}\right) s^{{{degree - i}}}" for i, a in enumerate(coeffs[1:-1], 1)]
-        + [rf"\left({sp.latex(coeffs[-1])}\right)"]
-    )
     explicit = {name: stability.explicit_inequality(expr, law.gains) for name, expr in conds.items()}
     pattern = stability.descartes_pattern(coeffs)
     bound = None
@@ -306,11 +300,8 @@ def _condition_set(law: ControlLaw, which: str, assumptions: dict) -> dict:
         bound = stability.delta3_bound_terms(coeffs, law.bound_gain, law.partial_gain, law.gains)
     return {
         "charpoly": [str(a) for a in coeffs],
-        "charpoly_latex": poly_latex,
         "hurwitz": {name: str(expr) for name, expr in conds.items()},
-        "hurwitz_latex": {name: sp.latex(expr) for name, expr in conds.items()},
         "explicit": {name: str(ineq) for name, ineq in explicit.items()},
-        "explicit_latex": {name: sp.latex(ineq) for name, ineq in explicit.items()},
         "descartes": [[sign, str(decider)] for sign, decider in pattern],
         "delta3_bound": ([law.bound_gain.name, [[str(num), str(den)] for num, den in bound]] if bound else None),
     }
@@ -341,7 +332,6 @@ law (9) c = 0: the assumptions of eq. (11)).  Each holds:
 - ``delta3_bound``: Delta3 > 0 (given a1, a3 > 0) as ``[gain, terms]``, meaning
   ``gain > t1 + t2 + ...``, each term a [numerator, denominator] pair (see
   derive.stability.delta3_bound_terms), or None;
-- LaTeX of the polynomial and of the conditions.
 
 Strings parse with ``sympy.sympify(text, locals=...)`` over ``SYMBOLS[controller]``
 (``beta`` must be given as a symbol, not SymPy's beta function).
