@@ -46,6 +46,8 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
+from pendulum.model import STATE_NAMES
+
 __all__ = ["METRIC_NAMES", "Metrics", "compute_metrics", "metric_arrays", "metrics_at"]
 
 _DEG = math.pi / 180
@@ -137,7 +139,7 @@ def metric_arrays(t, states, u, x_ref, *, threshold: float = _DEG) -> dict[str, 
     u = np.asarray(u, dtype=float)
     batch, n, _ = states.shape
     x_ref = np.broadcast_to(np.asarray(x_ref, dtype=float), (batch,))
-    x, theta, xdot, thetadot = (states[:, :, k] for k in range(4))
+    x, theta, xdot, thetadot = (states[:, :, k] for k in range(len(STATE_NAMES)))
     phi = np.mod(theta + np.pi, 2 * np.pi) - np.pi
     ex = x - x_ref[:, None]
     rows = np.arange(batch)
@@ -231,7 +233,7 @@ def compute_metrics(t, states, u, *, x_ref: float = 0.0, threshold: float = _DEG
     t = np.asarray(t, dtype=float)
     states = np.asarray(states, dtype=float)
     u = np.asarray(u, dtype=float)
-    if t.ndim != 1 or t.size < 2 or states.shape != (t.size, 4) or u.shape != t.shape:
+    if t.ndim != 1 or t.size < 2 or states.shape != (t.size, len(STATE_NAMES)) or u.shape != t.shape:
         raise ValueError(
             f"expected t (N,), states (N, 4), u (N,) with N >= 2; got {t.shape}, {states.shape}, {u.shape}"
         )
