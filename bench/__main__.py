@@ -51,6 +51,9 @@ def main(argv: list[str]) -> int:
             problems.extend(_floor_problem(name, check))
     RESULTS.write_text(json.dumps(results, indent=2, sort_keys=True) + "\n")
     print(f"wrote {RESULTS}")
+    from bench import report
+
+    report.main()  # the README's benchmark section, from the results just written
     for line in problems:
         print(f"bench: {line}", file=sys.stderr)
     return 1 if problems else 0

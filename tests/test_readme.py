@@ -19,3 +19,12 @@ def test_readme_python_block_runs(code, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     monkeypatch.setenv("PENDULUM_CACHE_DIR", str(tmp_path / "cache"))
     exec(compile(code, str(README), "exec"), {"__name__": "readme"})
+
+
+def test_the_benchmark_section_is_the_rendering_of_the_committed_results():
+    import json
+
+    from bench import report
+
+    expected = report.render(json.loads(report.RESULTS.read_text()))
+    assert report.current_section(README.read_text()) == expected, "run: .venv/bin/python -m bench.report"
