@@ -15,9 +15,9 @@ def test_the_readme_has_python_examples():
 
 @pytest.mark.slow
 @pytest.mark.parametrize("code", BLOCKS, ids=[f"block{i}" for i in range(len(BLOCKS))])
-def test_readme_python_block_runs(code, tmp_path, monkeypatch):
+def test_readme_python_block_runs(code, tmp_path, tmp_path_factory, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    monkeypatch.setenv("PENDULUM_CACHE_DIR", str(tmp_path / "cache"))
+    monkeypatch.setenv("PENDULUM_CACHE_DIR", str(tmp_path_factory.getbasetemp() / "pendulum-cache"))
     exec(compile(code, str(README), "exec"), {"__name__": "readme"})
 
 
