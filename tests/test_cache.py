@@ -326,3 +326,55 @@ def test_cache_dir_honours_pendulum_cache_dir_then_xdg_cache_home_then_home(monk
     monkeypatch.delenv("XDG_CACHE_HOME")
     monkeypatch.setenv("HOME", str(tmp_path / "home"))
     assert cache.cache_dir() == tmp_path / "home" / ".cache" / "pendulum"
+
+
+# --- compiled_library: any C, extra flags, called through ctypes ------------------------------------------
+
+VALUE_SOURCE = "int value(void) { return VALUE; }\n"
+
+
+def test_compiled_library_builds_c_with_its_flags_once_and_names_the_library_by_them(cache_path, compiler, calls):
+    import ctypes
+
+    path = cache.compiled_library("value", VALUE_SOURCE, compiler, ("-DVALUE=7",))
+    assert path == cache.library_path("value", VALUE_SOURCE, compiler, ("-DVALUE=7",)) and path.parent == cache_path
+    assert_entry_is_whole(path)
+    assert ctypes.CDLL(str(path)).value() == 7 and calls() == 1
+    other = cache.compiled_library("value", VALUE_SOURCE, compiler, ["-DVALUE=8"])  # other flags: another library
+    assert other != path and ctypes.CDLL(str(other)).value() == 8 and calls() == 2
+    assert cache.compiled_library("value", VALUE_SOURCE, compiler, ("-DVALUE=7",)) == path and calls() == 2
+    key = "\0".join([VALUE_SOURCE, compiler, *cache.CFLAGS, "-DVALUE=7", ca.__version__]).encode()
+    assert path.name == f"value_{hashlib.sha256(key).hexdigest()[:16]}.so"
+
+
+def test_compiled_library_that_the_loader_refuses_gives_one_warning_and_is_rebuilt(
+    cache_path, compiler, calls, tmp_path_factory
+):
+    import ctypes
+
+    with pytest.MonkeyPatch.context() as patch:  # a good entry, built elsewhere (this process maps that file)
+        patch.setenv("PENDULUM_CACHE_DIR", str(tmp_path_factory.mktemp("value-template")))
+        built = cache.compiled_library("value", VALUE_SOURCE, compiler, ("-DVALUE=3",))
+    entry = {p.name: p.read_bytes() for p in (built, built.with_name(built.name + ".json"))}
+    library = install(entry, cache_path)
+    _garbage_with_a_matching_checksum(library)
+    with pytest.warns(RuntimeWarning) as record:
+        path = cache.compiled_library("value", VALUE_SOURCE, compiler, ("-DVALUE=3",))
+    assert len(record) == 1 and "dynamic loader cannot load it" in str(record[0].message)
+    assert path == library and ctypes.CDLL(str(path)).value() == 3 and calls() == 2
+    assert_entry_is_whole(path)
+
+
+def test_compiled_library_with_an_option_the_compiler_refuses_is_a_one_line_compiler_error(cache_path, compiler):
+    with pytest.raises(cache.CompilerError, match=r"failed to compile value\.c") as caught:
+        cache.compiled_library("value", VALUE_SOURCE, compiler, ("-fno-such-option-at-all",))
+    assert "\n" not in str(caught.value) and "no-such-option" in caught.value.output
+    assert not list(cache_path.glob("*.so"))
+
+
+@pytest.mark.parametrize(
+    ("flags", "message"), [("-O2", "sequence of compiler options"), (("O2",), "starting with '-'"), ((2,), "'-'")]
+)
+def test_compiled_library_flags_must_be_a_sequence_of_options(cache_path, compiler, flags, message):
+    with pytest.raises(ValueError, match=message):
+        cache.compiled_library("value", VALUE_SOURCE, compiler, flags)

@@ -3,15 +3,18 @@
 The runs are integrated by fixed-step RK4 in compiled C (see
 :mod:`pendulum.simulation._compiled`) on the composed closed loop of any
 controller, mapped over the batch on all cores with CasADi's
-``map(..., "thread")``; there is no Python loop over runs.  Initial states,
+``map(..., "thread")``, or by the adaptive DOPRI5/DOP853 driver of
+:mod:`pendulum.simulation._adaptive` (each run its own steps, the runs spread
+over the cores by OpenMP); there is no Python loop over runs.  Initial states,
 gains and plant parameters can each be shared or given per run.
 """
 
 from __future__ import annotations
 
+import math
 import os
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import lru_cache
 
 import casadi as ca
@@ -33,6 +36,7 @@ from pendulum.model import (
     x_refs,
 )
 from pendulum.simulation import _compiled as compiled
+from pendulum.simulation._adaptive import ADAPTIVE_METHODS, _compiler_for, integrate_adaptive
 from pendulum.simulation._cache import CompilerError, find_compiler
 from pendulum.simulation._limits import check_output_size
 from pendulum.simulation._metrics import Metrics, metric_arrays, metrics_at
@@ -40,14 +44,17 @@ from pendulum.simulation._single import Trajectory, rk4_grid, wrap_angle
 
 __all__ = ["BATCH_METHODS", "STATUSES", "BatchResult", "Tolerance", "simulate_batch"]
 
-#: Integration back ends of :func:`simulate_batch`.
-BATCH_METHODS = ("compiled", "numpy")
+#: Integration back ends of :func:`simulate_batch`: fixed-step RK4 (compiled C, numpy) and the adaptive pairs.
+BATCH_METHODS = ("compiled", "numpy", *ADAPTIVE_METHODS)
 
 # Output states (of 4 numbers) per threaded call of the compiled map; see simulate_batch.
 _MAX_OUTPUTS_PER_CALL = 250_000
 
 #: Possible values of :attr:`BatchResult.status`.
-STATUSES = ("converged", "unsettled", "diverged", "non-finite")
+STATUSES = ("converged", "unsettled", "diverged", "non-finite", "failed")
+
+# BatchResult.status of an adaptive run that stopped early, by its pendulum.simulation._adaptive.RUN_STATUSES.
+_STOPPED = {"non-finite": "non-finite", "runaway": "diverged", "max_steps": "failed", "step_too_small": "failed"}
 
 _N = len(STATE_NAMES)
 
@@ -94,26 +101,36 @@ class BatchResult:
     Attributes
     ----------
     final : numpy.ndarray, shape (B, 4)
-        State at ``t_final`` of every run (theta not wrapped); NaN/inf for non-finite runs.
+        State at ``t_final`` of every run (theta not wrapped); NaN/inf for non-finite runs,
+        NaN for adaptive runs stopped before ``t_final`` (``info["t_reached"]``).
     status : numpy.ndarray of str, shape (B,)
         Per run, from the final state with the :class:`Tolerance` used:
         ``"non-finite"`` (the state overflowed to inf/NaN),
         ``"diverged"`` (finite, but ``|x - x_ref|`` or ``|xdot|`` above ``runaway``),
         ``"converged"`` (within the tolerances of the upright equilibrium at ``x_ref``),
-        ``"unsettled"`` (anything else: still moving at ``t_final``).
+        ``"unsettled"`` (anything else: still moving at ``t_final``),
+        ``"failed"`` (adaptive methods only: the integrator gave up before
+        ``t_final``, after ``max_steps`` steps or with a step below the
+        resolution of t).  The adaptive methods stop a run as soon as its
+        state is non-finite or beyond ``runaway`` ("non-finite", "diverged").
     x0, gains, params : numpy.ndarray, shapes (B, 4), (B, k), (B, 6)
         The inputs of every run, broadcast (gains ordered as
         ``controller.gain_names``, params ``[M, m, l, g, beta, J]``).
     controller : Controller
         The controller whose law was simulated (its gains are the defaults of ``gains``).
     t_final, dt : float
-        End time and the RK4 step actually used, s.
+        End time and the RK4 step actually used, s (``dt`` is NaN for the adaptive methods).
     method : str
-        ``"compiled"`` or ``"numpy"``.
+        ``"compiled"``, ``"numpy"``, ``"dopri5"`` or ``"dop853"``.
     t : numpy.ndarray, shape (N,) or None
         Output times when trajectories were requested.
     states : numpy.ndarray, shape (B, N, 4) or None
         Trajectories when requested.
+    info : dict
+        Adaptive methods: ``rtol``, ``atol``, and per run (B,) arrays
+        ``nsteps`` (accepted steps), ``netfails`` (rejected steps),
+        ``nfevals`` (evaluations of the right-hand side) and ``t_reached``
+        (where the run stopped, ``t_final`` unless it stopped early).  Empty for RK4.
 
     Examples
     --------
@@ -121,7 +138,7 @@ class BatchResult:
     >>> from pendulum import simulate_batch
     >>> result = simulate_batch([[0.0, 0.3, 0, 0], [0.01, -2.414, 0, 0]], 10.0, n_points=101)
     >>> result.counts()
-    {'converged': 1, 'unsettled': 0, 'diverged': 0, 'non-finite': 1}
+    {'converged': 1, 'unsettled': 0, 'diverged': 0, 'non-finite': 1, 'failed': 0}
     >>> result.states.shape, result.converged.tolist()
     ((2, 101, 4), [True, False])
     """
@@ -137,6 +154,7 @@ class BatchResult:
     method: str
     t: np.ndarray | None = None
     states: np.ndarray | None = None
+    info: dict = field(default_factory=dict)
 
     def __len__(self) -> int:
         return self.final.shape[0]
@@ -244,8 +262,8 @@ class BatchResult:
             u=self.u[i],
             params=params,
             controller=self.controller.with_gains(self.gains[i]),
-            method=f"rk4 ({self.method})",
-            info={"h": self.dt},
+            method=self.method if self.method in ADAPTIVE_METHODS else f"rk4 ({self.method})",
+            info={"h": self.dt} if self.method not in ADAPTIVE_METHODS else _run_info(self.info, i),
         )
 
 
@@ -301,6 +319,23 @@ def _classify(final: np.ndarray, x_ref: np.ndarray, tol: Tolerance) -> np.ndarra
     return status
 
 
+def _run_info(info: dict, i: int) -> dict:
+    """The solver statistics of run ``i`` of an adaptive batch, as :attr:`Trajectory.info` holds them."""
+    return {key: info[key][i].item() for key in ("nsteps", "nfevals", "netfails", "t_reached")}
+
+
+def _only_for(method: str, **given) -> None:
+    """Reject options that the chosen method would silently ignore."""
+    ignored = [name for name, value in given.items() if value is not None]
+    if ignored:
+        adaptive = method in ADAPTIVE_METHODS
+        which = "the RK4 methods 'compiled' and 'numpy'" if adaptive else "the adaptive methods 'dopri5' and 'dop853'"
+        raise ValueError(
+            f"{', '.join(ignored)} {'applies' if len(ignored) == 1 else 'apply'} to {which} only; "
+            f"method='{method}' would ignore {'it' if len(ignored) == 1 else 'them'}"
+        )
+
+
 def _positive_integer(name: str, value, allow_none: bool = True) -> int | None:
     if value is None and allow_none:
         return None
@@ -313,7 +348,7 @@ def simulate_batch(
     x0,
     t_final: float,
     *,
-    dt: float = 1e-3,
+    dt: float | None = None,
     params: Params = Params(),
     controller: Controller = Unified(),
     gains=None,
@@ -322,8 +357,11 @@ def simulate_batch(
     method: str = "compiled",
     threads: int | None = None,
     tolerance: Tolerance = Tolerance(),
+    rtol: float | None = None,
+    atol: float | None = None,
+    max_steps: int | None = None,
 ) -> BatchResult:
-    """Simulate many runs of the closed loop at once, with fixed-step RK4 in compiled C.
+    """Simulate many runs of the closed loop at once, with fixed-step RK4 (default) or DOPRI5/DOP853 in compiled C.
 
     Parameters
     ----------
@@ -332,9 +370,10 @@ def simulate_batch(
         runs if 1-D.
     t_final : float
         End time, s (> 0).
-    dt : float
-        RK4 step, s (> 0); the step used is ``dt`` or slightly less (see
-        :func:`pendulum.simulation.rk4_grid`).
+    dt : float, optional
+        RK4 step, s (> 0; default 1e-3); the step used is ``dt`` or slightly
+        less (see :func:`pendulum.simulation.rk4_grid`).  Only for the RK4
+        methods ``"compiled"`` and ``"numpy"``.
     params : Params
         The plant shared by all runs (unless ``plants`` is given).
     controller : Controller
@@ -349,15 +388,28 @@ def simulate_batch(
     n_points : int, optional
         Keep the trajectories on ``n_points`` evenly spaced times over
         [0, t_final] (memory: B * n_points * 32 bytes); default: final states only.
-    method : {"compiled", "numpy"}
+    method : {"compiled", "numpy", "dopri5", "dop853"}
         ``"compiled"`` (default) uses CasADi-generated C compiled with the
         system C compiler, cached on disk; if no compiler is found, or it
         fails, it warns once per call and uses ``"numpy"``, the
-        numpy-vectorised RK4.
+        numpy-vectorised RK4.  ``"dopri5"`` and ``"dop853"`` are the adaptive
+        pairs of :func:`pendulum.simulation.integrate_adaptive` in compiled C
+        (each run its own steps, error control ``rtol``/``atol``); they stop
+        a run as soon as it is non-finite or beyond ``tolerance.runaway``, and
+        raise :class:`~pendulum.simulation.CompilerError` where no compiler is found.
     threads : int, optional
-        Threads of the compiled map (default: the CPUs available to the process).
+        Threads of the compiled map or of the adaptive driver (default: the
+        CPUs available to the process).  The results do not depend on it.
     tolerance : Tolerance
         Thresholds of the per-run status.
+    rtol, atol : float, optional
+        Tolerances of the adaptive methods, with SciPy's meaning (> 0;
+        default 1e-8 each; ``rtol`` at least 2.2e-14).  Only for ``"dopri5"``
+        and ``"dop853"``.
+    max_steps : int, optional
+        Most steps of one adaptive run, accepted and rejected (default
+        100000); a run that needs more is "failed".  Only for ``"dopri5"``
+        and ``"dop853"``.
 
     Returns
     -------
@@ -372,8 +424,11 @@ def simulate_batch(
     ValueError
         On bad shapes, non-finite inputs, ``t_final <= 0``, ``dt <= 0``,
         ``n_points < 2``, an unknown method, ``threads < 1``, mismatched batch
-        sizes, ``plants`` given together with a non-default ``params``, or a
+        sizes, ``plants`` given together with a non-default ``params``, an
+        option the method would ignore, a bad tolerance or ``max_steps``, or a
         size beyond a limit of :mod:`pendulum.simulation`.
+    CompilerError
+        With ``"dopri5"``/``"dop853"``, if no C compiler is found or it fails.
 
     Examples
     --------
@@ -385,6 +440,13 @@ def simulate_batch(
     >>> sweep = simulate_batch([0.01, np.pi, 0, 0], 5.0, gains=[[2, 140, 6, 60], [2, 100, 6, 60]])
     >>> len(sweep)
     2
+
+    The adaptive DOPRI5 stops the run that runs away (theta0 = -2.414) as soon as it does:
+
+    >>> x0 = [[0.01, np.pi, 0, 0], [0.01, -2.414, 0, 0]]
+    >>> adaptive = simulate_batch(x0, 10.0, method="dopri5", rtol=1e-8, atol=1e-8)
+    >>> adaptive.status.tolist(), bool(adaptive.info["t_reached"][1] < 10.0)
+    (['converged', 'diverged'], True)
     """
     if method not in BATCH_METHODS:
         raise ValueError(f"unknown method {method!r}; expected one of {', '.join(BATCH_METHODS)}")
@@ -395,9 +457,14 @@ def simulate_batch(
     t_final = real_number("simulate_batch", "t_final", t_final)
     if t_final <= 0:
         raise ValueError(f"t_final must be positive, got {t_final!r}")
-    dt = real_number("simulate_batch", "dt", dt)
-    if dt <= 0:
-        raise ValueError(f"dt must be positive, got {dt!r}")
+    adaptive = method in ADAPTIVE_METHODS
+    if adaptive:
+        _only_for(method, dt=dt)
+    else:
+        _only_for(method, rtol=rtol, atol=atol, max_steps=max_steps)
+        dt = 1e-3 if dt is None else real_number("simulate_batch", "dt", dt)
+        if dt <= 0:
+            raise ValueError(f"dt must be positive, got {dt!r}")
     if n_points is not None and (
         isinstance(n_points, bool) or not isinstance(n_points, (int, np.integer)) or n_points < 2
     ):
@@ -410,10 +477,28 @@ def simulate_batch(
     batch = _batch_size(x0=states0, gains=rows, plants=param_rows)
     n_out = 1 if n_points is None else int(n_points) - 1
     check_output_size(batch, n_out + 1)
-    steps, h = rk4_grid(t_final, n_out + 1, dt)
     loop = closed_loop_of(controller)
 
-    traj = None
+    traj, stopped, info, h = None, None, {}, math.nan
+    if adaptive:
+        runs = integrate_adaptive(
+            loop, states0, rows, param_rows, np.linspace(0.0, t_final, n_out + 1)[1:],
+            compiler=_compiler_for(method), method=method,
+            rtol=1e-8 if rtol is None else rtol, atol=1e-8 if atol is None else atol,
+            max_steps=100_000 if max_steps is None else max_steps,
+            runaway=tolerance.runaway, x_ref=x_refs(controller, rows), threads=threads or available_threads(),
+        )  # fmt: skip
+        traj, stopped = runs.states, runs.status
+        info = {
+            "rtol": 1e-8 if rtol is None else float(rtol),
+            "atol": 1e-8 if atol is None else float(atol),
+            "nsteps": runs.accepted,
+            "netfails": runs.rejected,
+            "nfevals": runs.evaluations,
+            "t_reached": runs.t_reached,
+        }
+    else:
+        steps, h = rk4_grid(t_final, n_out + 1, dt)
     if method == "compiled":
         compiler = find_compiler()
         if compiler is None:
@@ -440,6 +525,9 @@ def simulate_batch(
     x0_all = np.broadcast_to(states0, (batch, _N)).copy()
     gains_all = np.broadcast_to(rows, (batch, rows.shape[1])).copy()
     status = _classify(final, x_refs(controller, gains_all), tolerance)
+    if stopped is not None:
+        for code, name in _STOPPED.items():
+            status[stopped == code] = name
     t = states = None
     if n_points is not None:
         t = np.linspace(0.0, t_final, int(n_points))
@@ -456,6 +544,7 @@ def simulate_batch(
         method=method,
         t=t,
         states=states,
+        info=info,
     )
 
 

@@ -48,7 +48,7 @@ import numpy as np
 
 from pendulum.model import STATE_NAMES
 
-__all__ = ["METRIC_NAMES", "Metrics", "compute_metrics", "metric_arrays", "metrics_at"]
+__all__ = ["METRIC_NAMES", "Metrics", "compute_metrics", "energy_used", "metric_arrays", "metrics_at"]
 
 _DEG = math.pi / 180
 
@@ -194,6 +194,53 @@ def metric_arrays(t, states, u, x_ref, *, threshold: float = _DEG) -> dict[str, 
     }
     assert tuple(result) == METRIC_NAMES
     return result
+
+
+def energy_used(t, states, u) -> float | np.ndarray:
+    """The mechanical work the force does in either direction, the integral of ``|u xdot|`` over the run, J.
+
+    The trapezoidal rule on the output grid (so, like the other metrics, it
+    resolves the run only as finely as its output times).
+
+    Parameters
+    ----------
+    t : array_like, shape (N,)
+        Output times, s, increasing.
+    states : array_like, shape (N, 4) or (B, N, 4)
+        ``[x, theta, xdot, thetadot]`` of one run or a batch.
+    u : array_like, shape (N,) or (B, N)
+        Control force, N.
+
+    Returns
+    -------
+    float or numpy.ndarray, shape (B,)
+
+    Raises
+    ------
+    ValueError
+        If the shapes do not match or fewer than two samples are given.
+
+    Examples
+    --------
+    A constant 2 N pushing a cart that moves at 3 m/s for 1 s does 6 J:
+
+    >>> import numpy as np
+    >>> t = np.linspace(0.0, 1.0, 11)
+    >>> states = np.zeros((11, 4)); states[:, 2] = 3.0
+    >>> energy_used(t, states, np.full(11, 2.0))
+    6.0
+    """
+    t = np.asarray(t, dtype=float)
+    states = np.asarray(states, dtype=float)
+    u = np.asarray(u, dtype=float)
+    if t.ndim != 1 or t.size < 2 or states.shape[-2:] != (t.size, 4) or u.shape != states.shape[:-1]:
+        raise ValueError(
+            f"expected t (N,), states (N, 4) or (B, N, 4), u (N,) or (B, N) with N >= 2; "
+            f"got {t.shape}, {states.shape}, {u.shape}"
+        )
+    power = np.abs(u * states[..., 2])
+    work = np.sum(0.5 * (power[..., 1:] + power[..., :-1]) * np.diff(t), axis=-1)
+    return float(work) if work.ndim == 0 else work
 
 
 def compute_metrics(t, states, u, *, x_ref: float = 0.0, threshold: float = _DEG) -> Metrics:

@@ -5,7 +5,9 @@ controller (:func:`pendulum.model.closed_loop_of`); nothing here re-derives
 the model.  The default integrator is CVODES (BDF with Newton iterations and
 the exact Jacobian from CasADi's algorithmic differentiation);
 ``method="rk4"`` is the fixed-step classical Runge-Kutta scheme also used by
-:func:`pendulum.simulate_batch`.
+:func:`pendulum.simulate_batch`; ``method="dopri5"`` and ``"dop853"`` are the
+adaptive explicit Runge-Kutta pairs of :mod:`pendulum.simulation._adaptive`
+in compiled C.
 """
 
 from __future__ import annotations
@@ -33,6 +35,7 @@ from pendulum.model import (
     closed_loop_of,
     evaluate_function,
 )
+from pendulum.simulation._adaptive import ADAPTIVE_METHODS, _compiler_for, _force, _run_one
 from pendulum.simulation._compiled import rk4_graph
 from pendulum.simulation._limits import check_output_size, check_steps
 
@@ -42,7 +45,14 @@ if TYPE_CHECKING:
 __all__ = ["MAX_ANGLE", "METHODS", "Trajectory", "rk4_grid", "simulate", "wrap_angle"]
 
 #: Integration methods accepted by :func:`simulate`.
-METHODS = ("cvodes", "rk4")
+METHODS = ("cvodes", "rk4", *ADAPTIVE_METHODS)
+
+# Why an adaptive run stopped, by its status (see pendulum.simulation._adaptive.RUN_STATUSES).
+_ADAPTIVE_FAILURES = {
+    "non-finite": "the state became non-finite",
+    "max_steps": "max_steps = {max_steps} steps were not enough (raise max_steps)",
+    "step_too_small": "the step size fell below the resolution of t",
+}
 
 #: Largest |theta0| accepted, rad: beyond it float64 resolves the angle worse than 1e-10 rad.
 MAX_ANGLE = 1e6
@@ -96,10 +106,11 @@ class Trajectory:
     controller : Controller
         The law and its gains.
     method : str
-        ``"cvodes"`` or ``"rk4"``.
+        ``"cvodes"``, ``"rk4"``, ``"dopri5"`` or ``"dop853"``.
     info : dict
-        Solver statistics (CVODES: steps, RHS evaluations, error-test
-        failures; RK4: the step used and the number of steps).
+        Solver statistics (CVODES, DOPRI5, DOP853: steps ``nsteps``, RHS
+        evaluations ``nfevals``, error-test failures ``netfails``; RK4: the
+        step used and the number of steps).
 
     Examples
     --------
@@ -276,10 +287,10 @@ def _only_for(method: str, **given) -> None:
     """Reject options that the chosen method would silently ignore."""
     ignored = [name for name, value in given.items() if value is not None]
     if ignored:
-        other = "rk4" if method == "cvodes" else "cvodes"
+        other = "method='rk4' only" if method != "rk4" else "method='cvodes' only (or 'dopri5', 'dop853')"
         raise ValueError(
-            f"{', '.join(ignored)} {'applies' if len(ignored) == 1 else 'apply'} to method='{other}' "
-            f"only; method='{method}' would ignore {'it' if len(ignored) == 1 else 'them'}"
+            f"{', '.join(ignored)} {'applies' if len(ignored) == 1 else 'apply'} to {other}; "
+            f"method='{method}' would ignore {'it' if len(ignored) == 1 else 'them'}"
         )
 
 
@@ -309,19 +320,26 @@ def simulate(
         The plant (default: the paper's).
     controller : Controller
         Any controller (default: law (9) with the paper's gains, x_ref = 0).
-    method : {"cvodes", "rk4"}
+    method : {"cvodes", "rk4", "dopri5", "dop853"}
         ``"cvodes"``: variable-step BDF with error control ``rtol``/``atol``.
         ``"rk4"``: fixed-step classical Runge-Kutta with step ``dt`` (or
         slightly less, see :func:`rk4_grid`).
+        ``"dopri5"``, ``"dop853"``: adaptive explicit Runge-Kutta pairs of
+        order 5(4) and 8(5,3) in compiled C with error control
+        ``rtol``/``atol``, the output times reached by dense output (see
+        :func:`pendulum.simulation.integrate_adaptive`); they need a C compiler.
     rtol, atol : float, optional
-        CVODES relative and absolute tolerances (> 0; default 1e-8 each).
-        Only for ``"cvodes"``.
+        Relative and absolute tolerances (> 0; default 1e-8 each), with
+        SciPy's meaning for ``"dopri5"``/``"dop853"`` (``rtol`` at least
+        2.2e-14).  Not for ``"rk4"``.
     n_points : int
         Number of output times, evenly spaced over [0, t_final] (>= 2).
     dt : float, optional
         RK4 step, s (> 0; default 1e-3).  Only for ``"rk4"``.
     max_steps : int
-        CVODES step limit between two output times.
+        Step limit: for ``"cvodes"`` between two output times, for
+        ``"dopri5"``/``"dop853"`` over the whole run (accepted and rejected
+        steps).  Not used by ``"rk4"``.
 
     Returns
     -------
@@ -339,8 +357,11 @@ def simulate(
         limit (:data:`pendulum.simulation.MAX_OUTPUT_VALUES`,
         :data:`pendulum.simulation.MAX_RK4_STEPS`).
     SimulationError
-        If the integration fails or a state becomes non-finite; the message
-        and ``error.t_reached`` give the last time reached.
+        If the integration fails (for ``"dopri5"``/``"dop853"`` also when it
+        needs more than ``max_steps`` steps) or a state becomes non-finite;
+        the message and ``error.t_reached`` give the last time reached.
+    CompilerError
+        For ``"dopri5"``/``"dop853"``, if no C compiler is found or it fails.
 
     Warns
     -----
@@ -358,6 +379,12 @@ def simulate(
     (2001, 4)
     >>> bool(abs(traj.theta_wrapped[-1]) < 1e-2)
     True
+
+    The same run with the adaptive DOP853 in compiled C:
+
+    >>> fast = simulate([0.01, np.pi, 0, 0], 20.0, method="dop853", rtol=1e-10, atol=1e-10)
+    >>> bool(np.abs(fast.states - traj.states).max() < 1e-4), fast.info["nsteps"] < 2000
+    (True, True)
     """
     if method not in METHODS:
         raise ValueError(f"unknown method {method!r}; expected one of {', '.join(METHODS)}")
@@ -370,12 +397,22 @@ def simulate(
     t = np.linspace(0.0, t_final, n_points)
     states = np.empty((n_points, _N))
     states[0] = state0
-    if method == "cvodes":
+    if method != "rk4":
         _only_for(method, dt=dt)
         rtol = 1e-8 if rtol is None else _positive("rtol", rtol)
         atol = 1e-8 if atol is None else _positive("atol", atol)
         if isinstance(max_steps, bool) or not isinstance(max_steps, (int, np.integer)) or max_steps < 1:
             raise ValueError(f"max_steps must be a positive integer, got {max_steps!r}")
+    if method in ADAPTIVE_METHODS:
+        compiler = _compiler_for(method)
+        runs = _run_one(loop, compiler, method, state0, gains, plant, t[1:], rtol, atol, int(max_steps))
+        status = str(runs.status[0])
+        if status != "ok":
+            reason = _ADAPTIVE_FAILURES[status].format(max_steps=max_steps)
+            raise _failure(reason, float(runs.t_reached[0]), t_final, method.upper())
+        states[1:] = runs.states[0]
+        info = {"nsteps": int(runs.accepted[0]), "nfevals": int(runs.evaluations[0]), "netfails": int(runs.rejected[0])}
+    elif method == "cvodes":
         integrator = _cvodes(loop, t_final, n_points, rtol, atol, int(max_steps))
         # Evaluate through a CasADi buffer: CVODES writes the (4, N-1) column-major output straight
         # into the rows 1.. of `states` (row-major (N-1, 4)), with no DM conversions.
@@ -405,11 +442,15 @@ def simulate(
     if not finite.all():
         first_bad = int(np.argmin(finite))
         raise _failure("the state became non-finite", float(t[first_bad - 1]), t_final, method.upper())
-    (u,) = evaluate_function(loop.force, states, gains, plant)
+    if method in ADAPTIVE_METHODS:  # the force by the same compiled library
+        u = _force(loop, compiler, states, gains, plant)
+    else:
+        (u,) = evaluate_function(loop.force, states, gains, plant)
+        u = np.ascontiguousarray(u[:, 0])
     return Trajectory(
         t=t,
         states=states,
-        u=np.ascontiguousarray(u[:, 0]),
+        u=u,
         params=params,
         controller=controller,
         method=method,

@@ -1,0 +1,504 @@
+"""Adaptive explicit Runge-Kutta integration of any closed loop in compiled C: DOPRI5 and DOP853.
+
+The right-hand side is the composed closed loop ``f(x, u(x))``
+(:func:`pendulum.model.closed_loop_of`), turned into C by CasADi's code
+generator; it is compiled together with the hand-written driver
+``pendulum/simulation/adaptive.c`` into one shared library, kept in the
+verified cache of :mod:`pendulum.simulation._cache`
+(:func:`~pendulum.simulation.compiled_library`) and called through ``ctypes``.
+One library serves every plant, gain vector, tolerance and output grid of a
+law: they are arguments, not constants.
+
+The driver (see the comment at the top of ``adaptive.c``) holds the two
+methods as Butcher tableaux with one stepping loop and a separate step-size
+controller:
+
+- ``"dopri5"``: Dormand-Prince 5(4) with FSAL and its 4th-order continuous
+  extension (Hairer, Norsett and Wanner; SciPy's ``RK45``), PI step control
+  with beta = 0.04 as in Hairer's ``dopri5.f``;
+- ``"dop853"``: Dormand-Prince 8(5,3) with FSAL and its 7th-order dense
+  output (Hairer's ``dop853.f``; SciPy's ``DOP853``), beta = 0.
+
+``rtol`` and ``atol`` mean what they mean in ``scipy.integrate.solve_ivp``
+(the error norm is the RMS of ``err / (atol + rtol max(|y|, |y_new|))``), and
+the first step is chosen as SciPy chooses it.  Output times are hit by dense
+output, never by stepping to them, so the output grid does not change the
+steps.  Each run has its own step size; a batch is spread over threads by
+OpenMP where the compiler has it (else the runs go one after the other), each
+thread stepping four runs in lockstep so that their evaluations overlap in
+the processor, and a run's result does not depend on the threads or on the
+other runs (a batch gives what single runs give, bit for bit).
+
+A run stops early, with its status (:data:`RUN_STATUSES`), when its state or
+derivative becomes non-finite, when ``|x - x_ref|`` or ``|xdot|`` exceeds
+``runaway``, after ``max_steps`` steps, or when the step falls below SciPy's
+floor of 10 units in the last place of t; its outputs after the time it
+reached are NaN.  Nothing here raises on a failed run.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import math
+import os
+import re
+from dataclasses import dataclass
+from functools import lru_cache
+from importlib import resources
+
+import casadi as ca
+import numpy as np
+
+from pendulum.model import PARAM_NAMES, STATE_NAMES, ClosedLoop
+from pendulum.simulation._cache import CompilerError, compiled_library, find_compiler
+
+__all__ = [
+    "ADAPTIVE_FLAGS",
+    "ADAPTIVE_METHODS",
+    "RUN_STATUSES",
+    "AdaptiveRuns",
+    "adaptive_source",
+    "integrate_adaptive",
+    "openmp_available",
+]
+
+#: The adaptive methods: Dormand-Prince 5(4) and 8(5,3), both with dense output.
+ADAPTIVE_METHODS = ("dopri5", "dop853")
+
+#: Outcome of a run of :func:`integrate_adaptive`, indexed by the driver's status code.
+RUN_STATUSES = ("ok", "non-finite", "runaway", "max_steps", "step_too_small")
+
+#: Compiler options of the adaptive library, after :data:`~pendulum.simulation.CFLAGS` (plus
+#: ``-fopenmp`` where the compiler has OpenMP).  ``-fno-math-errno`` lets the compiler turn the sine
+#: and cosine of one angle into one ``sincos`` call; ``-ffp-contract=off`` keeps every run's
+#: arithmetic the same in a batch and alone; ``-fvisibility=hidden`` lets it inline the generated
+#: functions (no ELF interposition); no ``-ffast-math``: NaN and inf must propagate.
+ADAPTIVE_FLAGS: tuple[str, ...] = ("-fno-math-errno", "-ffp-contract=off", "-fvisibility=hidden")
+
+# SciPy's step-size controller: the safety factor and the limits of one change of step.
+_SAFETY, _MIN_FACTOR, _MAX_FACTOR = 0.9, 0.2, 10.0
+# Runs a thread integrates in lockstep (their evaluations overlap in the processor), and runs a thread
+# takes from the batch at a time.
+_LANES, _CHUNK = 4, 16
+# SciPy's smallest relative tolerance (100 machine epsilons).
+_MIN_RTOL = 100 * np.finfo(float).eps
+
+_NX, _NP = len(STATE_NAMES), len(PARAM_NAMES)
+_STATUS_NAMES = np.array(RUN_STATUSES)
+_COMPILERS: dict = {}  # (finder, PATH) -> what the finder found, for _compiler_for
+
+_OPENMP_PROBE = """
+#include <omp.h>
+int pendulum_openmp_probe(void) {
+    int threads = 0;
+#pragma omp parallel reduction(+ : threads)
+    threads += 1;
+    return threads + omp_get_max_threads();
+}
+"""
+
+
+@dataclass(frozen=True, eq=False)  # holds arrays: compare fields explicitly
+class AdaptiveRuns:
+    """The outcome of :func:`integrate_adaptive`: outputs, per-run status and statistics.
+
+    Attributes
+    ----------
+    states : numpy.ndarray, shape (B, n_out, 4)
+        The state at every output time; NaN after ``t_reached`` for a run that stopped early.
+    status : numpy.ndarray of str, shape (B,)
+        One of :data:`RUN_STATUSES` per run: ``"ok"`` (reached the end),
+        ``"non-finite"``, ``"runaway"``, ``"max_steps"``, ``"step_too_small"``.
+    t_reached : numpy.ndarray, shape (B,)
+        Time of the last accepted step, s (the end time for ``"ok"``).
+    accepted, rejected, evaluations : numpy.ndarray of int, shape (B,)
+        Accepted and rejected steps, and evaluations of the right-hand side
+        (the initial-step choice and the dense outputs included).
+    trace : numpy.ndarray, shape (steps, 5), or None
+        ``(t, state)`` after each accepted step of a single run, if asked for.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from pendulum import Params, Unified
+    >>> from pendulum.model import closed_loop_of
+    >>> from pendulum.simulation import find_compiler
+    >>> runs = integrate_adaptive(closed_loop_of(Unified()), [0.0, 0.3, 0.0, 0.0], Unified().vector(),
+    ...                           Params().vector(), [1.0, 2.0], compiler=find_compiler())
+    >>> runs.states.shape, runs.status.tolist(), bool(runs.accepted[0] > 10)
+    ((1, 2, 4), ['ok'], True)
+    """
+
+    states: np.ndarray
+    status: np.ndarray
+    t_reached: np.ndarray
+    accepted: np.ndarray
+    rejected: np.ndarray
+    evaluations: np.ndarray
+    trace: np.ndarray | None = None
+
+
+def _driver() -> str:
+    return resources.files("pendulum.simulation").joinpath("adaptive.c").read_text()
+
+
+@lru_cache(maxsize=128)  # bounded: one entry per law
+def _source(loop: ClosedLoop) -> str:
+    state, gains = ca.SX.sym("state", _NX), ca.SX.sym("gains", loop.n_gains)
+    params = ca.SX.sym("params", _NP)
+    rhs = ca.Function("pendulum_rhs", [state, gains, params], [loop.rhs(state, gains, params)])
+    force = ca.Function("pendulum_force", [state, gains, params], [loop.force(state, gains, params)])
+    generator = ca.CodeGenerator("pendulum_rhs.c", {"with_header": False, "casadi_real": "double"})
+    generator.add(rhs)
+    generator.add(force)
+    functions = (rhs, force)
+    sizes = {
+        "PENDULUM_NX": rhs.nnz_in(0),
+        "PENDULUM_SZ_ARG": max(f.sz_arg() for f in functions),
+        "PENDULUM_SZ_RES": max(f.sz_res() for f in functions),
+        "PENDULUM_SZ_IW": max(f.sz_iw() for f in functions),
+        "PENDULUM_SZ_W": max(f.sz_w() for f in functions),
+        "PENDULUM_IX": STATE_NAMES.index("x"),
+        "PENDULUM_IXDOT": STATE_NAMES.index("xdot"),
+    }
+    header = "".join(f"#define {name} {value}\n" for name, value in sizes.items())
+    return f"{generator.dump()}\n/* sizes of pendulum_rhs and pendulum_force */\n{header}\n{_driver()}"
+
+
+def adaptive_source(loop: ClosedLoop) -> str:
+    """The C translation unit of the adaptive integrators of a closed loop.
+
+    CasADi's C of ``pendulum_rhs:(state, gains, params) -> state_dot`` and
+    ``pendulum_force:(state, gains, params) -> u`` (the closed loop's ``rhs``
+    and ``force``), their sizes as macros, then the driver ``adaptive.c``.
+    Its SHA-256 names the cached library.
+
+    Parameters
+    ----------
+    loop : ClosedLoop
+        The composed closed loop (:func:`pendulum.model.closed_loop_of`).
+
+    Returns
+    -------
+    str
+        The C source.
+
+    Examples
+    --------
+    >>> from pendulum import Unified
+    >>> from pendulum.model import closed_loop_of
+    >>> source = adaptive_source(closed_loop_of(Unified()))
+    >>> "pendulum_rhs" in source and "pendulum_adaptive_run" in source
+    True
+    """
+    if not isinstance(loop, ClosedLoop):
+        raise TypeError(f"loop must be a ClosedLoop (pendulum.model.closed_loop_of), got {type(loop).__name__}")
+    return _source(loop)
+
+
+@lru_cache(maxsize=8)
+def _openmp_flags(compiler: str) -> tuple[str, ...]:
+    try:
+        compiled_library("pendulum_openmp_probe", _OPENMP_PROBE, compiler, ("-fopenmp",))
+    except CompilerError:
+        return ()
+    return ("-fopenmp",)
+
+
+def _compiler_for(method: str) -> str:
+    """The C compiler for an adaptive method, or a one-line CompilerError that says what to do instead.
+
+    The search of ``PATH`` is remembered per value of ``PATH`` (it costs more than a short run).
+    """
+    key = (find_compiler, os.environ.get("PATH"))
+    if key not in _COMPILERS:
+        _COMPILERS.clear()
+        _COMPILERS[key] = find_compiler()
+    compiler = _COMPILERS[key]
+    if compiler is None:
+        raise CompilerError(
+            f"method={method!r} runs compiled C and needs a C compiler (gcc or cc) on PATH, and none was found; "
+            "install one, or use method='cvodes' (simulate) or method='compiled'/'numpy' (simulate_batch)"
+        )
+    return compiler
+
+
+def openmp_available(compiler: str) -> bool:
+    """Whether ``compiler`` builds and links OpenMP code (then batches run on several threads).
+
+    Found by compiling a small OpenMP probe once (cached like any library).
+
+    Parameters
+    ----------
+    compiler : str
+        Path of the C compiler (see :func:`pendulum.simulation.find_compiler`).
+
+    Returns
+    -------
+    bool
+
+    Examples
+    --------
+    >>> from pendulum.simulation import find_compiler
+    >>> isinstance(openmp_available(find_compiler()), bool)
+    True
+    """
+    return bool(_openmp_flags(compiler))
+
+
+class _Library:
+    """The loaded driver of one closed loop, with the ctypes signatures of its entry points."""
+
+    def __init__(self, path: str, openmp: bool) -> None:
+        self.path, self.openmp = path, openmp
+        library = ctypes.CDLL(path)
+        p, i64, f64, i32 = ctypes.c_void_p, ctypes.c_int64, ctypes.c_double, ctypes.c_int
+        self.run = library.pendulum_adaptive_run
+        self.run.restype = i32
+        self.run.argtypes = [
+            i32, i64, p, i64, p, i64, p, i64, p, i64,  # method, runs, x0, gains, params, x_ref (+ strides)
+            f64, f64, p, i64,  # runaway, t0, t_out, n_out
+            f64, f64, i64,  # rtol, atol, max_steps
+            f64, f64, f64, f64,  # safety, min_factor, max_factor, beta
+            i32, i32, i64,  # threads, lanes, chunk
+            p, p, p, p, p, i64,  # out, status, stats, t_reached, trace, trace_capacity
+        ]  # fmt: skip
+        self.step = library.pendulum_adaptive_step
+        self.step.restype = i32
+        self.step.argtypes = [i32, p, p, p, f64, f64, f64, p, i64, p, p, p]
+        self.force = library.pendulum_adaptive_force
+        self.force.restype = i32
+        self.force.argtypes = [i64, p, p, p, p]
+        beta = library.pendulum_adaptive_beta
+        beta.restype, beta.argtypes = f64, [i32]
+        self.beta = {name: beta(code) for code, name in enumerate(ADAPTIVE_METHODS)}
+
+
+@lru_cache(maxsize=128)  # bounded: one entry per law and compiler
+def _library(loop: ClosedLoop, compiler: str) -> _Library:
+    flags = ADAPTIVE_FLAGS + _openmp_flags(compiler)
+    name = "pendulum_adaptive_" + re.sub(r"\W", "_", loop.key)
+    path = compiled_library(name, _source(loop), compiler, flags)
+    return _Library(str(path), "-fopenmp" in flags)
+
+
+def _rows(name: str, value, size: int, names: tuple[str, ...]) -> np.ndarray:
+    array = np.asarray(value, dtype=float)
+    if array.ndim == 1:
+        array = array[None, :]
+    if array.ndim != 2 or array.shape[1] != size or array.shape[0] == 0:
+        raise ValueError(
+            f"{name} must have shape ({size},) or (B, {size}) ordered [{', '.join(names)}], got {np.shape(value)}"
+        )
+    return np.ascontiguousarray(array)
+
+
+def _tolerance(name: str, value, smallest: float) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise ValueError(f"{name} must be a positive number, got {value!r}")
+    value = float(value)
+    if not (math.isfinite(value) and value > 0):
+        raise ValueError(f"{name} must be positive and finite, got {value!r}")
+    if value < smallest:
+        raise ValueError(f"{name} = {value:g} is below {smallest:.3g} (100 machine epsilons), which no step can meet")
+    return value
+
+
+def integrate_adaptive(
+    loop: ClosedLoop,
+    x0,
+    gains,
+    plants,
+    t_out,
+    *,
+    compiler: str,
+    method: str = "dopri5",
+    rtol: float = 1e-8,
+    atol: float = 1e-8,
+    max_steps: int = 100_000,
+    runaway: float = math.inf,
+    x_ref=0.0,
+    threads: int = 1,
+) -> AdaptiveRuns:
+    """Integrate runs of a closed loop from t = 0 with DOPRI5 or DOP853 in compiled C.
+
+    The library is compiled on first use (a second or two) and cached on
+    disk; later calls only load it.  Each run chooses its own steps; the
+    output times are reached by dense output.
+
+    Parameters
+    ----------
+    loop : ClosedLoop
+        The composed closed loop (:func:`pendulum.model.closed_loop_of`).
+    x0 : array_like, shape (B, 4) or (4,)
+        Initial states at t = 0; one row shared by all runs if 1-D.
+    gains : array_like, shape (B, k) or (k,)
+        Gain vectors of the law, per run or shared.
+    plants : array_like, shape (B, 6) or (6,)
+        Plant parameters ``[M, m, l, g, beta, J]``, per run or shared.
+    t_out : array_like, shape (n_out,)
+        Output times, s: increasing, all after 0; the last is the end time.
+    compiler : str
+        Path of the C compiler (see :func:`pendulum.simulation.find_compiler`).
+    method : {"dopri5", "dop853"}
+        The embedded pair.
+    rtol, atol : float
+        Relative and absolute tolerances, as in ``scipy.integrate.solve_ivp``
+        (``rtol`` at least 100 machine epsilons).
+    max_steps : int
+        Most steps of a run, accepted and rejected; a run that needs more
+        stops with status ``"max_steps"``.
+    runaway : float
+        A run stops with status ``"runaway"`` as soon as ``|x - x_ref|`` or
+        ``|xdot|`` exceeds this after a step (default: never).
+    x_ref : float or array_like, shape (B,)
+        Commanded cart position of each run, for ``runaway``.
+    threads : int
+        Threads of a batch (ignored where the library has no OpenMP).
+
+    Returns
+    -------
+    AdaptiveRuns
+        The states at ``t_out``, and each run's status and statistics.
+
+    Raises
+    ------
+    ValueError
+        On bad shapes, batch sizes that differ, times that do not increase
+        from after 0, an unknown method, a tolerance that is not positive,
+        or a bad ``max_steps``, ``runaway`` or ``threads``.
+    CompilerError
+        If the library cannot be compiled or loaded.
+
+    Examples
+    --------
+    Two runs of case 1, one with the cart 1 cm off and one 2 cm off, to 5 s:
+
+    >>> import numpy as np
+    >>> from pendulum import Params, Unified
+    >>> from pendulum.model import closed_loop_of
+    >>> from pendulum.simulation import find_compiler
+    >>> runs = integrate_adaptive(closed_loop_of(Unified()), [[0.01, np.pi, 0, 0], [0.02, np.pi, 0, 0]],
+    ...                           Unified().vector(), Params().vector(), np.linspace(0.5, 5.0, 10),
+    ...                           compiler=find_compiler(), method="dop853", rtol=1e-10, atol=1e-10)
+    >>> runs.states.shape, runs.status.tolist()
+    ((2, 10, 4), ['ok', 'ok'])
+    """
+    if not isinstance(loop, ClosedLoop):
+        raise TypeError(f"loop must be a ClosedLoop (pendulum.model.closed_loop_of), got {type(loop).__name__}")
+    if method not in ADAPTIVE_METHODS:
+        raise ValueError(f"unknown adaptive method {method!r}; expected one of {', '.join(ADAPTIVE_METHODS)}")
+    rtol = _tolerance("rtol", rtol, _MIN_RTOL)
+    atol = _tolerance("atol", atol, 0.0)
+    if isinstance(max_steps, bool) or not isinstance(max_steps, (int, np.integer)) or max_steps < 1:
+        raise ValueError(f"max_steps must be a positive integer, got {max_steps!r}")
+    if isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1:
+        raise ValueError(f"threads must be a positive integer, got {threads!r}")
+    runaway = float(runaway)
+    if not runaway > 0:
+        raise ValueError(f"runaway must be positive, got {runaway!r}")
+    times = np.ascontiguousarray(t_out, dtype=float)
+    if times.ndim != 1 or times.size == 0 or not np.isfinite(times).all():
+        raise ValueError(f"t_out must be a non-empty 1-D array of finite times, got shape {times.shape}")
+    if times[0] <= 0 or np.any(np.diff(times) <= 0):
+        raise ValueError("t_out must increase strictly, from a first time after 0")
+    states0 = _rows("x0", x0, _NX, STATE_NAMES)
+    gain_rows = _rows("gains", gains, loop.n_gains, tuple(f"gains[{j}]" for j in range(loop.n_gains)))
+    plant_rows = _rows("plants", plants, _NP, PARAM_NAMES)
+    refs = np.ascontiguousarray(np.atleast_1d(np.asarray(x_ref, dtype=float)))
+    if refs.ndim != 1:
+        raise ValueError(f"x_ref must be a number or a 1-D array, got shape {refs.shape}")
+    arrays = {"x0": states0, "gains": gain_rows, "plants": plant_rows, "x_ref": refs}
+    sizes = {name: a.shape[0] for name, a in arrays.items() if a.shape[0] != 1}
+    if len(set(sizes.values())) > 1:
+        raise ValueError("batch sizes differ: " + ", ".join(f"{k} has {v} rows" for k, v in sizes.items()))
+    if not all(np.isfinite(a).all() for a in arrays.values()):
+        raise ValueError("x0, gains, plants and x_ref must be finite")
+    batch = next(iter(sizes.values()), 1)
+    library = _library(loop, compiler)
+    return _run(library, method, batch, states0, gain_rows, plant_rows, refs, times, rtol, atol, int(max_steps),
+                runaway, library.beta[method], int(threads), _LANES)  # fmt: skip
+
+
+def _force(loop: ClosedLoop, compiler: str, states: np.ndarray, gains: np.ndarray, plant: np.ndarray) -> np.ndarray:
+    """The control force (N,) at the states (N, 4) of one run, by the compiled library of the loop."""
+    library = _library(loop, compiler)
+    states = np.ascontiguousarray(states, dtype=float)
+    gains, plant = np.ascontiguousarray(gains, dtype=float), np.ascontiguousarray(plant, dtype=float)
+    u = np.empty(states.shape[0])
+    library.force(states.shape[0], states.ctypes.data, gains.ctypes.data, plant.ctypes.data, u.ctypes.data)
+    return u
+
+
+def _run_one(
+    loop: ClosedLoop,
+    compiler: str,
+    method: str,
+    state0: np.ndarray,
+    gains: np.ndarray,
+    plant: np.ndarray,
+    t_out: np.ndarray,
+    rtol: float,
+    atol: float,
+    max_steps: int,
+) -> AdaptiveRuns:
+    """One run for :func:`pendulum.simulate`, which has validated everything but the adaptive tolerances."""
+    rtol, atol = _tolerance("rtol", rtol, _MIN_RTOL), _tolerance("atol", atol, 0.0)
+    library = _library(loop, compiler)
+    return _run(library, method, 1, np.ascontiguousarray(state0[None, :]), np.ascontiguousarray(gains[None, :]),
+                np.ascontiguousarray(plant[None, :]), np.zeros(1), np.ascontiguousarray(t_out), rtol, atol,
+                max_steps, math.inf, library.beta[method], 1, 1)  # fmt: skip
+
+
+def _run(
+    library: _Library,
+    method: str,
+    batch: int,
+    states0: np.ndarray,
+    gain_rows: np.ndarray,
+    plant_rows: np.ndarray,
+    refs: np.ndarray,
+    times: np.ndarray,
+    rtol: float,
+    atol: float,
+    max_steps: int,
+    runaway: float,
+    beta: float,
+    threads: int,
+    lanes: int,
+    trace_capacity: int = 0,
+) -> AdaptiveRuns:
+    """The call into the driver (validated inputs; ``beta``, ``lanes`` and the trace are for tests)."""
+    out = np.empty((batch, times.size, _NX))
+    status = np.empty(batch, dtype=np.intc)
+    stats = np.empty((batch, 3), dtype=np.int64)
+    t_reached = np.empty(batch)
+    trace = np.zeros((trace_capacity, 1 + _NX)) if trace_capacity else None
+
+    def stride(rows: np.ndarray) -> int:
+        return 0 if rows.shape[0] == 1 else rows.shape[1] if rows.ndim == 2 else 1
+
+    code = library.run(
+        ADAPTIVE_METHODS.index(method), batch,
+        states0.ctypes.data, stride(states0), gain_rows.ctypes.data, stride(gain_rows),
+        plant_rows.ctypes.data, stride(plant_rows), refs.ctypes.data, stride(refs),
+        runaway, 0.0, times.ctypes.data, times.size,
+        rtol, atol, max_steps,
+        _SAFETY, _MIN_FACTOR, _MAX_FACTOR, beta,
+        threads, lanes, _CHUNK,
+        out.ctypes.data, status.ctypes.data, stats.ctypes.data, t_reached.ctypes.data,
+        None if trace is None else trace.ctypes.data, trace_capacity,
+    )  # fmt: skip
+    if code != 0:  # pragma: no cover - the arguments were validated above
+        raise RuntimeError(f"pendulum_adaptive_run returned {code}")
+    if trace is not None:
+        trace = trace[: min(int(stats[0, 0]), trace_capacity)]
+    return AdaptiveRuns(
+        states=out,
+        status=_STATUS_NAMES[status],
+        t_reached=t_reached,
+        accepted=stats[:, 0].copy(),
+        rejected=stats[:, 1].copy(),
+        evaluations=stats[:, 2].copy(),
+        trace=trace,
+    )

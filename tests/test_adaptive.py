@@ -1,0 +1,420 @@
+"""The adaptive DOPRI5 and DOP853 integrators in compiled C, each checked against SciPy or the OS.
+
+References: SciPy's DOP853 at rtol = atol = 1e-12 on the hand-written model of tests/reference_model.py
+(the printed eqs. (1)-(2)), SciPy's own RK45/DOP853 steps and dense outputs, SciPy event location for
+kinks and runaways, and the resident memory the operating system reports.  Nothing is compared with
+an earlier output of this code.
+"""
+
+import math
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+import pytest
+from scipy.integrate import DOP853, RK45, solve_ivp
+from scipy.signal import place_poles
+
+import pendulum
+from pendulum.model import closed_loop_of
+from pendulum.simulation import _adaptive as adaptive
+from pendulum.simulation import find_compiler
+from tests import reference_model as ref
+
+ROOT = Path(__file__).resolve().parents[1]
+METHODS = ("dopri5", "dop853")
+SCIPY_METHOD = {"dopri5": RK45, "dop853": DOP853}
+PLANT = pendulum.Params()
+
+pytestmark = pytest.mark.skipif(find_compiler() is None, reason="the adaptive methods need a C compiler")
+
+
+def reference(x0, t, gains, plant=PLANT, events=None):
+    """SciPy DOP853 at 1e-12 on the reference model under law (9)."""
+    g, p = np.asarray(gains, dtype=float), plant.vector()
+    return solve_ivp(
+        lambda _t, s: ref.closed_loop(s, g, p), (0.0, t[-1]), x0, method="DOP853", rtol=1e-12, atol=1e-12,
+        t_eval=t, events=events,
+    )  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def paper_references():
+    """Cases 1 and 2 over 20 s on 2001 output times, by SciPy."""
+    t = np.linspace(0.0, 20.0, 2001)
+    out = {}
+    for number in (1, 2):
+        case = pendulum.paper_case(number)
+        solution = reference(case.initial_state(), t, case.controller.vector(), case.params)
+        assert solution.success
+        out[number] = solution.y.T
+    return t, out
+
+
+def traced_run(loop, method, x0, gains, t_out, tol, beta=None):
+    """One run through the driver with its accepted steps recorded (and, optionally, another PI beta)."""
+    library = adaptive._library(loop, find_compiler())
+    return adaptive._run(
+        library, method, 1, np.atleast_2d(np.asarray(x0, dtype=float)), np.atleast_2d(gains),
+        PLANT.vector()[None, :], np.zeros(1), np.asarray(t_out, dtype=float), tol, tol, 10**6, math.inf,
+        library.beta[method] if beta is None else beta, 1, 1, trace_capacity=200_000,
+    )  # fmt: skip
+
+
+def one_step(loop, method, y, gains, h, tol, theta):
+    """One step of size h by the driver: y_new, the error norm, and the dense output at theta."""
+    library = adaptive._library(loop, find_compiler())
+    y, gains, params = (np.ascontiguousarray(v, dtype=float) for v in (y, gains, PLANT.vector()))
+    theta = np.ascontiguousarray(theta, dtype=float)
+    y_new, err, dense = np.empty(4), np.empty(1), np.empty((theta.size, 4))
+    code = library.step(
+        adaptive.ADAPTIVE_METHODS.index(method), y.ctypes.data, gains.ctypes.data, params.ctypes.data, h, tol, tol,
+        theta.ctypes.data, theta.size, y_new.ctypes.data, err.ctypes.data, dense.ctypes.data,
+    )  # fmt: skip
+    assert code == 0
+    return y_new, float(err[0]), dense
+
+
+# --- accuracy against SciPy's DOP853 at 1e-12 -------------------------------------------------------------
+
+
+@pytest.mark.parametrize("number", [1, 2], ids=["case1", "case2"])
+@pytest.mark.parametrize("method", METHODS)
+def test_paper_cases_converge_to_dop853_as_the_tolerance_shrinks_and_reach_1e6_in_every_state(
+    method, number, paper_references
+):
+    t, expected = paper_references
+    case = pendulum.paper_case(number)
+    errors = []
+    for tol in (1e-6, 1e-8, 1e-10):
+        traj = pendulum.simulate(
+            case.x0, 20.0, params=case.params, controller=case.controller, method=method, rtol=tol, atol=tol
+        )
+        np.testing.assert_array_equal(traj.t, t)
+        errors.append(np.abs(traj.states - expected[number]).max(axis=0))
+    worst = [e.max() for e in errors]
+    assert worst[0] > 10 * worst[1] > 100 * worst[2], f"max error at rtol = atol = 1e-6, 1e-8, 1e-10: {worst}"
+    assert errors[-1].max() < 1e-6, f"max error per state at 1e-10: {errors[-1]}"
+
+
+# --- the method, step by step, against SciPy's implementation ---------------------------------------------
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_one_step_its_error_norm_and_its_dense_output_equal_scipys_for_the_same_step(method):
+    # From a state in the swing-up of case 1, one step of the size the integrator takes there.
+    loop, gains = closed_loop_of(pendulum.Unified()), pendulum.Unified().vector()
+    y0 = reference([0.01, math.pi, 0.0, 0.0], np.array([0.0, 0.9]), gains).y[:, -1]
+    h, tol = 1e-2, 1e-7 if method == "dopri5" else 1e-10  # an error norm of 0.14, 0.27
+    theta = np.linspace(0.0, 1.0, 9)
+    y_new, err, dense = one_step(loop, method, y0, gains, h, tol, theta)
+
+    solver = SCIPY_METHOD[method](
+        lambda _t, s: ref.closed_loop(s, gains, PLANT.vector()), 0.0, y0, 2 * h, first_step=h, rtol=tol, atol=tol
+    )
+    solver.step()
+    assert solver.t == h  # SciPy accepted the same step
+    scale = tol + np.maximum(np.abs(y0), np.abs(solver.y)) * tol
+    np.testing.assert_allclose(y_new, solver.y, rtol=1e-13, atol=1e-13)
+    assert err == pytest.approx(solver._estimate_error_norm(solver.K, h, scale), rel=1e-6)
+    assert 0.01 < err < 1.0  # a step that the error test looks at, and accepts
+    np.testing.assert_allclose(dense, solver.dense_output()(theta * h).T, rtol=1e-13, atol=1e-13)
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_dense_output_at_the_step_times_equals_the_step_values(method):
+    loop, gains = closed_loop_of(pendulum.Unified()), pendulum.Unified().vector()
+    run = traced_run(loop, method, [0.01, math.pi, 0.0, 0.0], gains, [2.0], 1e-8)
+    t_steps = np.concatenate([[0.0], run.trace[:, 0]])
+    y_steps = np.vstack([[0.01, math.pi, 0.0, 0.0], run.trace[:, 1:]])
+    assert t_steps[-1] == 2.0 and len(t_steps) > 50
+    for k in range(len(t_steps) - 1):
+        y_new, _, dense = one_step(loop, method, y_steps[k], gains, t_steps[k + 1] - t_steps[k], 1e-8, [0.0, 1.0])
+        np.testing.assert_array_equal(y_new, y_steps[k + 1])  # the step itself, recomputed
+        np.testing.assert_array_equal(dense[0], y_steps[k])
+        np.testing.assert_allclose(dense[1], y_steps[k + 1], rtol=1e-14, atol=1e-14)
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_output_times_are_interpolated_and_do_not_change_the_steps(method):
+    loop, gains = closed_loop_of(pendulum.Unified()), pendulum.Unified().vector()
+    x0 = [0.01, math.pi, 0.0, 0.0]
+    bare = traced_run(loop, method, x0, gains, [5.0], 1e-9)
+    dense = traced_run(loop, method, x0, gains, np.linspace(0.0, 5.0, 2001)[1:], 1e-9)
+    np.testing.assert_array_equal(dense.trace, bare.trace)
+    assert dense.states[0, -1].tolist() == bare.states[0, -1].tolist()
+    # between the steps, the outputs are as accurate as the steps themselves
+    expected = reference(x0, np.linspace(0.0, 5.0, 2001), gains).y.T[1:]
+    at_steps = reference(x0, np.concatenate([[0.0], bare.trace[:, 0]]), gains).y.T[1:]
+    step_error = np.abs(bare.trace[:, 1:] - at_steps).max()
+    assert np.abs(dense.states[0] - expected).max() < 3 * step_error
+
+
+@pytest.mark.parametrize(("method", "scipy_method"), [("dopri5", "RK45"), ("dop853", "DOP853")])
+def test_with_scipys_controller_the_steps_are_scipys(method, scipy_method):
+    # beta = 0 is SciPy's step-size controller; initial step, error norm and step rule are then SciPy's.
+    case = pendulum.paper_case(2)
+    loop, gains = closed_loop_of(case.controller), case.controller.vector()
+    for tol in (1e-6, 1e-8):
+        ours = traced_run(loop, method, case.x0, gains, [5.0], tol, beta=0.0)
+        theirs = solve_ivp(
+            lambda _t, s: ref.closed_loop(s, gains, PLANT.vector()), (0.0, 5.0), case.x0, method=scipy_method,
+            rtol=tol, atol=tol,
+        )  # fmt: skip
+        assert len(ours.trace) == len(theirs.t) - 1
+        assert ours.evaluations[0] == theirs.nfev
+        np.testing.assert_allclose(ours.trace[:, 0], theirs.t[1:], rtol=0, atol=1e-4)
+
+
+# --- laws with kinks and switches -------------------------------------------------------------------------
+
+
+def saturated_feedback(u_max: float) -> tuple[pendulum.CasadiController, np.ndarray]:
+    """u = -K (x - [0.5, 0, 0, 0]) clipped to |u| <= u_max with if_else; K places the poles -2..-5."""
+    A, B = pendulum.open_loop_linearization("up", params=PLANT)
+    K = place_poles(A, B[:, None], [-2.0, -3.0, -4.0, -5.0]).gain_matrix[0]
+    state, gains, params = ca.SX.sym("state", 4), ca.SX.sym("gains", 5), ca.SX.sym("params", 6)
+    u = -ca.dot(gains[:4], state - ca.vertcat(gains[4], 0, 0, 0))
+    u = ca.if_else(u > u_max, u_max, ca.if_else(u < -u_max, -u_max, u))
+    law = ca.Function("saturated_feedback", [state, gains, params], [u])
+    return pendulum.CasadiController(law, np.append(K, 0.5), gain_names=("Kx", "Kth", "Kxd", "Kthd", "x_ref")), K
+
+
+def piecewise_reference(force, x0, t, events):
+    """DOP853 at 1e-12 on the reference model under ``force(state)``, restarted just past every switch or
+    kink that ``events`` locate, so that no SciPy step straddles one.  Returns the states and the kinks."""
+
+    def rhs(_t, s):
+        return ref.open_loop(s[None], np.array([force(s)]), PLANT.vector()[None])[0]
+
+    for event in events:
+        event.terminal = True
+    pieces, start, state, kinks = [], 0.0, np.asarray(x0, dtype=float), []
+    while True:
+        solution = solve_ivp(
+            rhs, (start, t[-1]), state, method="DOP853", rtol=1e-12, atol=1e-12, events=events, dense_output=True
+        )
+        assert solution.success
+        if solution.status == 0:
+            pieces.append(solution.sol(t[t >= start]).T)
+            return np.concatenate(pieces), np.array(kinks)
+        stop = min(np.concatenate(solution.t_events))
+        kinks.append(stop)
+        pieces.append(solution.sol(t[(t >= start) & (t < stop)]).T)
+        start, state = stop + 1e-12, solution.sol(stop + 1e-12)
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_a_saturated_if_else_law_integrates_like_scipy_with_the_kinks_located(method):
+    controller, K = saturated_feedback(u_max=10.0)
+    x0, t = np.array([0.0, 0.3, 0.0, 0.0]), np.linspace(0.0, 3.0, 31)
+
+    def linear(s):
+        return -K @ (s - [0.5, 0.0, 0.0, 0.0])
+
+    expected, kinks = piecewise_reference(
+        lambda s: np.clip(linear(s), -10.0, 10.0),
+        x0,
+        t,
+        [lambda _t, s: linear(s) - 10.0, lambda _t, s: linear(s) + 10.0],
+    )
+    assert len(kinks) >= 1 and abs(linear(x0)) > 10.0  # starts saturated, and leaves it
+    traj = pendulum.simulate(x0, 3.0, controller=controller, method=method, rtol=1e-10, atol=1e-10, n_points=31)
+    np.testing.assert_allclose(traj.states, expected, rtol=0, atol=1e-7)
+    assert np.abs(traj.u).max() == pytest.approx(10.0)
+    # the steps shrink at the kink, and the run goes on past it
+    run = traced_run(closed_loop_of(controller), method, x0, controller.vector(), [3.0], 1e-10)
+    times = np.concatenate([[0.0], run.trace[:, 0]])
+    steps = np.diff(times)
+    for kink in kinks:
+        assert steps[np.searchsorted(times, kink) - 1] < steps.max() / 100
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_a_bang_bang_law_integrates_through_its_switches_like_scipy(method):
+    # u = -2 N sign(x): the cart oscillates about x = 0 under the hanging pendulum, crossing the switch
+    state, gains, params = ca.SX.sym("state", 4), ca.SX.sym("gains", 1), ca.SX.sym("params", 6)
+    law = ca.Function("bang_bang", [state, gains, params], [ca.if_else(state[0] > 0, -gains[0], gains[0])])
+    controller = pendulum.CasadiController(law, [2.0], gain_names=("F",))
+    x0, t = np.array([0.3, math.pi, 0.0, 0.0]), np.linspace(0.0, 3.0, 31)
+    expected, switches = piecewise_reference(lambda s: -2.0 * np.sign(s[0]), x0, t, [lambda _t, s: s[0]])
+    assert len(switches) >= 2
+    traj = pendulum.simulate(x0, 3.0, controller=controller, method=method, rtol=1e-11, atol=1e-11, n_points=31)
+    np.testing.assert_allclose(traj.states, expected, rtol=0, atol=1e-7)
+
+
+# --- runs that stop early ---------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_a_runaway_run_is_stopped_where_scipy_sees_it_run_away_and_flagged_diverged(method):
+    # theta0 = -2.414 lies in one of the narrow bands where the cart runs away (the sweep of tests/test_batch.py)
+    x0 = [[0.01, math.pi, 0, 0], [0.01, -2.414, 0, 0]]
+    result = pendulum.simulate_batch(x0, 10.0, method=method, rtol=1e-9, atol=1e-9, n_points=101)
+    assert result.status.tolist() == ["converged", "diverged"]
+
+    def runaway(_t, s):
+        return 100.0 - max(abs(s[0]), abs(s[2]))
+
+    runaway.terminal = True
+    seen = reference(np.array(x0[1], dtype=float), np.array([0.0, 10.0]), pendulum.Unified().vector(), events=runaway)
+    (t_event,) = seen.t_events[0]
+    t_reached = result.info["t_reached"]
+    assert t_reached[0] == 10.0 and t_event <= t_reached[1] < t_event + 0.05
+    assert np.isnan(result.final[1]).all() and np.isnan(result.states[1][result.t > t_reached[1]]).all()
+    assert np.isfinite(result.states[1][result.t < t_event]).all()
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_a_law_that_turns_nan_stops_the_run_where_it_does_and_flags_it_non_finite(method):
+    # u = 5 sqrt(1 - x): the cart is pushed right and coasts past x = 1, where the law is NaN
+    state, gains, params = ca.SX.sym("state", 4), ca.SX.sym("gains", 1), ca.SX.sym("params", 6)
+    law = ca.Function("root_law", [state, gains, params], [gains[0] * ca.sqrt(1 - state[0])])
+    controller = pendulum.CasadiController(law, [5.0], gain_names=("k",))
+    result = pendulum.simulate_batch([0.0, 0.0, 0.0, 0.0], 5.0, controller=controller, method=method)
+    assert result.status.tolist() == ["non-finite"]
+
+    def rhs(_t, s):
+        return ref.open_loop(s[None], np.array([5.0 * math.sqrt(max(1 - s[0], 0.0))]), PLANT.vector()[None])[0]
+
+    past_one = lambda _t, s: s[0] - 1.0  # noqa: E731
+    past_one.terminal = True
+    seen = solve_ivp(rhs, (0.0, 5.0), np.zeros(4), method="DOP853", rtol=1e-12, atol=1e-12, events=past_one)
+    assert result.info["t_reached"][0] == pytest.approx(seen.t_events[0][0], abs=1e-3)
+    with pytest.raises(pendulum.SimulationError, match=r"non-finite") as caught:
+        pendulum.simulate([0.0, 0.0, 0.0, 0.0], 5.0, controller=controller, method=method)
+    assert caught.value.t_reached == pytest.approx(seen.t_events[0][0], abs=1e-3)
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_a_finite_time_blow_up_raises_simulation_error_naming_the_time_reached(method):
+    # c < 0 turns the coupled dissipation into a cubic positive feedback (as in tests/test_simulate.py)
+    with pytest.raises(pendulum.SimulationError, match=r"failed at t = [0-9.]+ s \(of 20 s\)") as caught:
+        pendulum.simulate([0.01, math.pi, 0, 0], 20.0, controller=pendulum.Unified(c=-100.0), method=method)
+    assert 0.0 < caught.value.t_reached < 1.0
+
+
+def sliding_mode() -> pendulum.CasadiController:
+    """u = -20 N sign(xdot + x): the state reaches xdot = -x and chatters on it (a Filippov sliding mode)."""
+    state, gains, params = ca.SX.sym("state", 4), ca.SX.sym("gains", 1), ca.SX.sym("params", 6)
+    u = ca.if_else(state[2] + state[0] > 0, -gains[0], gains[0])
+    return pendulum.CasadiController(ca.Function("sliding", [state, gains, params], [u]), [20.0], gain_names=("F",))
+
+
+@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize(("controller", "max_steps"), [(pendulum.Unified(), 50), (sliding_mode(), 5000)],
+                         ids=["paper-law", "sliding-mode"])  # fmt: skip
+def test_exhausting_max_steps_is_a_failed_run_not_a_hang(method, controller, max_steps):
+    x0 = [[0.01, math.pi, 0.0, 0.0], [0.3, 0.0, 0.0, 0.0]]
+    result = pendulum.simulate_batch(x0, 10.0, controller=controller, method=method, max_steps=max_steps, n_points=11)
+    assert result.status.tolist() == ["failed", "failed"]
+    np.testing.assert_array_equal(result.info["nsteps"] + result.info["netfails"], [max_steps, max_steps])
+    assert (result.info["t_reached"] < 10.0).all() and np.isnan(result.final).all()
+    with pytest.raises(pendulum.SimulationError, match=rf"max_steps = {max_steps} steps were not enough"):
+        pendulum.simulate(x0[0], 10.0, controller=controller, method=method, max_steps=max_steps)
+
+
+# --- batches ----------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_batch_runs_equal_single_runs_run_by_run(method, rng):
+    x0 = ref.random_states(rng, 6) * [0.3, 1.0, 0.3, 0.3]
+    gains = np.tile(pendulum.Unified().vector(), (6, 1)) * rng.uniform(0.8, 1.2, (6, 6))
+    plants = np.tile(PLANT.vector(), (6, 1)) * rng.uniform(0.8, 1.2, (6, 6))
+    batch = pendulum.simulate_batch(x0, 3.0, gains=gains, plants=plants, method=method, rtol=1e-9, atol=1e-9,
+                                    n_points=31)  # fmt: skip
+    assert batch.method == method and np.isnan(batch.dt)
+    for i in range(6):
+        single = pendulum.simulate(
+            x0[i], 3.0, params=pendulum.Params(*plants[i]), controller=pendulum.Unified(*gains[i]), method=method,
+            rtol=1e-9, atol=1e-9, n_points=31,
+        )  # fmt: skip
+        np.testing.assert_array_equal(batch.states[i], single.states)
+        assert batch.trajectory(i).info == {**single.info, "t_reached": 3.0}
+        assert batch.trajectory(i).method == method
+
+
+@pytest.mark.skipif(not adaptive.openmp_available(find_compiler() or "cc"), reason="needs OpenMP for threads")
+@pytest.mark.parametrize("method", METHODS)
+def test_serial_and_threaded_batches_are_identical(method):
+    theta = np.linspace(-math.pi, math.pi, 97)  # several chunks of runs per thread
+    theta[[10, 50]] = -2.414, 2.414  # and two that run away (the sweep of tests/test_batch.py)
+    x0 = np.column_stack([np.full(97, 0.01), theta, np.zeros(97), np.zeros(97)])
+    runs = [pendulum.simulate_batch(x0, 6.0, method=method, threads=n, n_points=7) for n in (1, 2, 3)]
+    for other in runs[1:]:
+        np.testing.assert_array_equal(other.states, runs[0].states)
+        np.testing.assert_array_equal(other.status, runs[0].status)
+        for key in ("nsteps", "netfails", "nfevals", "t_reached"):
+            np.testing.assert_array_equal(other.info[key], runs[0].info[key])
+    assert 0 < runs[0].counts()["diverged"] < 97
+
+
+MEMORY_PROBE = """
+import resource, sys
+import numpy as np
+import pendulum
+def peak_mb():
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+for method in ("dopri5", "dop853"):  # load and run once: the library, numpy and casadi are in memory
+    pendulum.simulate([0.01, np.pi, 0, 0], 1.0, method=method, n_points=2)
+before = peak_mb()
+for method in ("dopri5", "dop853"):
+    traj = pendulum.simulate([0.01, np.pi, 0, 0], 1000.0, method=method, n_points=2, rtol=1e-10, atol=1e-10)
+    assert traj.info["nsteps"] > 10000, traj.info
+print(peak_mb() - before)
+"""
+
+
+def test_a_1000_s_run_with_two_outputs_keeps_memory_bounded():
+    child = subprocess.run([sys.executable, "-c", MEMORY_PROBE], capture_output=True, text=True, timeout=300, cwd=ROOT)
+    assert child.returncode == 0, child.stderr
+    growth_mb = float(child.stdout.split()[-1])
+    assert growth_mb < 200, f"peak resident memory grew by {growth_mb:.1f} MB"
+
+
+# --- interface --------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("call", "kwargs", "message"),
+    [
+        (pendulum.simulate, dict(method="dopri5", dt=1e-3), "dt applies to method='rk4' only"),
+        (pendulum.simulate, dict(method="dop853", rtol=0.0), "rtol must be positive"),
+        (pendulum.simulate, dict(method="dopri5", rtol=1e-16), "100 machine epsilons"),
+        (pendulum.simulate, dict(method="dop853", max_steps=0), "max_steps must be a positive integer"),
+        (pendulum.simulate, dict(method="rk4", rtol=1e-9), "rtol applies to method='cvodes' only"),
+        (pendulum.simulate_batch, dict(method="dopri5", dt=1e-3), "dt applies to the RK4 methods"),
+        (pendulum.simulate_batch, dict(method="compiled", rtol=1e-9), "rtol applies to the adaptive methods"),
+        (pendulum.simulate_batch, dict(method="numpy", max_steps=10), "max_steps applies to the adaptive methods"),
+        (pendulum.simulate_batch, dict(method="dop853", max_steps=1.5), "max_steps must be a positive integer"),
+        (pendulum.simulate_batch, dict(method="dopri5", atol=-1.0), "atol must be positive"),
+    ],
+)
+def test_bad_options_raise_value_error_naming_the_problem(call, kwargs, message):
+    with pytest.raises(ValueError, match=message) as caught:
+        call([0.01, math.pi, 0.0, 0.0], 1.0, **kwargs)
+    assert "\n" not in str(caught.value)
+
+
+@pytest.mark.parametrize("call", [pendulum.simulate, pendulum.simulate_batch])
+def test_without_a_compiler_the_adaptive_methods_raise_a_one_line_compiler_error(call, monkeypatch):
+    monkeypatch.setattr(adaptive, "find_compiler", lambda: None)
+    with pytest.raises(pendulum.simulation.CompilerError, match="needs a C compiler") as caught:
+        call([0.01, math.pi, 0.0, 0.0], 1.0, method="dopri5")
+    assert "\n" not in str(caught.value) and "method='cvodes'" in str(caught.value)
+
+
+def test_the_driver_ships_in_the_wheel(tmp_path):
+    subprocess.run(
+        [sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "--wheel-dir", str(tmp_path),
+         str(ROOT)], check=True, capture_output=True, timeout=300,
+    )  # fmt: skip
+    (wheel,) = tmp_path.glob("pendulum-*.whl")
+    with zipfile.ZipFile(wheel) as archive:
+        shipped = archive.read("pendulum/simulation/adaptive.c").decode()
+    assert shipped == (ROOT / "pendulum" / "simulation" / "adaptive.c").read_text()
+    assert shipped in adaptive.adaptive_source(closed_loop_of(pendulum.Unified()))
