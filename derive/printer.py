@@ -3,7 +3,8 @@
 ``ops`` is ``casadi`` for symbolic graphs, or the runtime's numpy namespace
 (``pendulum.model.NUMPY_OPS``) for vectorised evaluation.  Only what the
 models need is supported: arithmetic, integer and rational powers, sqrt, the
-elementary functions below, pi, and for switching and saturated laws
+elementary functions below (``atan2(y, x)`` as ``ops.atan2``, numpy's
+``arctan2``), pi, and for switching and saturated laws
 ``Piecewise`` (``ops.if_else``), ``Max``/``Min`` (``ops.fmax``/``ops.fmin``),
 ``Abs`` (``ops.fabs``), ``sign`` (``ops.sign``), comparisons and
 ``And``/``Or``/``Not`` (``ops.logic_and``/``logic_or``/``logic_not``).
@@ -14,7 +15,7 @@ silently wrong code.
 import sympy as sp
 from sympy.printing.str import StrPrinter
 
-_CASADI_FUNCTIONS = {"sin", "cos", "tan", "exp", "log", "tanh", "atan", "asin", "acos"}
+_CASADI_FUNCTIONS = {"sin", "cos", "tan", "exp", "log", "tanh", "atan", "asin", "acos", "atan2"}
 _RENAMED = {"Abs": "fabs", "sign": "sign"}
 
 

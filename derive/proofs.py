@@ -10,7 +10,7 @@ from __future__ import annotations
 import sympy as sp
 
 from derive import closed_loop, model, stability
-from derive.controllers import unified
+from derive.controllers import energy_lqr, unified
 from derive.controllers.unified import UNIFIED, k1, k2, x_ref
 from derive.model import qddot, qdot, trig_cancel
 from derive.symbols import PAPER_PLANT, F, J, M, beta, g, l, m, theta, thetadot, x, xdot
@@ -136,6 +136,37 @@ def prove_energy_rate() -> sp.Expr:
     return model.energy_rate() - (F * xdot - beta * xdot**2)
 
 
+def _pfl_accelerations(acceleration: sp.Expr) -> sp.Matrix:
+    """[xddot, thetaddot] of eq. (4) under the collocated PFL force for the commanded ``acceleration``."""
+    return model.accelerations().subs(F, energy_lqr.pfl_force(acceleration))
+
+
+def prove_pfl_acceleration() -> sp.Expr:
+    """The PFL force makes the cart acceleration the commanded one, for any command v."""
+    return _pfl_accelerations(energy_lqr.v)[0] - energy_lqr.v
+
+
+def prove_pendulum_energy_rate() -> tuple[sp.Expr, sp.Expr]:
+    """dE_p/dt = -m l thetadot cos(theta) xddot under PFL; with the swing-up command, the rate of the module docstring.
+
+    ``d/dt (E_p - E_up) = -m l k_E (thetadot cos)^2 (E_p - E_up) + m l thetadot cos (k_x (x - x_ref) + k_v xdot)``.
+    """
+    Ep = energy_lqr.pendulum_energy()
+
+    def rate(acceleration):
+        thetaddot = _pfl_accelerations(acceleration)[1]
+        return Ep.diff(theta) * thetadot + Ep.diff(thetadot) * thetaddot
+
+    v = energy_lqr.v
+    general = rate(v) + m * l * thetadot * sp.cos(theta) * v
+    error = Ep - energy_lqr.upright_energy()
+    c = thetadot * sp.cos(theta)
+    expected = -m * l * energy_lqr.k_E * c**2 * error + m * l * c * (
+        energy_lqr.k_x * (x - energy_lqr.x_ref) + energy_lqr.k_v * xdot
+    )
+    return general, rate(energy_lqr.commanded_acceleration()) - expected
+
+
 def check_all() -> dict[str, bool]:
     """Run every proof; name -> whether it holds."""
     thetas, x_lin = equilibrium_set("linear")
@@ -161,4 +192,6 @@ def check_all() -> dict[str, bool]:
         "Delta3 > 0 iff k2 > bound (up)": prove_k2_bound("up") == 0,
         "Delta3 > 0 iff k2 > bound (down)": prove_k2_bound("down") == 0,
         "Delta2 > 0 implied by a3, a4, Delta3 > 0": prove_delta2_implied() == 0,
+        "PFL force gives xddot = xddot_d": _is_zero(prove_pfl_acceleration()),
+        "dE_p/dt under PFL = -m l thetadot cos(theta) xddot_d": all(_is_zero(r) for r in prove_pendulum_energy_rate()),
     }

@@ -19,6 +19,7 @@ from pendulum.model import (
     STATE_NAMES,
     CasadiController,
     Controller,
+    EnergyLQR,
     Params,
     Unified,
     casadi_function,
@@ -29,6 +30,7 @@ from pendulum.model import (
     energy,
     energy_rate,
     open_loop_linearization,
+    statespace,
 )
 from pendulum.paper import CASES, Case, paper_case
 from pendulum.simulation import (
@@ -66,6 +68,7 @@ __all__ = [
     "Case",
     "Controller",
     "DescartesResult",
+    "EnergyLQR",
     "GainSearch",
     "HurwitzResult",
     "Metrics",
@@ -94,6 +97,7 @@ __all__ = [
     "search_gains",
     "simulate",
     "simulate_batch",
+    "statespace",
     "wrap_angle",
 ]
 

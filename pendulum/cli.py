@@ -25,6 +25,8 @@ COMMAND_MODULES = (
     "pendulum.commands.conditions",
     "pendulum.commands.gains",
     "pendulum.commands.plot",
+    "pendulum.commands.compare",
+    "pendulum.commands.animate",
 )
 
 

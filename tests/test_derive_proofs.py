@@ -112,6 +112,11 @@ def test_energy_rate_is_input_power_minus_friction_loss():
     assert zero(proofs.prove_energy_rate())
 
 
+def test_the_pfl_force_gives_the_commanded_cart_acceleration_and_the_pendulum_energy_rate():
+    assert zero(proofs.prove_pfl_acceleration())
+    assert all(zero(r) for r in proofs.prove_pendulum_energy_rate())
+
+
 def test_every_identity_the_readme_lists_is_checked_and_holds():
     # The list is written here, from derive/README.md: a proof dropped from check_all fails this test.
     expected = {
@@ -132,6 +137,8 @@ def test_every_identity_the_readme_lists_is_checked_and_holds():
         "Delta3 > 0 iff k2 > bound (up)",
         "Delta3 > 0 iff k2 > bound (down)",
         "Delta2 > 0 implied by a3, a4, Delta3 > 0",
+        "PFL force gives xddot = xddot_d",
+        "dE_p/dt under PFL = -m l thetadot cos(theta) xddot_d",
     }
     results = proofs.check_all()
     assert set(results) == expected

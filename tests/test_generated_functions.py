@@ -9,15 +9,34 @@ from pendulum.model import FUNCTION_NAMES, SIGNATURES, casadi_function, numpy_ex
 ORDERS = {
     "state": "[x, theta, xdot, thetadot]",
     "u": "[F]",
-    "gains": "[k1, k2, k3, k4, c, x_ref]",
     "params": "[M, m, l, g, beta, J]",
 }
-SIZES = {"state": 4, "u": 1, "gains": 6, "params": 6}
+SIZES = {"state": 4, "u": 1, "params": 6}
+# Each controller's gains: law (9) as printed in the paper; the energy-LQR as derive/controllers/energy_lqr.py.
+GAIN_ORDERS = {
+    "unified": ["k1", "k2", "k3", "k4", "c", "x_ref"],
+    "energy_lqr": [
+        *("k_E", "k_x", "k_v", "x_ref", "K_x", "K_theta", "K_xdot", "K_thetadot"),
+        *("P11", "P12", "P13", "P14", "P22", "P23", "P24", "P33", "P34", "P44", "rho"),
+    ],
+}
+
+
+def _controller_of(name: str) -> str:
+    (owner,) = [law for law in GAIN_ORDERS if name == f"u_{law}" or name.startswith((f"A_{law}_", f"charpoly_{law}_"))]
+    return owner
 
 
 def test_the_plant_and_every_controller_are_emitted():
     plant = {"f", "energy", "energy_rate", "A_open_up", "B_open_up", "A_open_down", "B_open_down"}
-    law = {"u_unified", "A_unified_up", "A_unified_down", "charpoly_unified_up", "charpoly_unified_down"}
+    law = {
+        "u_unified",
+        "A_unified_up",
+        "A_unified_down",
+        "charpoly_unified_up",
+        "charpoly_unified_down",
+        "u_energy_lqr",
+    }
     assert plant | law <= set(FUNCTION_NAMES)
     for name, spec in generated.CONTROLLERS.items():
         assert f"u_{name}" in FUNCTION_NAMES
@@ -38,12 +57,16 @@ def test_function_has_named_inputs_and_outputs_and_documented_order(name):
     fn = casadi_function(name)
     assert isinstance(fn, ca.Function) and fn.name() == name
     inputs = fn.name_in()
-    assert inputs and all(i in ORDERS for i in inputs)
-    assert [fn.size1_in(i) for i in range(fn.n_in())] == [SIZES[i] for i in inputs]
+    orders, sizes = dict(ORDERS), dict(SIZES)
+    if "gains" in inputs:
+        gains = GAIN_ORDERS[_controller_of(name)]
+        orders["gains"], sizes["gains"] = "[" + ", ".join(gains) + "]", len(gains)
+    assert inputs and all(i in orders for i in inputs)
+    assert [fn.size1_in(i) for i in range(fn.n_in())] == [sizes[i] for i in inputs]
     assert all(out and not out.startswith("o") for out in fn.name_out())
     doc = getattr(generated, name).__doc__
     for argument in inputs:
-        assert f"{argument}: {ORDERS[argument]}" in doc
+        assert f"{argument}: {orders[argument]}" in doc
     assert numpy_expressions(name).func.__doc__
 
 

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from pendulum.simulation import METRIC_NAMES, Metrics, compute_metrics, metric_arrays
+from pendulum.simulation import METRIC_NAMES, Metrics, compute_metrics, energy_used, metric_arrays
 
 
 def run(t, x=None, theta=None, xdot=None, thetadot=None, u=None, x_ref=0.0, **options):
@@ -116,3 +116,15 @@ def test_metrics_is_frozen_and_validates_shapes():
         metrics.peak_u = 1.0
     with pytest.raises(ValueError, match=r"states \(N, 4\)"):
         compute_metrics(t, np.zeros((3, 3)), np.zeros(3))
+
+
+def test_energy_used_is_the_integral_of_the_absolute_power_for_one_run_and_a_batch():
+    # u = cos(t) on a cart moving at 1 m/s for 2 pi s: the work in either direction is the integral of |cos|, 4 J.
+    t = np.linspace(0.0, 2 * np.pi, 100_001)
+    states = np.zeros((t.size, 4))
+    states[:, 2] = 1.0
+    assert energy_used(t, states, np.cos(t)) == pytest.approx(4.0, rel=1e-8)
+    batch = energy_used(t, np.stack([states, 2 * states]), np.stack([np.cos(t), np.ones_like(t)]))
+    np.testing.assert_allclose(batch, [4.0, 4 * np.pi], rtol=1e-8)
+    with pytest.raises(ValueError, match="expected t"):
+        energy_used(t[:3], states, np.cos(t))

@@ -28,6 +28,22 @@ def test_printed_code_evaluates_like_sympy(expr, ops):
     assert float(value) == pytest.approx(expected, rel=1e-14)
 
 
+@pytest.mark.parametrize("ops", [ca, np], ids=["casadi", "numpy"])
+def test_atan2_prints_as_ops_atan2_and_wraps_angles_in_every_quadrant(ops):
+    # atan2(sin, cos) is how derive/ writes wrap(theta); the numpy namespace maps atan2 to numpy.arctan2.
+    from pendulum.model import NUMPY_OPS
+
+    namespace = NUMPY_OPS if ops is np else ca
+    code = casadi_code(sp.atan2(sp.sin(x), sp.cos(x)))
+    assert code == "ops.atan2(ops.sin(x), ops.cos(x))"
+    for angle in (0.3, 2.0, -2.9, 3.0 + 2 * math.pi, -0.4 - 6 * math.pi):
+        expected = math.remainder(angle, 2 * math.pi)  # the representative in [-pi, pi]
+        assert float(eval(code, {"ops": namespace, "x": angle})) == pytest.approx(expected, abs=1e-12)
+    assert float(eval(casadi_code(sp.atan2(y, x)), {"ops": namespace, "x": -1.0, "y": -1e-300})) == pytest.approx(
+        -math.pi
+    )
+
+
 def test_printer_refuses_functions_casadi_lacks():
     with pytest.raises(NotImplementedError, match="besselj"):
         casadi_code(sp.besselj(0, x))

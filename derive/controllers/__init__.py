@@ -80,9 +80,9 @@ class ControlLaw:
 
 
 def _laws() -> tuple[ControlLaw, ...]:
-    from derive.controllers import unified
+    from derive.controllers import energy_lqr, unified
 
-    return (unified.UNIFIED,)
+    return (unified.UNIFIED, energy_lqr.ENERGY_LQR)
 
 
 #: Every controller emitted into generated/, by name.

@@ -4,7 +4,8 @@ Controllers implement one protocol (:class:`Controller`; see
 ``pendulum/model/_controllers.py``): a name, gain names, the gains as a
 vector, the CasADi law ``(state, gains, params) -> u``, a way to swap the
 gains, the commanded cart position and the name of its emitted analysis.
-:class:`Unified` is law (9); :class:`CasadiController` wraps a law of your own.
+:class:`Unified` is law (9); :class:`EnergyLQR` the energy swing-up with an LQR catch (the
+standard alternative); :class:`CasadiController` wraps a law of your own.
 """
 
 from pendulum.model._closed_loop import ClosedLoop, closed_loop_of
@@ -27,6 +28,7 @@ from pendulum.model._dynamics import (
     energy_rate,
     open_loop_linearization,
 )
+from pendulum.model._energy_lqr import ENERGY_LQR_GAIN_NAMES, LQR_Q, LQR_R, EnergyLQR, statespace
 from pendulum.model._functions import (
     EMITTED_CONTROLLERS,
     FUNCTION_NAMES,
@@ -44,8 +46,11 @@ from pendulum.model._params import Params, check_params, plant_rows
 
 __all__ = [
     "EMITTED_CONTROLLERS",
+    "ENERGY_LQR_GAIN_NAMES",
     "FUNCTION_NAMES",
     "GAIN_NAMES",
+    "LQR_Q",
+    "LQR_R",
     "NUMPY_OPS",
     "OPEN_LOOP_EQUILIBRIA",
     "PARAM_NAMES",
@@ -54,6 +59,7 @@ __all__ = [
     "CasadiController",
     "ClosedLoop",
     "Controller",
+    "EnergyLQR",
     "Params",
     "Unified",
     "casadi_function",
@@ -73,5 +79,6 @@ __all__ = [
     "numpy_expressions",
     "open_loop_linearization",
     "plant_rows",
+    "statespace",
     "x_refs",
 ]

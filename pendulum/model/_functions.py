@@ -52,6 +52,7 @@ NUMPY_OPS = SimpleNamespace(
     log=np.log,
     tanh=np.tanh,
     atan=np.arctan,
+    atan2=np.arctan2,
     asin=np.arcsin,
     acos=np.arccos,
     sqrt=np.sqrt,

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
 from pendulum.simulation import Trajectory
@@ -10,7 +11,7 @@ from pendulum.simulation import Trajectory
 if TYPE_CHECKING:  # matplotlib is imported when a figure is drawn, not with the package
     from matplotlib.figure import Figure
 
-__all__ = ["response_figure"]
+__all__ = ["comparison_figure", "response_figure"]
 
 
 def response_figure(traj: Trajectory, title: str | None = None) -> Figure:
@@ -68,4 +69,78 @@ def response_figure(traj: Trajectory, title: str | None = None) -> Figure:
         axes[0, 1].axhline(2 * math.pi * k, color="k", ls=":", lw=0.8)
     gains = ", ".join(f"{name}={value:g}" for name, value in zip(c.gain_names, c.vector(), strict=True))
     fig.suptitle(title or f"{c.name}: {gains}, x_ref={c.x_ref:g} m ({traj.method})")
+    return fig
+
+
+def comparison_figure(runs: Sequence[tuple[str, Trajectory]], title: str | None = None) -> Figure:
+    """Several runs overlaid in the 4-panel layout of :func:`response_figure`.
+
+    Each controller (by ``controller.name``) gets a colour; its first run is
+    drawn solid, its second dashed, and so on, so that two controllers on two
+    cases read as colour = controller, line style = case.  Each command
+    ``x_ref`` is drawn as a thin dotted line in panel (a).
+
+    Parameters
+    ----------
+    runs : sequence of (str, Trajectory)
+        The legend label and the run, in drawing order.
+    title : str, optional
+        Figure title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Attached to an Agg canvas.
+
+    Raises
+    ------
+    ValueError
+        If ``runs`` is empty.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from pendulum import EnergyLQR, Unified, simulate
+    >>> x0 = [0.01, np.pi, 0, 0]
+    >>> runs = [(c.name, simulate(x0, 3.0, controller=c)) for c in (Unified(), EnergyLQR())]
+    >>> fig = comparison_figure(runs)
+    >>> [line.get_label() for line in fig.axes[0].get_lines()[:2]]
+    ['unified', 'energy_lqr']
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    runs = list(runs)
+    if not runs:
+        raise ValueError("runs must hold at least one (label, Trajectory) pair")
+    fig = Figure(figsize=(11, 7), layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(2, 2, sharex=True)
+    panels = [
+        (axes[0, 0], 0, "cart position x (m)", "(a) carrier's position"),
+        (axes[0, 1], 1, "pendulum angle θ (rad)", "(b) pendulum's angle"),
+        (axes[1, 0], 2, "cart velocity ẋ (m/s)", "(c) carrier's velocity"),
+        (axes[1, 1], 3, "angular velocity θ̇ (rad/s)", "(d) pendulum's angular velocity"),
+    ]
+    colours: dict[str, str] = {}
+    seen: dict[str, int] = {}
+    styles = ("-", "--", ":", "-.")
+    for label, traj in runs:
+        name = traj.controller.name
+        colour = colours.setdefault(name, f"C{len(colours)}")
+        style = styles[seen.get(name, 0) % len(styles)]
+        seen[name] = seen.get(name, 0) + 1
+        for ax, column, _, _ in panels:
+            ax.plot(traj.t, traj.states[:, column], color=colour, ls=style, lw=1.2, label=label)
+    for ax, _, ylabel, name in panels:
+        ax.set_ylabel(ylabel)
+        ax.set_title(name, loc="left", fontsize=10)
+        ax.grid(alpha=0.3)
+    for ax in axes[1]:
+        ax.set_xlabel("time t (s)")
+    for x_ref in sorted({float(traj.controller.x_ref) for _, traj in runs}):
+        axes[0, 0].axhline(x_ref, color="k", ls=":", lw=0.8)
+    axes[0, 0].legend(loc="best", fontsize=8)
+    if title:
+        fig.suptitle(title)
     return fig

@@ -1,0 +1,93 @@
+"""``pendulum animate``: a GIF of a paper case, the cart on its track with the pole, the time and the force.
+
+``pendulum animate --case 1 [--controller unified|energy-lqr] -o swingup.gif``;
+``--compare`` draws law (9) and the energy-LQR in two rows.  Frames are taken
+every ``1/fps`` s (30 per second by default) from a run on a finer grid;
+``--still T`` writes the single frame at time T instead (any figure format).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+
+from pendulum.commands._options import check_dpi, figure_path
+from pendulum.commands._runs import CONTROLLERS, check_t_final, run_case
+
+#: Output times per second of the run the frames are taken from (10 per frame at 30 fps).
+POINTS_PER_SECOND = 300
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "animate",
+        help="GIF of a paper case: cart, pole, track, time and force (pillow writer)",
+        description="Simulate one of the paper's cases and write an animation of it as a GIF (matplotlib's "
+        "animation with the pillow writer). --compare draws law (9) and the energy-LQR in two rows.",
+    )
+    parser.add_argument("--case", type=int, choices=(1, 2), default=1, help="the paper's case (default: 1)")
+    parser.add_argument(
+        "--controller",
+        choices=tuple(CONTROLLERS),
+        default="unified",
+        help="law (9) with the paper's gains, or pendulum.EnergyLQR with its defaults (default: unified)",
+    )
+    parser.add_argument("--compare", action="store_true", help="both controllers, one row each")
+    parser.add_argument("--t-final", type=float, default=10.0, help="length of the animation, s (default: 10)")
+    parser.add_argument("--fps", type=float, default=30.0, help="frames per second, 1 to 60 (default: 30)")
+    parser.add_argument("--dpi", type=int, default=80, help="resolution (default: %(default)s)")
+    parser.add_argument("--still", type=float, metavar="T", help="write only the frame at time T s (e.g. to a PNG)")
+    parser.add_argument("-o", "--output", required=True, metavar="FILE", help="file to write (a .gif)")
+    parser.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.still is None:
+        _gif_path(args.output)
+    else:
+        figure_path(args.output, "--output")
+    check_dpi(args.dpi)
+    t_final = check_t_final(args.t_final)
+    if not (math.isfinite(args.fps) and 1 <= args.fps <= 60):
+        raise ValueError(f"--fps must be from 1 to 60 frames per second, got {args.fps!r}")
+    if args.still is not None and not (math.isfinite(args.still) and 0 <= args.still <= t_final):
+        raise ValueError(f"--still must be a time from 0 to --t-final ({t_final:g} s), got {args.still!r}")
+    if args.compare and args.controller != "unified":
+        raise ValueError("--compare draws both controllers; leave out --controller")
+    keys = tuple(CONTROLLERS) if args.compare else (args.controller,)
+    n_points = math.ceil(POINTS_PER_SECOND * t_final) + 1
+    runs = [
+        (f"case {args.case}: {CONTROLLERS[key]}", run_case(args.case, key, t_final=t_final, n_points=n_points))
+        for key in keys
+    ]
+    try:
+        if args.still is not None:
+            from pendulum.paper import cart_pole_frame
+
+            cart_pole_frame(runs, args.still, dpi=args.dpi).savefig(args.output, dpi=args.dpi)
+            print(f"wrote {args.output} (the frame at t = {args.still:g} s)")
+            return 0
+        from pendulum.paper import save_animation
+
+        frames = save_animation(runs, args.output, fps=args.fps, dpi=args.dpi)
+    except OSError as error:
+        raise ValueError(f"--output: cannot write {args.output!r}: {error.strerror or error}") from None
+    print(f"wrote {args.output} ({len(frames)} frames at {args.fps:g} per second)")
+    return 0
+
+
+def _gif_path(path: str) -> str:
+    """Check, before the simulation, that a GIF can be written to ``path``."""
+    if not path or not path.strip():
+        raise ValueError("--output: give a file name, e.g. swingup.gif")
+    if os.path.isdir(path):
+        raise ValueError(
+            f"--output: {path!r} is a directory; give a file name, e.g. {os.path.join(path, 'swingup.gif')}"
+        )
+    folder = os.path.dirname(path) or "."
+    if not os.path.isdir(folder):
+        raise ValueError(f"--output: the directory {folder!r} does not exist")
+    if os.path.splitext(path)[1].lower() != ".gif":
+        raise ValueError(f"--output: the animation is written as a GIF; give a .gif name (or --still T), got {path!r}")
+    return path

@@ -1,0 +1,144 @@
+"""``pendulum compare``: law (9) against the energy swing-up with an LQR catch, on the paper's two cases.
+
+Each case is run twice, with law (9) at the paper's gains and with
+``pendulum.EnergyLQR()`` at its defaults (same plant, start and command), by
+CVODES at rtol = atol = 1e-10 on a 1 ms output grid; the metrics of each run
+are printed side by side (``--json`` for scripts), and ``-o FILE`` overlays the
+runs in one 4-panel figure.  There is no ``--u-max``: the public simulators
+have no force limit to apply it with.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+
+from pendulum.commands._options import figure_path
+from pendulum.commands._runs import CONTROLLERS, TOLERANCE, check_t_final, run_case
+
+#: The rows of the table: metric name, unit, format.
+ROWS = (
+    ("swing_up_time", "s", ".3f"),
+    ("settling_time_x", "s", ".2f"),
+    ("settling_time_theta", "s", ".2f"),
+    ("oscillations", "", "d"),
+    ("swing_reversals", "", "d"),
+    ("peak_u", "N", ".1f"),
+    ("peak_x", "m", ".3f"),
+    ("final_error", "", ".2g"),
+    ("energy_used", "J", ".1f"),
+)
+
+#: Output times per second (a 1 ms grid, as the paper-case tests and the README's numbers).
+POINTS_PER_SECOND = 1000
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "compare",
+        help="law (9) vs energy swing-up + LQR catch on the paper's cases: metrics side by side, overlay figure",
+        description="Run law (9) with the paper's gains and pendulum.EnergyLQR with its defaults on the paper's "
+        "cases (CVODES, rtol = atol = 1e-10, 1 ms output grid) and print their metrics side by side. "
+        "energy_used is the integral of |u xdot|. No --u-max: the simulators have no force limit.",
+    )
+    parser.add_argument("--case", type=int, choices=(1, 2), help="only this case (default: both)")
+    parser.add_argument("--t-final", type=float, default=30.0, help="end time, s (default: %(default)s, the cases')")
+    parser.add_argument("-o", "--output", metavar="FILE", help="write the 4-panel overlay of all runs to FILE")
+    parser.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    parser.set_defaults(run=run)
+
+
+def compare(numbers: tuple[int, ...], t_final: float) -> dict:
+    """Every (case, controller) run and its metrics: ``{case: {controller: (Trajectory, metrics dict)}}``."""
+    from pendulum.simulation import energy_used
+
+    n_points = math.ceil(POINTS_PER_SECOND * t_final) + 1
+    out: dict = {}
+    for number in numbers:
+        out[number] = {}
+        for key in CONTROLLERS:
+            traj = run_case(number, key, t_final=t_final, n_points=n_points)
+            metrics = traj.metrics().as_dict()
+            metrics["energy_used"] = energy_used(traj.t, traj.states, traj.u)
+            out[number][key] = (traj, metrics)
+    return out
+
+
+def _json_number(value):
+    return None if isinstance(value, float) and math.isnan(value) else value
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.output is not None:
+        figure_path(args.output, "--output")  # before the simulations, not after them
+    t_final = check_t_final(args.t_final)
+    numbers = (args.case,) if args.case else (1, 2)
+    results = compare(numbers, t_final)
+    if args.output:
+        from pendulum.paper import comparison_figure
+
+        runs = [
+            (f"case {number}, {CONTROLLERS[key]}", traj)
+            for number in numbers
+            for key, (traj, _) in results[number].items()
+        ]
+        title = "law (9), paper's gains, vs energy-LQR, defaults" + (
+            " (solid: case 1, dashed: case 2)" if len(numbers) == 2 else f" (case {numbers[0]})"
+        )
+        try:
+            comparison_figure(runs, title=title).savefig(args.output, dpi=120)
+        except OSError as error:
+            raise ValueError(f"--output: cannot write {args.output!r}: {error.strerror or error}") from None
+    if args.json:
+        first = results[numbers[0]]
+        report = {
+            "t_final": t_final,
+            "method": "cvodes",
+            "rtol": TOLERANCE,
+            "atol": TOLERANCE,
+            "n_points": len(next(iter(first.values()))[0].t),
+            "controllers": {traj.controller.name: _describe(traj.controller) for traj, _ in first.values()},
+            "cases": {
+                str(number): {
+                    traj.controller.name: {name: _json_number(value) for name, value in metrics.items()}
+                    for traj, metrics in results[number].values()
+                }
+                for number in numbers
+            },
+            "figure": args.output,
+        }
+        print(json.dumps(report, indent=2))
+        return 0
+    _print_table(results, numbers, t_final)
+    if args.output:
+        print(f"figure written to {args.output}")
+    return 0
+
+
+def _describe(controller) -> dict:
+    """The controller's gains (x_ref is per case and left out)."""
+    gains = dict(zip(controller.gain_names, map(float, controller.vector()), strict=True))
+    gains.pop("x_ref", None)
+    return {"gains": gains}
+
+
+def _print_table(results: dict, numbers: tuple[int, ...], t_final: float) -> None:
+    labels = list(CONTROLLERS.values())
+    print(
+        f"law (9) (paper's gains) vs energy-LQR (pendulum.EnergyLQR defaults); CVODES rtol = atol = {TOLERANCE:g}, "
+        f"1 ms output grid, {t_final:g} s"
+    )
+    width = 12
+    head = f"{'metric':<20} {'unit':<5}" + "".join(
+        f"{f'case {n}: ' + label:>{width + 8}}" for n in numbers for label in labels
+    )
+    print(head)
+    for name, unit, spec in ROWS:
+        cells = []
+        for number in numbers:
+            for key in CONTROLLERS:
+                value = results[number][key][1][name]
+                cells.append("n/a" if isinstance(value, float) and math.isnan(value) else format(value, spec))
+        print(f"{name:<20} {unit:<5}" + "".join(f"{cell:>{width + 8}}" for cell in cells))
+    print("definitions: pendulum.simulation.compute_metrics; energy_used = integral of |u xdot| dt")
