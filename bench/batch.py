@@ -1,4 +1,4 @@
-"""Batch of runs: ``pendulum.simulate_batch`` against a numba ``prange`` RK4, same scheme, same step, same threads.
+"""Batch of runs: ``pendulum.simulate_batch`` (adaptive and RK4) against a numba ``prange`` RK4, same threads.
 
 Run with ``python -m bench batch`` (part of ``make bench``).
 
@@ -11,6 +11,13 @@ same scheme and step, so they are at equal accuracy by construction; that
 accuracy is measured on an evenly spaced subset of ``SUBSET`` runs against
 DOP853 at rtol = atol = 1e-12 (:func:`bench.reference.final_states`, kept
 in memory; runs whose reference runs away are left out and counted).
+
+The adaptive contender (``simulate_batch(method=ADAPTIVE)``) runs at the loosest
+of :data:`ADAPTIVE_TOLERANCES` whose final states meet the accuracy bar on the
+subset (median error <= 1e-6, 99th percentile <= 1e-4 vs DOP853, as the
+issue asks); its ratio over the numba RK4 at dt = 1e-3 with 2 threads is the
+floor ``batch.adaptive_vs_numba_prange_2_threads`` (that RK4 itself misses
+the 99th-percentile bar).
 
 Timing: equal repetitions, interleaved, best and median
 (:func:`bench.timing.interleaved`); the first call (numba compilation, or
@@ -40,6 +47,11 @@ SUBSET = 200
 REPEATS = 2
 #: Thread counts measured, the first one the headline.
 THREADS = (2, 1)
+#: The adaptive method of the batch, and the tolerances tried (rtol = atol), loosest first.
+ADAPTIVE = "dopri5"
+ADAPTIVE_TOLERANCES = (1e-6, 5e-7, 2e-7, 1e-7, 5e-8, 2e-8, 1e-8)
+#: The accuracy bar of the adaptive contender on the subset.
+MEDIAN_BAR, P99_BAR = 1e-6, 1e-4
 
 
 def initial_states(n: int = N_RUNS) -> np.ndarray:
@@ -83,7 +95,25 @@ def run() -> dict:
     reference_s = time.perf_counter() - start
     no_reference = int((~np.isfinite(ref).all(axis=1)).sum())
     threads = list(THREADS)
+    tolerance, trials = None, []
+    for tol in ADAPTIVE_TOLERANCES:  # the loosest tolerance that meets the bar, found on the subset
+        final = pendulum.simulate_batch(x0[subset], T_FINAL, method=ADAPTIVE, rtol=tol, atol=tol).final
+        e = errors(final, ref)
+        trials.append({"rtol": tol, **e})
+        if e["median"] <= MEDIAN_BAR and e["p99"] <= P99_BAR:
+            tolerance = tol
+            break
     contenders, first_calls = {}, {}
+    if tolerance is not None:
+        for n in threads:
+            contenders[(ADAPTIVE, n)] = lambda n=n: (
+                pendulum.simulate_batch(x0, T_FINAL, method=ADAPTIVE, rtol=tolerance, atol=tolerance, threads=n).final
+            )
+            first_calls[(ADAPTIVE, n)] = lambda n=n: (
+                pendulum.simulate_batch(
+                    x0[:4], T_FINAL, method=ADAPTIVE, rtol=tolerance, atol=tolerance, threads=n
+                ).final
+            )
     for n in threads:
         contenders[("pendulum", n)] = lambda n=n: pendulum.simulate_batch(x0, T_FINAL, dt=DT, threads=n).final
         first_calls[("pendulum", n)] = lambda n=n: pendulum.simulate_batch(x0[:4], T_FINAL, dt=DT, threads=n).final
@@ -108,15 +138,20 @@ def run() -> dict:
             "errors_vs_dop853": errors(result[subset], ref),
             "non_finite_runs": int((~np.isfinite(result).all(axis=1)).sum()),
         }
-    speedup = {}
+    speedup, adaptive_speedup = {}, {}
     for n in threads:
-        ours, peer = sides.get(f"pendulum_{n}_threads", {}), sides.get(f"numba_{n}_threads", {})
-        if "best_s" in ours and "best_s" in peer:
-            speedup[f"{n}_threads"] = {
-                "best": peer["best_s"] / ours["best_s"],
-                "median": peer["median_s"] / ours["median_s"],
-            }
-    headline = speedup.get(f"{threads[0]}_threads", {}).get("best")
+        peer = sides.get(f"numba_{n}_threads", {})
+        for table, mine in ((speedup, f"pendulum_{n}_threads"), (adaptive_speedup, f"{ADAPTIVE}_{n}_threads")):
+            ours = sides.get(mine, {})
+            if "best_s" in ours and "best_s" in peer:
+                table[f"{n}_threads"] = {
+                    "best": peer["best_s"] / ours["best_s"],
+                    "median": peer["median_s"] / ours["median_s"],
+                    "per_thread_runs_ratio": ours["runs_per_s_per_thread"] / peer["runs_per_s_per_thread"],
+                }
+    headline = adaptive_speedup.get(f"{threads[0]}_threads", {}).get("best")
+    if tolerance is None:
+        headline = 0.0  # no tolerance met the accuracy bar: that fails the floor
     skipped = f"numba not run: {missing}" if missing else None
 
     print(
@@ -136,11 +171,13 @@ def run() -> dict:
         )
     if missing:
         print(f"  numba: not run: {missing}")
-    for key, value in speedup.items():
-        print(
-            f"  speedup of simulate_batch over numba prange, {key.replace('_', ' ')}: {value['best']:.2f}x "
-            f"(from medians {value['median']:.2f}x)"
-        )
+    print(f"  adaptive ({ADAPTIVE}) tolerance meeting median <= {MEDIAN_BAR:g}, p99 <= {P99_BAR:g}: {tolerance}")
+    for label, table in (("RK4", speedup), (ADAPTIVE, adaptive_speedup)):
+        for key, value in table.items():
+            print(
+                f"  speedup of simulate_batch {label} over numba prange RK4, {key.replace('_', ' ')}: "
+                f"{value['best']:.2f}x (from medians {value['median']:.2f}x)"
+            )
     return {
         "runs": N_RUNS,
         "t_final": T_FINAL,
@@ -157,7 +194,9 @@ def run() -> dict:
         "sides": sides,
         "numba_unavailable": missing,
         "speedup_vs_numba_prange": speedup,
-        "floor_checks": [floors.check("batch.vs_numba_prange_2_threads", headline, skipped=skipped)],
+        "adaptive": {"method": ADAPTIVE, "rtol_atol": tolerance, "trials": trials},
+        "adaptive_speedup_vs_numba_prange": adaptive_speedup,
+        "floor_checks": [floors.check("batch.adaptive_vs_numba_prange_2_threads", headline, skipped=skipped)],
     }
 
 

@@ -7,10 +7,9 @@ floors of the older benchmarks stay in their modules (``bench/simulate.py``,
 through :func:`check`, under ``"floor_checks"`` in its results, and
 ``bench/__main__.py`` fails on any that did not pass.
 
-The entries marked ``placeholder=True`` are NOT goals: they were set to the
-ratio the current code reached when they were written (see ``measured``), less
-a margin, only so that a regression shows; the goal is ``target``.  Raise them
-as the integrator gets faster.
+The floors are the issue's numbers; ``target`` is the aim beyond them.  An
+entry marked ``placeholder=True`` would be a stand-in set from a measurement
+(none is, now).
 """
 
 from __future__ import annotations
@@ -47,20 +46,17 @@ class Floor:
 
 FLOORS: dict[str, Floor] = {
     "work_precision.single_run_vs_numbalsoda": Floor(
-        ratio=0.03,  # PLACEHOLDER: measured 0.055x (loaded machine) minus a margin; the goal is 1.5x
+        ratio=1.5,
         what="case 1 (20 s, 2001 outputs) at equal accuracy, max |error| <= 1e-6 in every state vs DOP853 at 1e-12: "
         "numbalsoda LSODA time / pendulum.simulate time, each its fastest run that reaches it (best of repeats)",
-        placeholder=True,
-        measured=0.055,
-        target=1.5,
+        target=3.0,
     ),
-    "batch.vs_numba_prange_2_threads": Floor(
-        ratio=0.35,  # PLACEHOLDER: measured 0.50-0.79x (loaded machine) minus a margin; the goal is 5x
-        what="10,000 runs x 10 s, RK4 at dt = 1e-3, final states, 2 threads each: "
-        "numba prange RK4 time / pendulum.simulate_batch time (best of repeats)",
-        placeholder=True,
-        measured=0.65,
-        target=5.0,
+    "batch.adaptive_vs_numba_prange_2_threads": Floor(
+        ratio=5.0,
+        what="10,000 runs x 10 s, final states, 2 threads each: numba prange RK4 at dt = 1e-3 time / "
+        "pendulum.simulate_batch adaptive time, at the loosest tolerance with median error <= 1e-6 and "
+        "99th percentile <= 1e-4 vs DOP853 (best of repeats)",
+        target=10.0,
     ),
 }
 

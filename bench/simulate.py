@@ -4,14 +4,15 @@ Run with ``python -m bench simulate`` (or ``make bench``).  Every comparison is
 made in this one process, side by side, and reported as a ratio; the
 absolute times depend on the machine and its load.
 
-1. One run of case 1, 20 s, rtol = atol = 1e-8, 2001 output times:
-   ``pendulum.simulate`` (CVODES) versus SciPy ``solve_ivp`` with LSODA and
-   RK45 on a hand-written pure-Python right-hand side of eqs. (1)-(2).
-2. 10,000 runs of 10 s at dt = 1e-3, initial angles spread over [-pi, pi]:
-   ``pendulum.simulate_batch`` (compiled C, thread map) versus a hand-written
-   numpy-vectorised RK4 over the batch (and the library's own numpy fallback).
-3. The first-call cost: building the CVODES integrator; generating,
-   compiling and loading the batch C code into an empty cache.
+1. 10,000 runs of 10 s at dt = 1e-3, initial angles spread over [-pi, pi]:
+   ``pendulum.simulate_batch`` (RK4 in compiled C, thread map) versus a
+   hand-written numpy-vectorised RK4 over the batch (and the library's own
+   numpy fallback): the same scheme and step, so equal accuracy; equal
+   repetitions, interleaved.
+2. The first-call cost of the RK4 batch: generating, compiling and loading
+   its C code into an empty cache.
+
+Single runs are compared at equal accuracy in ``bench/work_precision.py``.
 """
 
 from __future__ import annotations
@@ -26,28 +27,15 @@ import numpy as np
 import pendulum
 from pendulum.model import closed_loop_of
 from pendulum.simulation import _compiled as compiled
-from pendulum.simulation._cache import compiled_library
+from pendulum.simulation import compiled_library
 
 #: Floors of the speedups below (``python -m bench`` exits non-zero under them); the floors of the
 #: equal-accuracy comparisons against the compiled peers are in ``bench/floors.py``.
-FLOOR_VS_LSODA = 5.0
 FLOOR_VS_NUMPY_RK4 = 2.5
 
-CASE1 = [0.01, math.pi, 0.0, 0.0]
 M, m, l, g, beta = 1.0, 1.0, 0.3, 9.81, 1e-4
 J = m * l**2 / 3
 k1, k2, k3, k4, c, x_ref = 2.0, 140.0, 6.0, 60.0, 3.0, 0.0
-
-
-def python_rhs(_t, s):
-    """What a careful user writes: eqs. (1)-(2) solved for the accelerations (Cramer), law (9)."""
-    x, th, xd, thd = s
-    u = k1 * (x - x_ref) + k2 * math.sin(th) + (k3 - c * thd * thd) * xd + k4 * thd
-    ct, st = math.cos(th), math.sin(th)
-    a11, a12, a22 = M + m, m * l * ct, J + m * l * l
-    b1, b2 = u - beta * xd + m * l * st * thd * thd, m * g * l * st
-    det = a11 * a22 - a12 * a12
-    return [xd, thd, (a22 * b1 - a12 * b2) / det, (a11 * b2 - a12 * b1) / det]
 
 
 def numpy_rhs(s):
@@ -82,53 +70,6 @@ def best_of(function, repeats: int) -> tuple[float, object]:
     return best, result
 
 
-def single_run() -> dict:
-    from scipy.integrate import solve_ivp
-
-    t_eval = np.linspace(0.0, 20.0, 2001)
-    from pendulum.simulation import _single
-
-    _single._cvodes.cache_clear()
-    start = time.perf_counter()
-    pendulum.simulate(CASE1, 20.0, rtol=1e-8, atol=1e-8, n_points=2001)
-    first = time.perf_counter() - start
-    # interleaved rounds, best of each: the machine may be shared, and load hits both sides alike
-    ours, scipy = math.inf, {"LSODA": {"ms": math.inf}, "RK45": {"ms": math.inf}}
-    for _ in range(5):
-        seconds, traj = best_of(lambda: pendulum.simulate(CASE1, 20.0, rtol=1e-8, atol=1e-8, n_points=2001), 20)
-        ours = min(ours, seconds)
-        for method in ("LSODA", "RK45"):
-            seconds, solution = best_of(
-                lambda method=method: solve_ivp(
-                    python_rhs, (0.0, 20.0), CASE1, method=method, rtol=1e-8, atol=1e-8, t_eval=t_eval
-                ),
-                2,
-            )
-            if seconds * 1e3 < scipy[method]["ms"]:
-                scipy[method] = {
-                    "ms": seconds * 1e3,
-                    "nfev": int(solution.nfev),
-                    "max_abs_diff_vs_simulate": float(np.abs(solution.y.T - traj.states).max()),
-                }
-    result = {
-        "simulate_ms": ours * 1e3,
-        "simulate_first_call_ms": first * 1e3,
-        "simulate_steps": int(traj.info["nsteps"]),
-        "simulate_rhs_evaluations": int(traj.info["nfevals"]),
-        "lsoda_ms": scipy["LSODA"]["ms"],
-        "rk45_ms": scipy["RK45"]["ms"],
-        "speedup_vs_lsoda": scipy["LSODA"]["ms"] / (ours * 1e3),
-        "speedup_vs_rk45": scipy["RK45"]["ms"] / (ours * 1e3),
-        "scipy": scipy,
-    }
-    print(
-        f"single run, case 1, 20 s, rtol=atol=1e-8: simulate {result['simulate_ms']:.2f} ms "
-        f"(first call {result['simulate_first_call_ms']:.1f} ms); LSODA {result['lsoda_ms']:.2f} ms "
-        f"-> {result['speedup_vs_lsoda']:.1f}x; RK45 {result['rk45_ms']:.2f} ms -> {result['speedup_vs_rk45']:.1f}x"
-    )
-    return result
-
-
 def batch_runs(n_runs: int = 10_000) -> dict:
     x0 = np.zeros((n_runs, 4))
     x0[:, 0], x0[:, 1] = 0.01, np.linspace(-math.pi, math.pi, n_runs)
@@ -136,7 +77,7 @@ def batch_runs(n_runs: int = 10_000) -> dict:
     pendulum.simulate_batch(x0[:10], 10.0, dt=1e-3)  # make sure the library is compiled and loaded
     ours, baseline = math.inf, math.inf
     for _ in range(2):  # interleaved, best of each
-        seconds, result = best_of(lambda: pendulum.simulate_batch(x0, 10.0, dt=1e-3), 2)
+        seconds, result = best_of(lambda: pendulum.simulate_batch(x0, 10.0, dt=1e-3), 1)
         ours = min(ours, seconds)
         seconds, final = best_of(lambda: numpy_rk4(x0.T.copy(), 1e-3, steps), 1)
         baseline = min(baseline, seconds)
@@ -213,13 +154,11 @@ def run() -> dict:
     from bench.floors import check
 
     result = {
-        "single_run": single_run(),
         "batch": batch_runs(),
         "first_call": first_call(),
         "load_average": os.getloadavg()[0],
     }
     result["floor_checks"] = [
-        check("simulate.single_run_vs_lsoda", result["single_run"]["speedup_vs_lsoda"], FLOOR_VS_LSODA),
         check("simulate.batch_vs_numpy_rk4", result["batch"]["speedup_vs_numpy_rk4"], FLOOR_VS_NUMPY_RK4),
     ]
     return result

@@ -86,7 +86,14 @@ class Method:
 
 
 def _ours_cvodes(tol: float):
-    return lambda: pendulum.simulate(CASE1, T_FINAL, rtol=tol, atol=tol, n_points=N_POINTS).states
+    return lambda: pendulum.simulate(CASE1, T_FINAL, method="cvodes", rtol=tol, atol=tol, n_points=N_POINTS).states
+
+
+def _ours_adaptive(method: str):
+    def make(tol: float):
+        return lambda: pendulum.simulate(CASE1, T_FINAL, method=method, rtol=tol, atol=tol, n_points=N_POINTS).states
+
+    return make
 
 
 def _ours_rk4(dt: float):
@@ -103,6 +110,22 @@ def methods() -> list[Method]:
     scipy_missing, nbl_missing = scipy_peers.available(), numbalsoda_peer.available()
     numba_missing, diffrax_missing = numba_peer.available(), diffrax_peer.available()
     return [
+        Method(
+            "pendulum_dop853",
+            "pendulum.simulate, DOP853 (ours)",
+            True,
+            "rtol=atol",
+            TOLERANCES,
+            _ours_adaptive("dop853"),
+        ),
+        Method(
+            "pendulum_dopri5",
+            "pendulum.simulate, DOPRI5 (ours)",
+            True,
+            "rtol=atol",
+            TOLERANCES,
+            _ours_adaptive("dopri5"),
+        ),
         Method("pendulum_cvodes", "pendulum.simulate, CVODES (ours)", True, "rtol=atol", TOLERANCES, _ours_cvodes),
         Method("pendulum_rk4", "pendulum.simulate, RK4 (ours)", True, "dt", STEPS, _ours_rk4),
         Method(

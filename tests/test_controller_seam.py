@@ -178,3 +178,18 @@ def test_an_mx_law_is_expanded_and_simulates_like_its_sx_twin(gain_vector):
     mx = pendulum.simulate(X0[1], 1.0, controller=pendulum.CasadiController(mx_law, gain_vector), n_points=11)
     sx = pendulum.simulate(X0[1], 1.0, controller=controller(gain_vector), n_points=11)
     np.testing.assert_allclose(mx.states, sx.states, rtol=0, atol=1e-12)
+
+
+def test_a_force_limit_in_the_composed_loop_clips_the_force_and_compiles():
+    from pendulum.model import closed_loop_of, evaluate_function
+    from pendulum.simulation import find_compiler, rk4_compiled, rk4_graph
+
+    loop = closed_loop_of(pendulum.Unified(), u_max=10.0)
+    assert loop.key.isidentifier() or loop.key.isalnum()  # it names compiled C
+    states = np.array([[0.01, np.pi, 0.0, 0.0], [0.0, 0.5, 0.0, 0.0], [0.0, -0.5, 0.0, 0.0]])
+    (u,) = evaluate_function(loop.force, states, pendulum.Unified().vector(), PLANT.vector())
+    free = 140 * np.sin(states[:, 1]) + 2 * states[:, 0]  # law (9) at rest, written here
+    np.testing.assert_allclose(u[:, 0], np.clip(free, -10.0, 10.0), atol=1e-12)
+    args = (states[1], pendulum.Unified().vector(), PLANT.vector(), 1e-3)
+    compiled = np.array(rk4_compiled(loop, 10, 2, find_compiler())(*args))
+    np.testing.assert_allclose(compiled, np.array(rk4_graph(loop, 10, 2)(*args)), rtol=0, atol=1e-14)

@@ -28,7 +28,7 @@ from pendulum.cli import main
         (["simulate", "--n-points", "100000000"], "n_points: 1 run\\(s\\) x 100000000 output times"),
         (["simulate", "--method", "rk4", "--dt", "1e-12"], "RK4 steps, more than the limit"),
         (["simulate", "--dt", "1e-3"], "--dt applies to --method rk4 only"),
-        (["simulate", "--method", "rk4", "--rtol", "1e-6"], "--rtol applies to --method cvodes only"),
+        (["simulate", "--method", "rk4", "--rtol", "1e-6"], "--rtol applies to the adaptive methods only"),
         (["simulate", "--x0", "0,,3.14,0,0"], "--x0: expected 4 comma-separated numbers"),
         (["simulate", "--x0=0,1e17,0,0", "--t-final", "1"], "wrap it into"),
         (["simulate", "--plot", "/tmp/figure.xyz"], "--plot: cannot write '/tmp/figure.xyz': the extension"),
@@ -57,13 +57,12 @@ def test_bad_command_lines_give_one_line_naming_the_problem_and_exit_2(capsys, a
 
 def test_an_overflowing_force_is_one_line_without_casadi_warnings():
     # --k2 1e308 used to print ten CasADi "Inf detected" warnings before the error.
-    out = subprocess.run(
-        [sys.executable, "-m", "pendulum", "simulate", "--k2", "1e308", "--t-final", "1"],
-        capture_output=True,
-        text=True,
-    )
+    argv = ["simulate", "--k2", "1e308", "--t-final", "1", "--method", "cvodes"]
+    out = subprocess.run([sys.executable, "-m", "pendulum", *argv], capture_output=True, text=True)
     assert out.returncode == 1
     assert out.stderr.count("\n") == 1 and "CVODES integration failed" in out.stderr, out.stderr
+    default = subprocess.run([sys.executable, "-m", "pendulum", *argv[:-2]], capture_output=True, text=True)
+    assert default.returncode == 1 and default.stderr.count("\n") == 1, default.stderr
 
 
 def test_an_internal_error_says_it_is_a_bug_and_shows_the_traceback_only_under_debug(monkeypatch, capsys):

@@ -45,7 +45,9 @@ def _case_against_dop853(x_ref: float, tol: float, atol: float | None = None) ->
     )
     assert reference.success
     atol = tol if atol is None else atol
-    traj = pendulum.simulate(x0, 20.0, controller=pendulum.Unified(**gains), rtol=tol, atol=atol, n_points=2001)
+    traj = pendulum.simulate(
+        x0, 20.0, controller=pendulum.Unified(**gains), method="cvodes", rtol=tol, atol=atol, n_points=2001
+    )
     np.testing.assert_array_equal(traj.t, t)
     return np.abs(traj.states - reference.y.T).max(axis=0)
 
@@ -160,9 +162,11 @@ def test_failed_integration_raises_simulation_error_naming_the_time_reached(meth
 def test_cvodes_integrator_is_built_once_per_configuration():
     simulation_module._cvodes.cache_clear()
     for x_ref in (0.0, 1.0, 2.0):  # gains and states are parameters, not part of the configuration
-        pendulum.simulate([0.01, math.pi, 0, 0], 1.0, controller=pendulum.Unified(x_ref=x_ref), n_points=11)
+        pendulum.simulate(
+            [0.01, math.pi, 0, 0], 1.0, controller=pendulum.Unified(x_ref=x_ref), n_points=11, method="cvodes"
+        )
     assert simulation_module._cvodes.cache_info().misses == 1
-    pendulum.simulate([0.01, math.pi, 0, 0], 1.0, n_points=12)
+    pendulum.simulate([0.01, math.pi, 0, 0], 1.0, n_points=12, method="cvodes")
     assert simulation_module._cvodes.cache_info().misses == 2
 
 

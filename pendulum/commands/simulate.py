@@ -63,9 +63,14 @@ def register(subparsers) -> None:
             help=f"{helps[name]} (default: the paper's / the case's)",
         )
     parser.add_argument("--params", default="", help="plant, e.g. M=1,m=1,l=0.3 (default: the paper's)")
-    parser.add_argument("--method", choices=("cvodes", "rk4"), default="cvodes", help="integrator (default cvodes)")
-    parser.add_argument("--rtol", type=float, help="CVODES relative tolerance (default 1e-10; cvodes only)")
-    parser.add_argument("--atol", type=float, help="CVODES absolute tolerance (default 1e-10; cvodes only)")
+    parser.add_argument(
+        "--method",
+        choices=("dop853", "dopri5", "cvodes", "rk4"),
+        default=None,
+        help="integrator (default: dop853 where a C compiler is found, else cvodes)",
+    )
+    parser.add_argument("--rtol", type=float, help="relative tolerance (default 1e-10; not rk4)")
+    parser.add_argument("--atol", type=float, help="absolute tolerance (default 1e-10; not rk4)")
     parser.add_argument("--dt", type=float, help="RK4 step, s (default 1e-3; rk4 only)")
     parser.add_argument("--n-points", type=int, help="output times (default: 200 per second, plus one)")
     parser.add_argument("--plot", metavar="FILE", help="write the 4-panel figure (x, theta, xdot, thetadot) to FILE")
@@ -99,14 +104,16 @@ def run(args: argparse.Namespace) -> int:
             f"--t-final {t_final:g} s at the default 200 output times per second is more than "
             f"{MAX_OUTPUT_VALUES // 4:.3g} output times; give --n-points"
         )
-    if args.method == "cvodes":
+    if args.method != "rk4":
         if args.dt is not None:
-            raise ValueError("--dt applies to --method rk4 only (cvodes chooses its own steps; set --rtol/--atol)")
+            raise ValueError(
+                "--dt applies to --method rk4 only (the adaptive methods choose their own steps; set --rtol/--atol)"
+            )
         options = {"rtol": 1e-10 if args.rtol is None else args.rtol, "atol": 1e-10 if args.atol is None else args.atol}
     else:
         given = [name for name in ("rtol", "atol") if getattr(args, name) is not None]
         if given:
-            raise ValueError(f"--{given[0]} applies to --method cvodes only (rk4 takes fixed steps; set --dt)")
+            raise ValueError(f"--{given[0]} applies to the adaptive methods only (rk4 takes fixed steps; set --dt)")
         options = {"dt": 1e-3 if args.dt is None else args.dt}
     traj = simulate(x0, t_final, params=params, controller=controller, method=args.method, n_points=n_points, **options)
     metrics = traj.metrics()
@@ -127,7 +134,7 @@ def run(args: argparse.Namespace) -> int:
             "case": args.case,
             "x0": x0,
             "t_final": t_final,
-            "method": args.method,
+            "method": traj.method,
             "params": params.__dict__,
             "gains": controller.__dict__,
             "final_state": dict(zip(("x", "theta", "xdot", "thetadot"), map(float, final), strict=True)),
@@ -139,7 +146,7 @@ def run(args: argparse.Namespace) -> int:
         print(json.dumps(report, indent=2))
         return 0
     heading = f"case {args.case} of the paper (Fig. {case.figure})" if args.case else "simulation"
-    print(f"{heading}: x0 = {x0}, t_final = {t_final:g} s, {args.method}")
+    print(f"{heading}: x0 = {x0}, t_final = {t_final:g} s, {traj.method}")
     print(f"plant: {params}")
     print(f"gains: {controller}")
     print(

@@ -8,6 +8,7 @@ applied, so that what is simulated is the saturated law.
 
 from __future__ import annotations
 
+import hashlib
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import lru_cache
@@ -107,7 +108,8 @@ def _compose(law: ca.Function, emitted: str | None, u_max: float | None) -> Clos
         u = ca.fmin(ca.fmax(u, -u_max), u_max)
     state_dot = ca.cse(f(state, u, params))
     names = (["state", "gains", "params"],)
-    key = function_key(law) + ("" if u_max is None else f"-sat{u_max!r}")
+    # a C identifier fragment: it names compiled code
+    key = function_key(law) + ("" if u_max is None else "s" + hashlib.sha256(repr(u_max).encode()).hexdigest()[:8])
     rhs = ca.Function(f"closed_loop_{law.name()}", [state, gains, params], [state_dot], *names, ["state_dot"])
     force = ca.Function(f"force_{law.name()}", [state, gains, params], [u], *names, ["u"])
     jacobian = ca.Function(

@@ -92,12 +92,19 @@ def check_controller(value: object, name: str = "controller") -> Controller:
     ...
     TypeError: controller must be a controller (pendulum.Unified, pendulum.CasadiController, ...), got Params
     """
+    if type(value) in _CONFORMING:  # the runtime Protocol check costs ~15 us: once per class of ours
+        return value
     if isinstance(value, Params) or not isinstance(value, Controller):
         raise TypeError(
             f"{name} must be a controller (pendulum.Unified, pendulum.CasadiController, ...), "
             f"got {type(value).__name__}"
         )
+    if type(value).__module__.startswith("pendulum."):
+        _CONFORMING.add(type(value))  # the package's classes define every member on every instance
     return value
+
+
+_CONFORMING: set[type] = set()
 
 
 @dataclass(frozen=True)

@@ -36,6 +36,7 @@ from pendulum.model import (
     evaluate_function,
 )
 from pendulum.simulation._adaptive import ADAPTIVE_METHODS, _compiler_for, _force, _run_one
+from pendulum.simulation._cache import find_compiler
 from pendulum.simulation._compiled import rk4_graph
 from pendulum.simulation._limits import check_output_size, check_steps
 
@@ -300,7 +301,7 @@ def simulate(
     *,
     params: Params = Params(),
     controller: Controller = Unified(),
-    method: str = "cvodes",
+    method: str | None = None,
     rtol: float | None = None,
     atol: float | None = None,
     n_points: int = 2001,
@@ -320,8 +321,12 @@ def simulate(
         The plant (default: the paper's).
     controller : Controller
         Any controller (default: law (9) with the paper's gains, x_ref = 0).
-    method : {"cvodes", "rk4", "dopri5", "dop853"}
-        ``"cvodes"``: variable-step BDF with error control ``rtol``/``atol``.
+    method : {None, "dop853", "dopri5", "cvodes", "rk4"}
+        None (the default): ``"dop853"`` where a C compiler is found (at equal
+        accuracy the fastest here, see the README's benchmarks), else
+        ``"cvodes"``; the method used is ``Trajectory.method``.
+        ``"cvodes"``: variable-step BDF with error control ``rtol``/``atol``,
+        for stiff cases.
         ``"rk4"``: fixed-step classical Runge-Kutta with step ``dt`` (or
         slightly less, see :func:`rk4_grid`).
         ``"dopri5"``, ``"dop853"``: adaptive explicit Runge-Kutta pairs of
@@ -386,6 +391,8 @@ def simulate(
     >>> bool(np.abs(fast.states - traj.states).max() < 1e-4), fast.info["nsteps"] < 2000
     (True, True)
     """
+    if method is None:
+        method = "dop853" if find_compiler() is not None else "cvodes"
     if method not in METHODS:
         raise ValueError(f"unknown method {method!r}; expected one of {', '.join(METHODS)}")
     params, controller = check_params(params), check_controller(controller)
