@@ -16,11 +16,17 @@ def main() -> int:
     parser = argparse.ArgumentParser(prog="python -m derive", description=__doc__)
     default_out = Path(__file__).resolve().parent.parent / "generated"
     parser.add_argument("--out", type=Path, default=default_out, help="output folder (default: generated/)")
+    parser.add_argument(
+        "--skip-proofs",
+        action="store_true",
+        help="emit without re-proving the identities (the staleness test, which only compares "
+        "bytes; tests/test_derive_proofs.py proves them)",
+    )
     args = parser.parse_args()
     from derive import emit, proofs
 
     start = time.perf_counter()
-    failed = [name for name, holds in proofs.check_all().items() if not holds]
+    failed = [] if args.skip_proofs else [name for name, holds in proofs.check_all().items() if not holds]
     if failed:
         print(f"derive: refusing to emit, these identities no longer hold: {'; '.join(failed)}", file=sys.stderr)
         return 1

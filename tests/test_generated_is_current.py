@@ -16,7 +16,7 @@ def regenerated(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("generated")
     env = {k: v for k, v in os.environ.items() if k != "PYTHONHASHSEED"}  # derive must fix it itself
     subprocess.run(
-        [sys.executable, "-m", "derive", "--out", str(out)],
+        [sys.executable, "-m", "derive", "--skip-proofs", "--out", str(out)],
         cwd=ROOT,
         env=env,
         check=True,
