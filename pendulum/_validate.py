@@ -51,3 +51,16 @@ def vector_or_batch(name: str, value: object, size: int) -> np.ndarray:
     if array.ndim not in (1, 2) or array.shape[-1] != size or (array.ndim == 2 and array.shape[0] == 0):
         raise ValueError(f"{name} must have shape ({size},) or (B, {size}) with B >= 1, got {array.shape}")
     return array
+
+
+def named_rows(name: str, value: object, names: tuple[str, ...]) -> np.ndarray:
+    """``value`` as finite (B, len(names)) rows (a 1-D vector is one row), else ValueError naming the order."""
+    size = len(names)
+    array = finite_array(name, value, f"of shape ({size},) or (B, {size})")
+    if array.ndim == 1:
+        array = array[None, :]
+    if array.ndim != 2 or array.shape[1] != size or array.shape[0] == 0:
+        raise ValueError(
+            f"{name} must have shape ({size},) or (B, {size}) ordered [{', '.join(names)}], got {np.shape(value)}"
+        )
+    return array

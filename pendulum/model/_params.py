@@ -7,7 +7,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-from pendulum._validate import finite_array, real_number
+from pendulum._validate import named_rows, real_number
 from pendulum.model._functions import PARAM_NAMES
 
 __all__ = ["PARAM_NAMES", "Params", "check_params", "plant_rows"]
@@ -172,15 +172,7 @@ def plant_rows(plants: object, name: str = "plants") -> np.ndarray:
     ...
     ValueError: plants[0] l must be positive, got -0.3
     """
-    size = len(PARAM_NAMES)
-    array = finite_array(name, plants, f"of shape ({size},) or (B, {size})")
-    if array.ndim == 1:
-        array = array[None, :]
-    if array.ndim != 2 or array.shape[1] != size or array.shape[0] == 0:
-        raise ValueError(
-            f"{name} must have shape ({size},) or (B, {size}) ordered [{', '.join(PARAM_NAMES)}], "
-            f"got {np.shape(plants)}"
-        )
+    array = named_rows(name, plants, PARAM_NAMES)
     for k, field in enumerate(PARAM_NAMES):
         bad = array[:, k] <= 0 if field in _POSITIVE else array[:, k] < 0
         if bad.any():

@@ -20,7 +20,7 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
-from pendulum._validate import finite_array, real_number
+from pendulum._validate import named_rows, real_number
 from pendulum.model import (
     PARAM_NAMES,
     STATE_NAMES,
@@ -267,17 +267,6 @@ class BatchResult:
         )
 
 
-def _rows(name: str, value, size: int, names: tuple[str, ...]) -> np.ndarray:
-    array = finite_array(name, value, f"of shape ({size},) or (B, {size})")
-    if array.ndim == 1:
-        array = array[None, :]
-    if array.ndim != 2 or array.shape[1] != size or array.shape[0] == 0:
-        raise ValueError(
-            f"{name} must have shape ({size},) or (B, {size}) ordered [{', '.join(names)}], got {np.shape(value)}"
-        )
-    return array
-
-
 def _batch_size(**arrays: np.ndarray) -> int:
     sizes = {name: a.shape[0] for name, a in arrays.items() if a.shape[0] != 1}
     if len(set(sizes.values())) > 1:
@@ -453,7 +442,7 @@ def simulate_batch(
     params, controller = check_params(params), check_controller(controller)
     if not isinstance(tolerance, Tolerance):
         raise TypeError(f"tolerance must be a pendulum.Tolerance, got {type(tolerance).__name__}")
-    states0 = _rows("x0", x0, _N, STATE_NAMES)
+    states0 = named_rows("x0", x0, STATE_NAMES)
     t_final = real_number("simulate_batch", "t_final", t_final)
     if t_final <= 0:
         raise ValueError(f"t_final must be positive, got {t_final!r}")
