@@ -193,3 +193,20 @@ def test_a_force_limit_in_the_composed_loop_clips_the_force_and_compiles():
     args = (states[1], pendulum.Unified().vector(), PLANT.vector(), 1e-3)
     compiled = np.array(rk4_compiled(loop, 10, 2, find_compiler())(*args))
     np.testing.assert_allclose(compiled, np.array(rk4_graph(loop, 10, 2)(*args)), rtol=0, atol=1e-14)
+
+
+def test_a_force_limit_in_simulate_and_simulate_batch_is_the_saturated_law():
+    # u_max far above every force of the run changes nothing; a small one clips u (checked against
+    # law (9) written here) and no longer swings the pendulum up from hanging.
+    x0 = [0.01, np.pi, 0.0, 0.0]
+    free = pendulum.simulate(x0, 5.0, n_points=501)
+    assert pendulum.simulate(x0, 5.0, n_points=501, u_max=1e6).states.tolist() == free.states.tolist()
+    weak = pendulum.simulate(x0, 5.0, n_points=501, u_max=2.0)
+    x, th, xd, thd = weak.states.T
+    np.testing.assert_allclose(weak.u, np.clip(2 * x + 140 * np.sin(th) + (6 - 3 * thd**2) * xd + 60 * thd, -2, 2))
+    assert weak.u_max == 2.0 and np.isnan(weak.metrics().swing_up_time)
+    for method in ("compiled", "dopri5"):
+        batch = pendulum.simulate_batch([x0, [0.0, 0.2, 0.0, 0.0]], 5.0, n_points=51, u_max=2.0, method=method)
+        assert np.abs(batch.u).max() <= 2.0 + 1e-12 and batch.trajectory(0).u_max == 2.0
+    with pytest.raises(ValueError, match="u_max must be a positive force"):
+        pendulum.simulate(x0, 1.0, u_max=0.0)

@@ -30,6 +30,7 @@ from pendulum.cli import main
         (["simulate", "--dt", "1e-3"], "--dt applies to --method rk4 only"),
         (["simulate", "--method", "rk4", "--rtol", "1e-6"], "--rtol applies to the adaptive methods only"),
         (["simulate", "--x0", "0,,3.14,0,0"], "--x0: expected 4 comma-separated numbers"),
+        (["simulate", "--u-max=-1"], "--u-max must be a positive force in N"),
         (["simulate", "--x0=0,1e17,0,0", "--t-final", "1"], "wrap it into"),
         (["simulate", "--plot", "/tmp/figure.xyz"], "--plot: cannot write '/tmp/figure.xyz': the extension"),
         (["simulate", "--plot", "/"], "--plot: '/' is a directory"),

@@ -72,6 +72,7 @@ def register(subparsers) -> None:
     parser.add_argument("--rtol", type=float, help="relative tolerance (default 1e-10; not rk4)")
     parser.add_argument("--atol", type=float, help="absolute tolerance (default 1e-10; not rk4)")
     parser.add_argument("--dt", type=float, help="RK4 step, s (default 1e-3; rk4 only)")
+    parser.add_argument("--u-max", type=float, help="force limit, N: the law's force is clipped to [-u_max, u_max]")
     parser.add_argument("--n-points", type=int, help="output times (default: 200 per second, plus one)")
     parser.add_argument("--plot", metavar="FILE", help="write the 4-panel figure (x, theta, xdot, thetadot) to FILE")
     parser.add_argument("--json", action="store_true", help="print JSON instead of a table")
@@ -104,6 +105,8 @@ def run(args: argparse.Namespace) -> int:
             f"--t-final {t_final:g} s at the default 200 output times per second is more than "
             f"{MAX_OUTPUT_VALUES // 4:.3g} output times; give --n-points"
         )
+    if args.u_max is not None and not (math.isfinite(args.u_max) and args.u_max > 0):
+        raise ValueError(f"--u-max must be a positive force in N, got {args.u_max!r}")
     if args.method != "rk4":
         if args.dt is not None:
             raise ValueError(
@@ -115,7 +118,16 @@ def run(args: argparse.Namespace) -> int:
         if given:
             raise ValueError(f"--{given[0]} applies to the adaptive methods only (rk4 takes fixed steps; set --dt)")
         options = {"dt": 1e-3 if args.dt is None else args.dt}
-    traj = simulate(x0, t_final, params=params, controller=controller, method=args.method, n_points=n_points, **options)
+    traj = simulate(
+        x0,
+        t_final,
+        params=params,
+        controller=controller,
+        method=args.method,
+        n_points=n_points,
+        u_max=args.u_max,
+        **options,
+    )
     metrics = traj.metrics()
     if args.plot:
         from pendulum.paper import response_figure
@@ -135,6 +147,7 @@ def run(args: argparse.Namespace) -> int:
             "x0": x0,
             "t_final": t_final,
             "method": traj.method,
+            "u_max": traj.u_max,
             "params": params.__dict__,
             "gains": controller.__dict__,
             "final_state": dict(zip(("x", "theta", "xdot", "thetadot"), map(float, final), strict=True)),

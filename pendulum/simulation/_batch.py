@@ -40,7 +40,7 @@ from pendulum.simulation._adaptive import ADAPTIVE_METHODS, _compiler_for, integ
 from pendulum.simulation._cache import CompilerError, find_compiler
 from pendulum.simulation._limits import check_output_size
 from pendulum.simulation._metrics import Metrics, metric_arrays, metrics_at
-from pendulum.simulation._single import Trajectory, rk4_grid, wrap_angle
+from pendulum.simulation._single import Trajectory, check_force_limit, rk4_grid, wrap_angle
 
 __all__ = ["BATCH_METHODS", "STATUSES", "BatchResult", "Tolerance", "simulate_batch"]
 
@@ -131,6 +131,8 @@ class BatchResult:
         ``nsteps`` (accepted steps), ``netfails`` (rejected steps),
         ``nfevals`` (evaluations of the right-hand side) and ``t_reached``
         (where the run stopped, ``t_final`` unless it stopped early).  Empty for RK4.
+    u_max : float or None
+        The force limit the runs were simulated under, N (None: none).
 
     Examples
     --------
@@ -155,6 +157,7 @@ class BatchResult:
     t: np.ndarray | None = None
     states: np.ndarray | None = None
     info: dict = field(default_factory=dict)
+    u_max: float | None = None
 
     def __len__(self) -> int:
         return self.final.shape[0]
@@ -178,7 +181,7 @@ class BatchResult:
         """Control force (B, N) along the saved trajectories, N."""
         states = self._require_states()
         batch, n = states.shape[:2]
-        force = closed_loop_of(self.controller).force
+        force = closed_loop_of(self.controller, u_max=self.u_max).force
         with np.errstate(all="ignore"):
             (u,) = evaluate_function(
                 force, states.reshape(-1, _N), np.repeat(self.gains, n, axis=0), np.repeat(self.params, n, axis=0)
@@ -264,6 +267,7 @@ class BatchResult:
             controller=self.controller.with_gains(self.gains[i]),
             method=self.method if self.method in ADAPTIVE_METHODS else f"rk4 ({self.method})",
             info={"h": self.dt} if self.method not in ADAPTIVE_METHODS else _run_info(self.info, i),
+            u_max=self.u_max,
         )
 
 
@@ -349,6 +353,7 @@ def simulate_batch(
     rtol: float | None = None,
     atol: float | None = None,
     max_steps: int | None = None,
+    u_max: float | None = None,
 ) -> BatchResult:
     """Simulate many runs of the closed loop at once, with fixed-step RK4 (default) or DOPRI5/DOP853 in compiled C.
 
@@ -399,6 +404,9 @@ def simulate_batch(
         Most steps of one adaptive run, accepted and rejected (default
         100000); a run that needs more is "failed".  Only for ``"dopri5"``
         and ``"dop853"``.
+    u_max : float, optional
+        Force limit, N (> 0), applied in the composed closed loop of every
+        run (see :func:`pendulum.simulate`).
 
     Returns
     -------
@@ -466,7 +474,8 @@ def simulate_batch(
     batch = _batch_size(x0=states0, gains=rows, plants=param_rows)
     n_out = 1 if n_points is None else int(n_points) - 1
     check_output_size(batch, n_out + 1)
-    loop = closed_loop_of(controller)
+    u_max = check_force_limit(u_max)
+    loop = closed_loop_of(controller, u_max=u_max)
 
     traj, stopped, info, h = None, None, {}, math.nan
     if adaptive:
@@ -534,6 +543,7 @@ def simulate_batch(
         t=t,
         states=states,
         info=info,
+        u_max=u_max,
     )
 
 

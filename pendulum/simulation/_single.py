@@ -108,6 +108,8 @@ class Trajectory:
         The law and its gains.
     method : str
         ``"cvodes"``, ``"rk4"``, ``"dopri5"`` or ``"dop853"``.
+    u_max : float or None
+        The force limit the run was simulated under, N (None: none).
     info : dict
         Solver statistics (CVODES, DOPRI5, DOP853: steps ``nsteps``, RHS
         evaluations ``nfevals``, error-test failures ``netfails``; RK4: the
@@ -128,6 +130,7 @@ class Trajectory:
     controller: Controller
     method: str
     info: dict = field(default_factory=dict, compare=False)
+    u_max: float | None = None
 
     @property
     def x(self) -> np.ndarray:
@@ -276,6 +279,16 @@ def _cvodes(loop: ClosedLoop, t_final: float, n_points: int, rtol: float, atol: 
     )
 
 
+def check_force_limit(u_max) -> float | None:
+    """``u_max`` as a positive finite float, or None; else ValueError naming it."""
+    if u_max is None:
+        return None
+    value = real_number("simulate", "u_max", u_max)
+    if value <= 0:
+        raise ValueError(f"u_max must be a positive force in N, got {value!r}")
+    return value
+
+
 def _failure(message: str, t_reached: float, t_final: float, method: str) -> SimulationError:
     return SimulationError(
         f"{method} integration failed at t = {t_reached:.6g} s (of {t_final:g} s): {message}; "
@@ -307,6 +320,7 @@ def simulate(
     n_points: int = 2001,
     dt: float | None = None,
     max_steps: int = 100_000,
+    u_max: float | None = None,
 ) -> Trajectory:
     """Simulate the pendulum on a cart under a controller (default: the paper's law (9)).
 
@@ -345,6 +359,10 @@ def simulate(
         Step limit: for ``"cvodes"`` between two output times, for
         ``"dopri5"``/``"dop853"`` over the whole run (accepted and rejected
         steps).  Not used by ``"rk4"``.
+    u_max : float, optional
+        Force limit, N (> 0): the controller's force is clipped to
+        ``[-u_max, u_max]`` in the composed closed loop, so the saturated law
+        is what is simulated (and ``Trajectory.u`` is the clipped force).
 
     Returns
     -------
@@ -399,7 +417,8 @@ def simulate(
     state0 = _x0(x0)
     t_final = _positive("t_final", t_final)
     n_points = _n_points(n_points)
-    loop = closed_loop_of(controller)
+    loop_u_max = check_force_limit(u_max)
+    loop = closed_loop_of(controller, u_max=loop_u_max)
     gains, plant = np.asarray(controller.vector(), dtype=float), params.vector()
     t = np.linspace(0.0, t_final, n_points)
     states = np.empty((n_points, _N))
@@ -462,4 +481,5 @@ def simulate(
         controller=controller,
         method=method,
         info=info,
+        u_max=loop_u_max,
     )
