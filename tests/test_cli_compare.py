@@ -23,7 +23,13 @@ def private_cache(tmp_path_factory, monkeypatch):
 def single_run(controller, t_final):
     """The run the command documents: CVODES at rtol = atol = 1e-10 on a 1 ms grid, the paper's plant."""
     return pendulum.simulate(
-        HANGING, t_final, controller=controller, rtol=1e-10, atol=1e-10, n_points=round(1000 * t_final) + 1
+        HANGING,
+        t_final,
+        controller=controller,
+        method="cvodes",
+        rtol=1e-10,
+        atol=1e-10,
+        n_points=round(1000 * t_final) + 1,
     )
 
 
@@ -64,7 +70,7 @@ def test_compare_prints_the_table_and_writes_the_overlay(tmp_path, capsys):
 @pytest.mark.parametrize(
     "argv, message",
     [
-        (["compare", "--u-max", "50"], "unrecognized arguments: --u-max"),
+        (["compare", "--u-max", "-50"], "--u-max must be a positive force"),
         (["compare", "-o", "/no/such/dir/c.png"], "does not exist"),
         (["compare", "--t-final", "-1"], "--t-final must be a positive number"),
         (["animate", "--case", "1", "-o", "swingup.mp4"], "give a .gif name"),
@@ -116,3 +122,14 @@ def test_a_frame_shows_the_cart_the_pole_the_time_and_the_force_of_each_run():
         np.testing.assert_allclose(pivot.get_xydata(), [[x, 0.0]])
         assert ax.patches[0].get_x() + ax.patches[0].get_width() / 2 == pytest.approx(x)  # the cart, centred
         assert ax.texts[0].get_text() == f"t = {1.0:6.2f} s\nF = {traj.u[100]:7.1f} N"
+
+
+def test_compare_under_a_force_limit_clips_both_controllers(capsys):
+    from pendulum.cli import main
+
+    assert main(["compare", "--case", "1", "--t-final", "2", "--u-max", "20", "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["u_max"] == 20.0
+    for metrics in report["cases"]["1"].values():
+        assert metrics["peak_u"] <= 20.0 + 1e-9
+    assert main(["compare", "--u-max", "0"]) == 2

@@ -31,8 +31,11 @@ def check_t_final(t_final: float, option: str = "--t-final") -> float:
     return t_final
 
 
-def run_case(number: int, key: str, *, t_final: float, n_points: int):
-    """One run of controller ``key`` on case ``number``: CVODES at :data:`TOLERANCE` over [0, t_final]."""
+def run_case(number: int, key: str, *, t_final: float, n_points: int, u_max: float | None = None):
+    """One run of controller ``key`` on case ``number``: CVODES at :data:`TOLERANCE` over [0, t_final].
+
+    ``u_max`` (N) clips the force, as ``pendulum.simulate(..., u_max=)`` does.
+    """
     from pendulum.paper import paper_case
     from pendulum.simulation import simulate
 
@@ -42,7 +45,9 @@ def run_case(number: int, key: str, *, t_final: float, n_points: int):
         t_final,
         params=case.params,
         controller=case_controller(number, key),
+        method="cvodes",
         rtol=TOLERANCE,
         atol=TOLERANCE,
         n_points=n_points,
+        u_max=u_max,
     )

@@ -40,16 +40,17 @@ def register(subparsers) -> None:
         help="law (9) vs energy swing-up + LQR catch on the paper's cases: metrics side by side, overlay figure",
         description="Run law (9) with the paper's gains and pendulum.EnergyLQR with its defaults on the paper's "
         "cases (CVODES, rtol = atol = 1e-10, 1 ms output grid) and print their metrics side by side. "
-        "energy_used is the integral of |u xdot|. No --u-max: the simulators have no force limit.",
+        "energy_used is the integral of |u xdot|. --u-max clips both controllers' force.",
     )
     parser.add_argument("--case", type=int, choices=(1, 2), help="only this case (default: both)")
     parser.add_argument("--t-final", type=float, default=30.0, help="end time, s (default: %(default)s, the cases')")
     parser.add_argument("-o", "--output", metavar="FILE", help="write the 4-panel overlay of all runs to FILE")
+    parser.add_argument("--u-max", type=float, help="force limit, N, for both controllers (default: none)")
     parser.add_argument("--json", action="store_true", help="print JSON instead of a table")
     parser.set_defaults(run=run)
 
 
-def compare(numbers: tuple[int, ...], t_final: float) -> dict:
+def compare(numbers: tuple[int, ...], t_final: float, u_max: float | None = None) -> dict:
     """Every (case, controller) run and its metrics: ``{case: {controller: (Trajectory, metrics dict)}}``."""
     from pendulum.simulation import energy_used
 
@@ -58,7 +59,7 @@ def compare(numbers: tuple[int, ...], t_final: float) -> dict:
     for number in numbers:
         out[number] = {}
         for key in CONTROLLERS:
-            traj = run_case(number, key, t_final=t_final, n_points=n_points)
+            traj = run_case(number, key, t_final=t_final, n_points=n_points, u_max=u_max)
             metrics = traj.metrics().as_dict()
             metrics["energy_used"] = energy_used(traj.t, traj.states, traj.u)
             out[number][key] = (traj, metrics)
@@ -74,7 +75,9 @@ def run(args: argparse.Namespace) -> int:
         figure_path(args.output, "--output")  # before the simulations, not after them
     t_final = check_t_final(args.t_final)
     numbers = (args.case,) if args.case else (1, 2)
-    results = compare(numbers, t_final)
+    if args.u_max is not None and not (math.isfinite(args.u_max) and args.u_max > 0):
+        raise ValueError(f"--u-max must be a positive force in N, got {args.u_max!r}")
+    results = compare(numbers, t_final, args.u_max)
     if args.output:
         from pendulum.paper import comparison_figure
 
@@ -95,6 +98,7 @@ def run(args: argparse.Namespace) -> int:
         report = {
             "t_final": t_final,
             "method": "cvodes",
+            "u_max": args.u_max,
             "rtol": TOLERANCE,
             "atol": TOLERANCE,
             "n_points": len(next(iter(first.values()))[0].t),
@@ -110,7 +114,7 @@ def run(args: argparse.Namespace) -> int:
         }
         print(json.dumps(report, indent=2))
         return 0
-    _print_table(results, numbers, t_final)
+    _print_table(results, numbers, t_final, args.u_max)
     if args.output:
         print(f"figure written to {args.output}")
     return 0
@@ -123,11 +127,12 @@ def _describe(controller) -> dict:
     return {"gains": gains}
 
 
-def _print_table(results: dict, numbers: tuple[int, ...], t_final: float) -> None:
+def _print_table(results: dict, numbers: tuple[int, ...], t_final: float, u_max: float | None = None) -> None:
     labels = list(CONTROLLERS.values())
+    limit = "" if u_max is None else f", force limited to |u| <= {u_max:g} N"
     print(
         f"law (9) (paper's gains) vs energy-LQR (pendulum.EnergyLQR defaults); CVODES rtol = atol = {TOLERANCE:g}, "
-        f"1 ms output grid, {t_final:g} s"
+        f"1 ms output grid, {t_final:g} s{limit}"
     )
     width = 12
     head = f"{'metric':<20} {'unit':<5}" + "".join(
