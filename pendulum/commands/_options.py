@@ -84,3 +84,10 @@ def check_dpi(dpi: int, option: str = "--dpi") -> int:
     if not 10 <= dpi <= MAX_DPI:
         raise ValueError(f"{option} must be from 10 to {MAX_DPI}, got {dpi}")
     return dpi
+
+
+def check_force_limit(u_max: float | None, option: str = "--u-max") -> float | None:
+    """``u_max`` if None or a positive finite force (N), else ValueError naming the option."""
+    if u_max is not None and not (math.isfinite(u_max) and u_max > 0):
+        raise ValueError(f"{option} must be a positive force in N, got {u_max!r}")
+    return u_max

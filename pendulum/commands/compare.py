@@ -14,7 +14,7 @@ import argparse
 import json
 import math
 
-from pendulum.commands._options import figure_path
+from pendulum.commands._options import check_force_limit, figure_path
 from pendulum.commands._runs import CONTROLLERS, TOLERANCE, check_t_final, run_case
 
 #: The rows of the table: metric name, unit, format.
@@ -75,8 +75,7 @@ def run(args: argparse.Namespace) -> int:
         figure_path(args.output, "--output")  # before the simulations, not after them
     t_final = check_t_final(args.t_final)
     numbers = (args.case,) if args.case else (1, 2)
-    if args.u_max is not None and not (math.isfinite(args.u_max) and args.u_max > 0):
-        raise ValueError(f"--u-max must be a positive force in N, got {args.u_max!r}")
+    check_force_limit(args.u_max)
     results = compare(numbers, t_final, args.u_max)
     if args.output:
         from pendulum.paper import comparison_figure

@@ -11,7 +11,7 @@ import argparse
 import json
 import math
 
-from pendulum.commands._options import figure_path, parse_assignments, parse_vector
+from pendulum.commands._options import check_force_limit, figure_path, parse_assignments, parse_vector
 from pendulum.model import GAIN_NAMES, PARAM_NAMES
 
 _UNITS = {
@@ -105,8 +105,7 @@ def run(args: argparse.Namespace) -> int:
             f"--t-final {t_final:g} s at the default 200 output times per second is more than "
             f"{MAX_OUTPUT_VALUES // 4:.3g} output times; give --n-points"
         )
-    if args.u_max is not None and not (math.isfinite(args.u_max) and args.u_max > 0):
-        raise ValueError(f"--u-max must be a positive force in N, got {args.u_max!r}")
+    check_force_limit(args.u_max)
     if args.method != "rk4":
         if args.dt is not None:
             raise ValueError(
