@@ -180,3 +180,11 @@ def test_simulation_path_never_imports_sympy():
     code = "import sys, pendulum; pendulum.simulate([0.01, 3.14, 0, 0], 1.0); print('sympy' in sys.modules)"
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert result.stdout.strip() == "False"
+
+
+def test_the_default_method_is_dop853_with_a_compiler_and_cvodes_without(monkeypatch):
+    from pendulum.simulation import _adaptive
+
+    assert pendulum.simulate([0.0, 0.3, 0.0, 0.0], 0.5, n_points=6).method == "dop853"
+    monkeypatch.setattr(_adaptive, "find_compiler", lambda: None)
+    assert pendulum.simulate([0.0, 0.3, 0.0, 0.0], 0.5, n_points=6).method == "cvodes"

@@ -205,16 +205,18 @@ def _openmp_flags(compiler: str) -> tuple[str, ...]:
     return ("-fopenmp",)
 
 
-def _compiler_for(method: str) -> str:
-    """The C compiler for an adaptive method, or a one-line CompilerError that says what to do instead.
-
-    The search of ``PATH`` is remembered per value of ``PATH`` (it costs more than a short run).
-    """
+def _available_compiler() -> str | None:
+    """:func:`find_compiler`, remembered per value of ``PATH`` (the search costs ~25 us, a short run ~0.5 ms)."""
     key = (find_compiler, os.environ.get("PATH"))
     if key not in _COMPILERS:
         _COMPILERS.clear()
         _COMPILERS[key] = find_compiler()
-    compiler = _COMPILERS[key]
+    return _COMPILERS[key]
+
+
+def _compiler_for(method: str) -> str:
+    """The C compiler for an adaptive method, or a one-line CompilerError that says what to do instead."""
+    compiler = _available_compiler()
     if compiler is None:
         raise CompilerError(
             f"method={method!r} runs compiled C and needs a C compiler (gcc or cc) on PATH, and none was found; "

@@ -35,8 +35,7 @@ from pendulum.model import (
     closed_loop_of,
     evaluate_function,
 )
-from pendulum.simulation._adaptive import ADAPTIVE_METHODS, _compiler_for, _force, _run_one
-from pendulum.simulation._cache import find_compiler
+from pendulum.simulation._adaptive import ADAPTIVE_METHODS, _available_compiler, _compiler_for, _force, _run_one
 from pendulum.simulation._compiled import rk4_graph
 from pendulum.simulation._limits import check_output_size, check_steps
 
@@ -410,15 +409,15 @@ def simulate(
     (True, True)
     """
     if method is None:
-        method = "dop853" if find_compiler() is not None else "cvodes"
+        method = "dop853" if _available_compiler() is not None else "cvodes"
     if method not in METHODS:
         raise ValueError(f"unknown method {method!r}; expected one of {', '.join(METHODS)}")
     params, controller = check_params(params), check_controller(controller)
     state0 = _x0(x0)
     t_final = _positive("t_final", t_final)
     n_points = _n_points(n_points)
-    loop_u_max = check_force_limit(u_max)
-    loop = closed_loop_of(controller, u_max=loop_u_max)
+    u_max = check_force_limit(u_max)
+    loop = closed_loop_of(controller, u_max=u_max)
     gains, plant = np.asarray(controller.vector(), dtype=float), params.vector()
     t = np.linspace(0.0, t_final, n_points)
     states = np.empty((n_points, _N))
@@ -481,5 +480,5 @@ def simulate(
         controller=controller,
         method=method,
         info=info,
-        u_max=loop_u_max,
+        u_max=u_max,
     )
