@@ -32,8 +32,8 @@
  * Step control follows SciPy's solve_ivp: the error norm is the RMS over the components of
  * err / (atol + rtol max(|y|, |y_new|)) (DOP853: the 5th-order estimate corrected by the 3rd-order one,
  * as in dop853.f); a step is accepted when the norm is below 1; the next step is the step times
- * safety * err^(-alpha) * err_old^beta within [min_factor, max_factor], alpha = 1/(q + 1) - 0.75 beta
- * (the PI controller of dopri5.f; beta = 0 is SciPy's controller), it does not grow right after a
+ * safety * err^(-alpha) * err_old^beta within [min_factor, max_factor], alpha = 1/(q + 1) - w beta
+ * (the PI controller of dopri5.f, w = 0.75, and of dop853.f, w = 0.2; beta = 0 is SciPy's controller), it does not grow right after a
  * rejection, and the first step is chosen as in SciPy's select_initial_step.  Output times are hit by
  * dense output, never by stepping to them; only the end time is stepped to.
  *
@@ -91,6 +91,7 @@ typedef struct {
     int error_order;       /* q: the order of the error estimate; the local error ~ h^(q + 1) */
     int two_estimates;     /* 1: the error norm combines the estimates e and e3 as dop853.f does */
     double beta;           /* default beta of the PI step-size controller */
+    double beta_weight;    /* w of alpha = 1/(q + 1) - w beta (Hairer's codes: 0.75 in dopri5.f, 0.2 in dop853.f) */
     double c[MAX_STAGES];
     double a[MAX_STAGES][MAX_STAGES];
     double b[MAX_STAGES];  /* y_new = y + h sum_j b[j] K[j], j < s */
@@ -107,6 +108,7 @@ static const tableau DOPRI5 = {
     .error_order = 4,
     .two_estimates = 0,
     .beta = 0.04,
+    .beta_weight = 0.75,
     .c = {0.0, 1.0 / 5, 3.0 / 10, 4.0 / 5, 8.0 / 9, 1.0},
     .a = {
         [1] = {1.0 / 5},
@@ -132,6 +134,7 @@ static const tableau DOP853 = {
     .error_order = 7,
     .two_estimates = 1,
     .beta = 0.0,
+    .beta_weight = 0.2,
     .c = {0.0, 0.526001519587677318785587544488e-01, 0.789002279381515978178381316732e-01,
         0.118350341907227396726757197510, 0.281649658092772603273242802490, 0.333333333333333333333333333333,
         0.25, 0.307692307692307692307692307692, 0.651282051282051282051282051282, 0.6,
@@ -655,7 +658,7 @@ EXPORT int pendulum_adaptive_run(int method, int64_t n_runs, const double *x0, i
     if (n_runs < 0 || n_out < 1 || lanes < 1 || lanes > PENDULUM_MAX_LANES || chunk < 1) return -2;
     const tableau *T = method == METHOD_DOPRI5 ? &DOPRI5 : &DOP853;
     const problem P = {t_out, n_out, t0, t_out[n_out - 1], rtol, atol, runaway, max_steps,
-                       {safety, min_factor, max_factor, beta}, 1.0 / (T->error_order + 1) - 0.75 * beta};
+                       {safety, min_factor, max_factor, beta}, 1.0 / (T->error_order + 1) - T->beta_weight * beta};
     const batch B = {n_runs, x0, gains, params, x_ref, x0_stride, gains_stride, params_stride, x_ref_stride,
                      out, t_reached, trace, status, stats, trace_capacity};
     int64_t counter = 0;
