@@ -61,6 +61,9 @@ def test_table_ranked_by_decay_rate_prints_the_best_first(capsys):
         (["-n", "0"], "-n/--samples must be positive"),
         (["--params", "m=0"], "Params.m must be positive"),
         (["--rank-by", "beauty"], "invalid choice"),
+        (["--u-max", "50"], "--u-max acts on the simulated swing-up"),
+        (["--u-max", "-1", "--rank-by", "peak_force"], "--u-max must be a positive force"),
+        (["--t-final", "0", "--rank-by", "peak_force"], "--t-final must be a positive number"),
     ],
 )
 def test_bad_options_give_one_line_and_exit_status_2(capsys, argv, message):
@@ -78,3 +81,12 @@ def test_real_process_reports_a_bad_range_without_traceback():
     )
     assert done.returncode == 2 and "Traceback" not in done.stderr
     assert done.stderr.strip() == "error: --ranges: expected name=low:high, got 'k1='"
+
+
+def test_a_search_under_a_force_limit_reports_which_gains_swing_up_within_it(capsys):
+    argv = ["gains", "search", "-n", "40", "--seed", "5", "--rank-by", "peak_force", "--u-max", "40", "--t-final", "8"]
+    assert main([*argv, "--json", "--top", "0"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["u_max"] == 40.0 and 0 <= out["n_swing_up"] <= out["n_admissible"]
+    scores = [row["score"] for row in out["gains"] if row["score"] is not None]
+    assert len(scores) == out["n_swing_up"] and all(s <= 40.0 + 1e-9 for s in scores)  # clipped: |u| <= u_max

@@ -76,3 +76,56 @@ def test_an_empty_box_region_returns_no_gains():
 def test_bad_search_arguments_raise_value_error(kwargs, match):
     with pytest.raises(ValueError, match=match):
         search_gains(**kwargs, params=Params())
+
+
+def _clipped_scipy_run(gains, u_max, t_final):
+    """The test's own saturated closed loop (tests/reference_model.py + np.clip), DOP853 at 1e-10."""
+    from scipy.integrate import solve_ivp
+
+    from tests import reference_model
+
+    plant = Params().vector()
+
+    def rhs(_t, state):
+        force = np.clip(reference_model.unified_force(state, gains), -u_max, u_max)
+        return reference_model.open_loop(state, force, plant)
+
+    t = np.linspace(0.0, t_final, round(t_final / 0.01) + 1)
+    return t, solve_ivp(rhs, (0.0, t_final), [0.01, np.pi, 0, 0], "DOP853", t_eval=t, rtol=1e-10, atol=1e-10).y.T
+
+
+def test_a_search_under_a_force_limit_agrees_with_an_independent_saturated_integration():
+    found = search_gains(n=60, seed=5, rank_by="swing_up_time", u_max=40.0, t_final=10.0, params=Params())
+    assert found.u_max == 40.0 and found.swings_up is not None
+    assert 0 < found.swings_up.sum() < len(found)  # 40 N separates gains that swing up from gains that do not
+    checked = 0
+    for i in [*range(3), *range(len(found) - 3, len(found))]:  # the three best and the three worst
+        t, states = _clipped_scipy_run(found.gains[i], 40.0, 10.0)
+        phi = np.mod(states[:, 1] + np.pi, 2 * np.pi) - np.pi
+        final = np.abs([states[-1, 0] - found.gains[i, 5], phi[-1], states[-1, 2], states[-1, 3]])
+        converged = bool(np.all(final <= [0.5, 0.05, 0.5, 0.5]))
+        if np.any(np.abs(final - [0.5, 0.05, 0.5, 0.5]) < 0.02 * np.array([0.5, 0.05, 0.5, 0.5])):
+            continue  # too near the classification threshold to compare
+        assert converged == bool(found.swings_up[i]), i
+        if converged:
+            outside = np.flatnonzero(np.abs(phi) >= np.pi / 2)
+            swing = t[outside[-1] + 1] if outside.size else 0.0
+            assert abs(found.score[i] - swing) <= 0.011, (i, found.score[i], swing)
+        checked += 1
+    assert checked >= 4
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"u_max": 50.0}, "u_max only act"),
+        ({"u_max": 50.0, "rank_by": "decay_rate"}, "u_max only act"),
+        ({"u_max": 0.0, "rank_by": "peak_force"}, "u_max must be positive and finite"),
+        ({"u_max": float("inf"), "rank_by": "peak_force"}, "u_max must be positive and finite"),
+        ({"u_max": "50", "rank_by": "peak_force"}, "u_max must be a positive number"),
+        ({"x_max": -1.0, "rank_by": "peak_force"}, "x_max must be positive"),
+    ],
+)
+def test_bad_limits_of_a_search_raise_value_error_naming_them(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        search_gains(n=10, **kwargs, params=Params())

@@ -6,7 +6,7 @@ import argparse
 import json
 import math
 
-from pendulum.commands._options import parse_assignments
+from pendulum.commands._options import check_force_limit, parse_assignments
 from pendulum.model import GAIN_NAMES, PARAM_NAMES
 
 
@@ -40,6 +40,13 @@ def register(subparsers) -> None:
         choices=("decay_rate", "swing_up_time", "peak_force", "settling_time"),
         help="order the admissible gains, best first (simulated criteria run the swing-up)",
     )
+    search.add_argument(
+        "--u-max",
+        type=float,
+        default=None,
+        help="force limit of the simulated swing-up, N (needs a simulated --rank-by)",
+    )
+    search.add_argument("--t-final", type=float, default=20.0, help="simulated horizon, s (default: %(default)s)")
     search.add_argument("--top", type=int, default=10, help="rows printed (default: %(default)s; 0: all)")
     search.add_argument("--json", action="store_true", help="print JSON instead of a table")
     search.set_defaults(run=run)
@@ -85,9 +92,17 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"-n/--samples must be positive, got {args.samples}")
     if args.top < 0:
         raise ValueError(f"--top must be >= 0, got {args.top}")
+    u_max = check_force_limit(args.u_max)
+    if not (math.isfinite(args.t_final) and args.t_final > 0):
+        raise ValueError(f"--t-final must be a positive number of seconds, got {args.t_final}")
+    if u_max is not None and args.rank_by in (None, "decay_rate"):
+        raise ValueError(
+            "--u-max acts on the simulated swing-up: give --rank-by swing_up_time, peak_force or settling_time"
+        )
     found = search_gains(
-        ranges, params=params, controller=Unified(**fixed), n=args.samples, rank_by=args.rank_by, seed=args.seed
-    )
+        ranges, params=params, controller=Unified(**fixed), n=args.samples, rank_by=args.rank_by, seed=args.seed,
+        t_final=args.t_final, u_max=u_max,
+    )  # fmt: skip
     rows = range(len(found)) if args.top == 0 else range(min(args.top, len(found)))
     if args.json:
         out = {
@@ -96,6 +111,8 @@ def run(args: argparse.Namespace) -> int:
             "n_sampled": found.n_sampled,
             "n_admissible": len(found),
             "rank_by": found.rank_by,
+            "u_max": found.u_max,
+            "n_swing_up": None if found.swings_up is None else int(found.swings_up.sum()),
             "gains": [
                 {
                     **dict(zip(GAIN_NAMES, found.gains[i].tolist(), strict=True)),
@@ -113,6 +130,9 @@ def run(args: argparse.Namespace) -> int:
         f"admissible (up stable, down unstable): {len(found)} of {found.n_sampled} ({100 * found.fraction:.1f} %)"
         + (f"; ranked by {found.rank_by}, best first" if found.rank_by else "")
     )
+    if found.swings_up is not None:
+        limits = f" with |u| <= {found.u_max:g} N" if found.u_max is not None else ""
+        print(f"swing up from x0 within {args.t_final:g} s{limits}: {int(found.swings_up.sum())} of {len(found)}")
     scored = found.score is not None and found.rank_by != "decay_rate"  # decay is always a column
     header = [*GAIN_NAMES, "decay 1/s"] + ([found.rank_by] if scored else [])
     print("  ".join(f"{h:>10}" for h in header))

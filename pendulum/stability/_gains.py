@@ -60,6 +60,8 @@ class GainSearch:
         The box: gain name -> (low, high); names absent were fixed.
     controller : Controller
         The law searched (its gains are the fixed values).
+    u_max, x_max : float or None
+        The force limit (N) and track half-length (m) of the simulated ranking (None: none).
 
     Examples
     --------
@@ -75,6 +77,8 @@ class GainSearch:
     n_sampled: int
     ranges: dict
     controller: Controller = Unified()
+    u_max: float | None = None
+    x_max: float | None = None
 
     def __len__(self) -> int:
         return self.gains.shape[0]
@@ -83,6 +87,12 @@ class GainSearch:
     def fraction(self) -> float:
         """Admissible fraction of the sampled box."""
         return len(self) / self.n_sampled
+
+    @property
+    def swings_up(self) -> np.ndarray:
+        """Mask (K,) of the gain sets whose simulated swing-up converged (within the limits); None if unranked
+        or ranked by decay rate."""
+        return None if self.score is None or self.rank_by == "decay_rate" else np.isfinite(self.score)
 
     def controllers(self) -> list[Controller]:
         """The admissible gain sets as controllers (``controller.with_gains``), in order."""
@@ -120,6 +130,8 @@ def search_gains(
     x0=(0.01, math.pi, 0.0, 0.0),
     t_final: float = 20.0,
     dt: float = 1e-3,
+    u_max: float | None = None,
+    x_max: float | None = None,
 ) -> GainSearch:
     """Sample a box of gains, keep the admissible ones, optionally rank them.
 
@@ -147,6 +159,13 @@ def search_gains(
         Initial state of the simulated swing-up (the paper's case 1 by default).
     t_final, dt : float
         Simulated horizon and RK4 step, s.
+    u_max : float, optional
+        Force limit of the simulated swing-up, N (> 0): the force is clipped
+        to ``[-u_max, u_max]`` (see :func:`pendulum.simulate_batch`).
+    x_max : float, optional
+        Track half-length of the simulated swing-up, m (> 0): a run whose cart
+        leaves ``|x| <= x_max`` fails (score ``inf``).  ``u_max`` and ``x_max``
+        need a simulated ``rank_by``: the local conditions do not see them.
 
     Returns
     -------
@@ -157,14 +176,21 @@ def search_gains(
     TypeError
         If ``params`` or ``controller`` has the wrong type.
     ValueError
-        For a bad box, ``n`` out of range, a bad seed or ``t_final``, or an
-        unknown ``rank_by``.
+        For a bad box, ``n`` out of range, a bad seed or ``t_final``, an
+        unknown ``rank_by``, a bad ``u_max`` or ``x_max``, or a limit given
+        without a simulated ``rank_by``.
 
     Examples
     --------
     >>> found = search_gains(n=2000, seed=1, rank_by="decay_rate")
     >>> 0.2 < found.fraction < 0.8, bool(np.all(np.diff(found.score) >= 0))
     (True, True)
+
+    Gains that swing up with at most 50 N, ranked by swing-up time (``inf``: fails under the limit):
+
+    >>> limited = search_gains(n=40, seed=2, rank_by="swing_up_time", u_max=50.0, t_final=10.0)
+    >>> bool(np.isfinite(limited.score).any()), limited.u_max
+    (True, 50.0)
     """
     params, controller = check_params(params), check_controller(controller)
     names = tuple(controller.gain_names)
@@ -178,6 +204,13 @@ def search_gains(
     t_final = real_number("search_gains", "t_final", t_final)
     if t_final <= 0:
         raise ValueError(f"t_final must be positive, got {t_final!r}")
+    limits = {name: _limit(name, value) for name, value in (("u_max", u_max), ("x_max", x_max))}
+    given = [name for name, value in limits.items() if value is not None]
+    if given and rank_by in (None, "decay_rate"):
+        raise ValueError(
+            f"{' and '.join(given)} only act on a simulated swing-up: give rank_by as one of "
+            f"{', '.join(RANK_BY[1:])} (rank_by={rank_by!r} uses the local linearisation, which no limit changes)"
+        )
     rng = np.random.default_rng(seed)
     gains = np.repeat(gain_rows(controller)[0], n, axis=0)
     for name, (low, high) in box.items():
@@ -191,23 +224,40 @@ def search_gains(
     if rank_by == "decay_rate":
         score = -decay
     elif rank_by is not None and len(gains):
-        score = _simulated(rank_by, params, controller, gains, x0, t_final, dt)
+        score = _simulated(rank_by, params, controller, gains, x0, t_final, dt, limits)
     if score is not None:
         order = np.argsort(score, kind="stable")
         gains, decay, score = gains[order], decay[order], score[order]
     return GainSearch(
-        gains=gains, decay_rate=decay, score=score, rank_by=rank_by, n_sampled=int(n), ranges=box, controller=controller
-    )
+        gains=gains, decay_rate=decay, score=score, rank_by=rank_by, n_sampled=int(n), ranges=box,
+        controller=controller, **limits,
+    )  # fmt: skip
+
+
+def _limit(name: str, value) -> float | None:
+    """A force or track limit: None, or a positive number (a track may be inf), else ValueError naming it."""
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise ValueError(f"search_gains.{name} must be a positive number or None, got {value!r}")
+    value = float(value)
+    if not value > 0 or (name == "u_max" and not math.isfinite(value)):
+        what = "positive and finite" if name == "u_max" else "positive"
+        raise ValueError(f"search_gains.{name} must be {what}, got {value!r}")
+    return value
 
 
 def _simulated(
-    rank_by: str, params: Params, controller: Controller, gains: np.ndarray, x0, t_final: float, dt: float
+    rank_by: str, params: Params, controller: Controller, gains: np.ndarray, x0, t_final: float, dt: float, limits: dict
 ) -> np.ndarray:
-    """Per-run score from a batch simulation; inf where the run did not converge."""
+    """Per-run score from a batch simulation; inf where the run did not converge (or left the track)."""
     from pendulum.simulation import simulate_batch
 
     n_points = max(2, round(t_final / 0.01) + 1)  # metrics on a 10 ms output grid
-    result = simulate_batch(x0, t_final, dt=dt, params=params, controller=controller, gains=gains, n_points=n_points)
+    given = {name: value for name, value in limits.items() if value is not None}
+    result = simulate_batch(
+        x0, t_final, dt=dt, params=params, controller=controller, gains=gains, n_points=n_points, **given
+    )
     metrics = result.metrics()
     if rank_by == "swing_up_time":
         score = metrics["swing_up_time"]
