@@ -120,7 +120,14 @@ def test_divergent_runs_are_marked_per_run_and_do_not_spoil_the_others():
     assert np.isfinite(result.final[[0, 2]]).all() and not np.isfinite(result.final[1]).all()
     alone = pendulum.simulate_batch(x0[[0, 2]], 10.0)
     np.testing.assert_array_equal(alone.final, result.final[[0, 2]])
-    assert result.counts() == {"converged": 2, "unsettled": 0, "diverged": 0, "non-finite": 1, "failed": 0}
+    assert result.counts() == {
+        "converged": 2,
+        "unsettled": 0,
+        "diverged": 0,
+        "non-finite": 1,
+        "failed": 0,
+        "off-track": 0,
+    }
 
 
 def test_status_follows_the_documented_tolerances():

@@ -63,6 +63,8 @@ def test_table_ranked_by_decay_rate_prints_the_best_first(capsys):
         (["--rank-by", "beauty"], "invalid choice"),
         (["--u-max", "50"], "--u-max acts on the simulated swing-up"),
         (["--u-max", "-1", "--rank-by", "peak_force"], "--u-max must be a positive force"),
+        (["--x-max", "0", "--rank-by", "peak_force"], "--x-max must be a positive track half-length"),
+        (["--x-max", "1"], "--x-max acts on the simulated swing-up"),
         (["--t-final", "0", "--rank-by", "peak_force"], "--t-final must be a positive number"),
     ],
 )

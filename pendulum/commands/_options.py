@@ -91,3 +91,10 @@ def check_force_limit(u_max: float | None, option: str = "--u-max") -> float | N
     if u_max is not None and not (math.isfinite(u_max) and u_max > 0):
         raise ValueError(f"{option} must be a positive force in N, got {u_max!r}")
     return u_max
+
+
+def check_track_limit(x_max: float | None, option: str = "--x-max") -> float | None:
+    """``x_max`` if None or a positive finite track half-length (m), else ValueError naming the option."""
+    if x_max is not None and not (math.isfinite(x_max) and x_max > 0):
+        raise ValueError(f"{option} must be a positive track half-length in m, got {x_max!r}")
+    return x_max

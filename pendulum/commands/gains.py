@@ -6,7 +6,7 @@ import argparse
 import json
 import math
 
-from pendulum.commands._options import check_force_limit, parse_assignments
+from pendulum.commands._options import check_force_limit, check_track_limit, parse_assignments
 from pendulum.model import GAIN_NAMES, PARAM_NAMES
 
 
@@ -45,6 +45,12 @@ def register(subparsers) -> None:
         type=float,
         default=None,
         help="force limit of the simulated swing-up, N (needs a simulated --rank-by)",
+    )
+    search.add_argument(
+        "--x-max",
+        type=float,
+        default=None,
+        help="track half-length of the simulated swing-up, m (a run that leaves it fails)",
     )
     search.add_argument("--t-final", type=float, default=20.0, help="simulated horizon, s (default: %(default)s)")
     search.add_argument("--top", type=int, default=10, help="rows printed (default: %(default)s; 0: all)")
@@ -92,16 +98,19 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"-n/--samples must be positive, got {args.samples}")
     if args.top < 0:
         raise ValueError(f"--top must be >= 0, got {args.top}")
-    u_max = check_force_limit(args.u_max)
+    u_max, x_max = check_force_limit(args.u_max), check_track_limit(args.x_max)
     if not (math.isfinite(args.t_final) and args.t_final > 0):
         raise ValueError(f"--t-final must be a positive number of seconds, got {args.t_final}")
-    if u_max is not None and args.rank_by in (None, "decay_rate"):
+    given = [option for option, value in (("--u-max", u_max), ("--x-max", x_max)) if value is not None]
+    if given and args.rank_by in (None, "decay_rate"):
+        verb = "act" if len(given) > 1 else "acts"
         raise ValueError(
-            "--u-max acts on the simulated swing-up: give --rank-by swing_up_time, peak_force or settling_time"
+            f"{' and '.join(given)} {verb} on the simulated swing-up: give --rank-by swing_up_time, peak_force or "
+            "settling_time"
         )
     found = search_gains(
         ranges, params=params, controller=Unified(**fixed), n=args.samples, rank_by=args.rank_by, seed=args.seed,
-        t_final=args.t_final, u_max=u_max,
+        t_final=args.t_final, u_max=u_max, x_max=x_max,
     )  # fmt: skip
     rows = range(len(found)) if args.top == 0 else range(min(args.top, len(found)))
     if args.json:
@@ -112,6 +121,7 @@ def run(args: argparse.Namespace) -> int:
             "n_admissible": len(found),
             "rank_by": found.rank_by,
             "u_max": found.u_max,
+            "x_max": found.x_max,
             "n_swing_up": None if found.swings_up is None else int(found.swings_up.sum()),
             "gains": [
                 {
@@ -131,7 +141,10 @@ def run(args: argparse.Namespace) -> int:
         + (f"; ranked by {found.rank_by}, best first" if found.rank_by else "")
     )
     if found.swings_up is not None:
-        limits = f" with |u| <= {found.u_max:g} N" if found.u_max is not None else ""
+        limits = "".join(
+            f" {text}" for text, value in ((f"with |u| <= {found.u_max} N", found.u_max),
+                                           (f"on |x| <= {found.x_max} m", found.x_max)) if value is not None
+        )  # fmt: skip
         print(f"swing up from x0 within {args.t_final:g} s{limits}: {int(found.swings_up.sum())} of {len(found)}")
     scored = found.score is not None and found.rank_by != "decay_rate"  # decay is always a column
     header = [*GAIN_NAMES, "decay 1/s"] + ([found.rank_by] if scored else [])

@@ -11,7 +11,13 @@ import argparse
 import json
 import math
 
-from pendulum.commands._options import check_force_limit, figure_path, parse_assignments, parse_vector
+from pendulum.commands._options import (
+    check_force_limit,
+    check_track_limit,
+    figure_path,
+    parse_assignments,
+    parse_vector,
+)
 from pendulum.model import GAIN_NAMES, PARAM_NAMES
 
 _UNITS = {
@@ -73,6 +79,11 @@ def register(subparsers) -> None:
     parser.add_argument("--atol", type=float, help="absolute tolerance (default 1e-10; not rk4)")
     parser.add_argument("--dt", type=float, help="RK4 step, s (default 1e-3; rk4 only)")
     parser.add_argument("--u-max", type=float, help="force limit, N: the law's force is clipped to [-u_max, u_max]")
+    parser.add_argument(
+        "--x-max",
+        type=float,
+        help="track half-length, m: the run stops, with status off-track, where |x| first exceeds it (not cvodes)",
+    )
     parser.add_argument("--n-points", type=int, help="output times (default: 200 per second, plus one)")
     parser.add_argument("--plot", metavar="FILE", help="write the 4-panel figure (x, theta, xdot, thetadot) to FILE")
     parser.add_argument("--json", action="store_true", help="print JSON instead of a table")
@@ -106,6 +117,7 @@ def run(args: argparse.Namespace) -> int:
             f"{MAX_OUTPUT_VALUES // 4:.3g} output times; give --n-points"
         )
     check_force_limit(args.u_max)
+    check_track_limit(args.x_max)
     if args.method != "rk4":
         if args.dt is not None:
             raise ValueError(
@@ -125,8 +137,10 @@ def run(args: argparse.Namespace) -> int:
         method=args.method,
         n_points=n_points,
         u_max=args.u_max,
+        x_max=args.x_max,
         **options,
     )
+    off_track = traj.status == "off-track"
     metrics = traj.metrics()
     if args.plot:
         from pendulum.paper import response_figure
@@ -147,6 +161,9 @@ def run(args: argparse.Namespace) -> int:
             "t_final": t_final,
             "method": traj.method,
             "u_max": traj.u_max,
+            "x_max": traj.x_max,
+            "status": traj.status,
+            "t_off_track": float(traj.t[-1]) if off_track else None,
             "params": params.__dict__,
             "gains": controller.__dict__,
             "final_state": dict(zip(("x", "theta", "xdot", "thetadot"), map(float, final), strict=True)),
@@ -161,6 +178,10 @@ def run(args: argparse.Namespace) -> int:
     print(f"{heading}: x0 = {x0}, t_final = {t_final:g} s, {traj.method}")
     print(f"plant: {params}")
     print(f"gains: {controller}")
+    if off_track:
+        print(f"status: off-track: |x| reached x_max = {traj.x_max:g} m at t = {traj.t[-1]:.6g} s; the run ends there")
+    elif traj.x_max is not None:
+        print(f"status: ok (stayed on the track |x| <= {traj.x_max:g} m)")
     print(
         f"final state: x = {final[0]:.6g} m, theta = {final[1]:.6g} rad, xdot = {final[2]:.3g} m/s, "
         f"thetadot = {final[3]:.3g} rad/s"

@@ -37,7 +37,7 @@ from pendulum.simulation._cache import (
     library_path,
     load_function,
 )
-from pendulum.simulation._compiled import MAX_FOLD, rk4_compiled, rk4_graph, rk4_numpy, rk4_source
+from pendulum.simulation._compiled import MAX_FOLD, rk4_compiled, rk4_graph, rk4_numpy, rk4_source, track_events
 from pendulum.simulation._limits import MAX_OUTPUT_VALUES, MAX_RK4_STEPS, MAX_RUNS
 from pendulum.simulation._metrics import (
     METRIC_NAMES,
@@ -89,5 +89,6 @@ __all__ = [
     "rk4_source",
     "simulate",
     "simulate_batch",
+    "track_events",
     "wrap_angle",
 ]

@@ -31,9 +31,12 @@ other runs (a batch gives what single runs give, bit for bit).
 
 A run stops early, with its status (:data:`RUN_STATUSES`), when its state or
 derivative becomes non-finite, when ``|x - x_ref|`` or ``|xdot|`` exceeds
-``runaway``, after ``max_steps`` steps, or when the step falls below SciPy's
-floor of 10 units in the last place of t; its outputs after the time it
-reached are NaN.  Nothing here raises on a failed run.
+``runaway``, after ``max_steps`` steps, when the step falls below SciPy's
+floor of 10 units in the last place of t, or when the cart leaves the track
+``|x| <= x_max``; its outputs after the time it reached are NaN.  The
+crossing of the track's edge is located inside the step by the step's dense
+output (Illinois method on ``|x(t)| - x_max``), so an off-track run ends at
+the event time, on the edge.  Nothing here raises on a failed run.
 """
 
 from __future__ import annotations
@@ -60,13 +63,14 @@ __all__ = [
     "adaptive_source",
     "integrate_adaptive",
     "openmp_available",
+    "track_limit",
 ]
 
 #: The adaptive methods: Dormand-Prince 5(4) and 8(5,3), both with dense output.
 ADAPTIVE_METHODS = ("dopri5", "dop853")
 
 #: Outcome of a run of :func:`integrate_adaptive`, indexed by the driver's status code.
-RUN_STATUSES = ("ok", "non-finite", "runaway", "max_steps", "step_too_small")
+RUN_STATUSES = ("ok", "non-finite", "runaway", "max_steps", "step_too_small", "off-track")
 
 #: Compiler options of the adaptive library, after :data:`~pendulum.simulation.CFLAGS` (plus
 #: ``-fopenmp`` where the compiler has OpenMP).  ``-fno-math-errno`` lets the compiler turn the sine
@@ -108,9 +112,14 @@ class AdaptiveRuns:
         The state at every output time; NaN after ``t_reached`` for a run that stopped early.
     status : numpy.ndarray of str, shape (B,)
         One of :data:`RUN_STATUSES` per run: ``"ok"`` (reached the end),
-        ``"non-finite"``, ``"runaway"``, ``"max_steps"``, ``"step_too_small"``.
+        ``"non-finite"``, ``"runaway"``, ``"max_steps"``, ``"step_too_small"``,
+        ``"off-track"`` (``|x|`` exceeded ``x_max``).
     t_reached : numpy.ndarray, shape (B,)
-        Time of the last accepted step, s (the end time for ``"ok"``).
+        Time of the last accepted step, s (the end time for ``"ok"``; for
+        ``"off-track"`` the time the cart reached the track's edge).
+    final : numpy.ndarray, shape (B, 4)
+        The state at ``t_reached`` (for ``"off-track"`` on the edge,
+        ``|x| = x_max`` to the rounding of the root).
     accepted, rejected, evaluations : numpy.ndarray of int, shape (B,)
         Accepted and rejected steps, and evaluations of the right-hand side
         (the initial-step choice and the dense outputs included).
@@ -132,6 +141,7 @@ class AdaptiveRuns:
     states: np.ndarray
     status: np.ndarray
     t_reached: np.ndarray
+    final: np.ndarray
     accepted: np.ndarray
     rejected: np.ndarray
     evaluations: np.ndarray
@@ -259,11 +269,11 @@ class _Library:
         self.run.restype = i32
         self.run.argtypes = [
             i32, i64, p, i64, p, i64, p, i64, p, i64,  # method, runs, x0, gains, params, x_ref (+ strides)
-            f64, f64, p, i64,  # runaway, t0, t_out, n_out
+            f64, f64, f64, p, i64,  # runaway, x_max, t0, t_out, n_out
             f64, f64, i64,  # rtol, atol, max_steps
             f64, f64, f64, f64,  # safety, min_factor, max_factor, beta
             i32, i32, i64,  # threads, lanes, chunk
-            p, p, p, p, p, i64,  # out, status, stats, t_reached, trace, trace_capacity
+            p, p, p, p, p, p, i64,  # out, status, stats, t_reached, final, trace, trace_capacity
         ]  # fmt: skip
         self.step = library.pendulum_adaptive_step
         self.step.restype = i32
@@ -306,6 +316,36 @@ def _tolerance(name: str, value, smallest: float) -> float:
     return value
 
 
+def track_limit(value) -> float:
+    """``value`` as a track half-length x_max, m: a positive number, ``math.inf`` for no track.
+
+    Parameters
+    ----------
+    value : float
+        The half-length of the track, centred at x = 0, m.
+
+    Returns
+    -------
+    float
+
+    Raises
+    ------
+    ValueError
+        If ``value`` is not a real number (a bool or a string is not), or is NaN, zero or negative.
+
+    Examples
+    --------
+    >>> track_limit(0.5), track_limit(math.inf)
+    (0.5, inf)
+    """
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise ValueError(f"x_max must be a positive track half-length in m, got {value!r}")
+    value = float(value)
+    if not value > 0:  # also NaN
+        raise ValueError(f"x_max must be a positive track half-length in m, got {value!r}")
+    return value
+
+
 def integrate_adaptive(
     loop: ClosedLoop,
     x0,
@@ -321,6 +361,7 @@ def integrate_adaptive(
     runaway: float = math.inf,
     x_ref=0.0,
     threads: int = 1,
+    x_max: float = math.inf,
 ) -> AdaptiveRuns:
     """Integrate runs of a closed loop from t = 0 with DOPRI5 or DOP853 in compiled C.
 
@@ -357,6 +398,15 @@ def integrate_adaptive(
         Commanded cart position of each run, for ``runaway``.
     threads : int
         Threads of a batch (ignored where the library has no OpenMP).
+    x_max : float
+        Half-length of the track, centred at x = 0, m (default ``math.inf``:
+        no track).  A run whose cart position first exceeds it in magnitude
+        stops there with status ``"off-track"``: the crossing is located in
+        the step by its dense output (sampled at 7 interior points and the
+        end of the step, then the Illinois method to 2^-50 of the step; an
+        excursion that leaves and re-enters within 1/8 of a step is not
+        seen), ``t_reached`` is the event time and ``final`` the state on
+        the edge.  A run that starts with ``|x| > x_max`` stops at t = 0.
 
     Returns
     -------
@@ -368,7 +418,7 @@ def integrate_adaptive(
     ValueError
         On bad shapes, batch sizes that differ, times that do not increase
         from after 0, an unknown method, a tolerance that is not positive,
-        or a bad ``max_steps``, ``runaway`` or ``threads``.
+        or a bad ``max_steps``, ``runaway``, ``threads`` or ``x_max``.
     CompilerError
         If the library cannot be compiled or loaded.
 
@@ -385,6 +435,13 @@ def integrate_adaptive(
     ...                           compiler=find_compiler(), method="dop853", rtol=1e-10, atol=1e-10)
     >>> runs.states.shape, runs.status.tolist()
     ((2, 10, 4), ['ok', 'ok'])
+
+    On a track of half-length 0.5 m, case 1 leaves it during the swing-up:
+
+    >>> on_track = integrate_adaptive(closed_loop_of(Unified()), [0.01, np.pi, 0, 0], Unified().vector(),
+    ...                               Params().vector(), [5.0], compiler=find_compiler(), x_max=0.5)
+    >>> on_track.status.tolist(), round(float(on_track.t_reached[0]), 4), round(float(on_track.final[0, 0]), 9)
+    (['off-track'], 0.2574, 0.5)
     """
     if not isinstance(loop, ClosedLoop):
         raise TypeError(f"loop must be a ClosedLoop (pendulum.model.closed_loop_of), got {type(loop).__name__}")
@@ -399,6 +456,7 @@ def integrate_adaptive(
     runaway = float(runaway)
     if not runaway > 0:
         raise ValueError(f"runaway must be positive, got {runaway!r}")
+    x_max = track_limit(x_max)
     times = np.ascontiguousarray(t_out, dtype=float)
     if times.ndim != 1 or times.size == 0 or not np.isfinite(times).all():
         raise ValueError(f"t_out must be a non-empty 1-D array of finite times, got shape {times.shape}")
@@ -419,7 +477,7 @@ def integrate_adaptive(
     batch = next(iter(sizes.values()), 1)
     library = _library(loop, compiler)
     return _run(library, method, batch, states0, gain_rows, plant_rows, refs, times, rtol, atol, int(max_steps),
-                runaway, library.beta[method], int(threads), _LANES)  # fmt: skip
+                runaway, library.beta[method], int(threads), _LANES, x_max=x_max)  # fmt: skip
 
 
 def _force(loop: ClosedLoop, compiler: str, states: np.ndarray, gains: np.ndarray, plant: np.ndarray) -> np.ndarray:
@@ -443,13 +501,14 @@ def _run_one(
     rtol: float,
     atol: float,
     max_steps: int,
+    x_max: float = math.inf,
 ) -> AdaptiveRuns:
     """One run for :func:`pendulum.simulate`, which has validated everything but the adaptive tolerances."""
     rtol, atol = _tolerance("rtol", rtol, _MIN_RTOL), _tolerance("atol", atol, 0.0)
     library = _library(loop, compiler)
     return _run(library, method, 1, np.ascontiguousarray(state0[None, :]), np.ascontiguousarray(gains[None, :]),
                 np.ascontiguousarray(plant[None, :]), np.zeros(1), np.ascontiguousarray(t_out), rtol, atol,
-                max_steps, math.inf, library.beta[method], 1, 1)  # fmt: skip
+                max_steps, math.inf, library.beta[method], 1, 1, x_max=x_max)  # fmt: skip
 
 
 def _run(
@@ -469,12 +528,14 @@ def _run(
     threads: int,
     lanes: int,
     trace_capacity: int = 0,
+    x_max: float = math.inf,
 ) -> AdaptiveRuns:
     """The call into the driver (validated inputs; ``beta``, ``lanes`` and the trace are for tests)."""
     out = np.empty((batch, times.size, _NX))
     status = np.empty(batch, dtype=np.intc)
     stats = np.empty((batch, 3), dtype=np.int64)
     t_reached = np.empty(batch)
+    final = np.empty((batch, _NX))
     trace = np.zeros((trace_capacity, 1 + _NX)) if trace_capacity else None
 
     def stride(rows: np.ndarray) -> int:
@@ -484,11 +545,11 @@ def _run(
         ADAPTIVE_METHODS.index(method), batch,
         states0.ctypes.data, stride(states0), gain_rows.ctypes.data, stride(gain_rows),
         plant_rows.ctypes.data, stride(plant_rows), refs.ctypes.data, stride(refs),
-        runaway, 0.0, times.ctypes.data, times.size,
+        runaway, x_max, 0.0, times.ctypes.data, times.size,
         rtol, atol, max_steps,
         _SAFETY, _MIN_FACTOR, _MAX_FACTOR, beta,
         threads, lanes, _CHUNK,
-        out.ctypes.data, status.ctypes.data, stats.ctypes.data, t_reached.ctypes.data,
+        out.ctypes.data, status.ctypes.data, stats.ctypes.data, t_reached.ctypes.data, final.ctypes.data,
         None if trace is None else trace.ctypes.data, trace_capacity,
     )  # fmt: skip
     if code != 0:  # pragma: no cover - the arguments were validated above
@@ -499,6 +560,7 @@ def _run(
         states=out,
         status=_STATUS_NAMES[status],
         t_reached=t_reached,
+        final=final,
         accepted=stats[:, 0].copy(),
         rejected=stats[:, 1].copy(),
         evaluations=stats[:, 2].copy(),

@@ -6,7 +6,9 @@ controller, mapped over the batch on all cores with CasADi's
 ``map(..., "thread")``, or by the adaptive DOPRI5/DOP853 driver of
 :mod:`pendulum.simulation._adaptive` (each run its own steps, the runs spread
 over the cores by OpenMP); there is no Python loop over runs.  Initial states,
-gains and plant parameters can each be shared or given per run.
+gains and plant parameters can each be shared or given per run.  On a track
+``|x| <= x_max`` every method stops a run where its cart first leaves it
+(status "off-track").
 """
 
 from __future__ import annotations
@@ -40,7 +42,14 @@ from pendulum.simulation._adaptive import ADAPTIVE_METHODS, _compiler_for, integ
 from pendulum.simulation._cache import CompilerError, find_compiler
 from pendulum.simulation._limits import check_output_size
 from pendulum.simulation._metrics import Metrics, metric_arrays, metrics_at
-from pendulum.simulation._single import Trajectory, check_force_limit, rk4_grid, wrap_angle
+from pendulum.simulation._single import (
+    Trajectory,
+    _until_event,
+    check_force_limit,
+    check_track_limit,
+    rk4_grid,
+    wrap_angle,
+)
 
 __all__ = ["BATCH_METHODS", "STATUSES", "BatchResult", "Tolerance", "simulate_batch"]
 
@@ -51,10 +60,16 @@ BATCH_METHODS = ("compiled", "numpy", *ADAPTIVE_METHODS)
 _MAX_OUTPUTS_PER_CALL = 250_000
 
 #: Possible values of :attr:`BatchResult.status`.
-STATUSES = ("converged", "unsettled", "diverged", "non-finite", "failed")
+STATUSES = ("converged", "unsettled", "diverged", "non-finite", "failed", "off-track")
 
 # BatchResult.status of an adaptive run that stopped early, by its pendulum.simulation._adaptive.RUN_STATUSES.
-_STOPPED = {"non-finite": "non-finite", "runaway": "diverged", "max_steps": "failed", "step_too_small": "failed"}
+_STOPPED = {
+    "non-finite": "non-finite",
+    "runaway": "diverged",
+    "max_steps": "failed",
+    "step_too_small": "failed",
+    "off-track": "off-track",
+}
 
 _N = len(STATE_NAMES)
 
@@ -102,7 +117,8 @@ class BatchResult:
     ----------
     final : numpy.ndarray, shape (B, 4)
         State at ``t_final`` of every run (theta not wrapped); NaN/inf for non-finite runs,
-        NaN for adaptive runs stopped before ``t_final`` (``info["t_reached"]``).
+        NaN for adaptive runs stopped before ``t_final`` (``info["t_reached"]``);
+        for a run that left the track, its state at the event, on the edge.
     status : numpy.ndarray of str, shape (B,)
         Per run, from the final state with the :class:`Tolerance` used:
         ``"non-finite"`` (the state overflowed to inf/NaN),
@@ -111,7 +127,9 @@ class BatchResult:
         ``"unsettled"`` (anything else: still moving at ``t_final``),
         ``"failed"`` (adaptive methods only: the integrator gave up before
         ``t_final``, after ``max_steps`` steps or with a step below the
-        resolution of t).  The adaptive methods stop a run as soon as its
+        resolution of t),
+        ``"off-track"`` (the cart left the track ``|x| <= x_max``, whatever
+        its state then).  The adaptive methods stop a run as soon as its
         state is non-finite or beyond ``runaway`` ("non-finite", "diverged").
     x0, gains, params : numpy.ndarray, shapes (B, 4), (B, k), (B, 6)
         The inputs of every run, broadcast (gains ordered as
@@ -130,9 +148,15 @@ class BatchResult:
         Adaptive methods: ``rtol``, ``atol``, and per run (B,) arrays
         ``nsteps`` (accepted steps), ``netfails`` (rejected steps),
         ``nfevals`` (evaluations of the right-hand side) and ``t_reached``
-        (where the run stopped, ``t_final`` unless it stopped early).  Empty for RK4.
+        (where the run stopped, ``t_final`` unless it stopped early).  Empty for RK4
+        unless ``x_max`` was given.  With ``x_max``, every method adds
+        ``t_off_track`` (B,), the time each run left the track (NaN if it did
+        not), and the RK4 methods ``t_reached`` (B,) (``t_final`` or that time).
+        Trajectories are NaN after a run left the track.
     u_max : float or None
         The force limit the runs were simulated under, N (None: none).
+    x_max : float or None
+        The track's half-length the runs were simulated on, m (None: no track).
 
     Examples
     --------
@@ -140,7 +164,7 @@ class BatchResult:
     >>> from pendulum import simulate_batch
     >>> result = simulate_batch([[0.0, 0.3, 0, 0], [0.01, -2.414, 0, 0]], 10.0, n_points=101)
     >>> result.counts()
-    {'converged': 1, 'unsettled': 0, 'diverged': 0, 'non-finite': 1, 'failed': 0}
+    {'converged': 1, 'unsettled': 0, 'diverged': 0, 'non-finite': 1, 'failed': 0, 'off-track': 0}
     >>> result.states.shape, result.converged.tolist()
     ((2, 101, 4), [True, False])
     """
@@ -158,6 +182,7 @@ class BatchResult:
     states: np.ndarray | None = None
     info: dict = field(default_factory=dict)
     u_max: float | None = None
+    x_max: float | None = None
 
     def __len__(self) -> int:
         return self.final.shape[0]
@@ -245,6 +270,8 @@ class BatchResult:
     def trajectory(self, i: int) -> Trajectory:
         """Run ``i`` as a :class:`~pendulum.simulation.Trajectory` (needs saved trajectories).
 
+        A run that left the track ends at the event, as :func:`pendulum.simulate` ends it.
+
         Parameters
         ----------
         i : int
@@ -257,18 +284,30 @@ class BatchResult:
         >>> traj.states.shape, traj.method
         ((21, 4), 'rk4 (compiled)')
         """
-        states = self._require_states()[i]
+        states, t, u = self._require_states()[i], self.t, self.u[i]
+        off_track = self.status[i] == "off-track"
+        if off_track:
+            t, states = _until_event(self.t, states, float(self.info["t_off_track"][i]), self.final[i])
+            u = np.append(u[: t.size - 1], self._force_at(self.final[i : i + 1], i))
         params = Params(**dict(zip(PARAM_NAMES, self.params[i].tolist(), strict=True)))
         return Trajectory(
-            t=self.t,
+            t=t,
             states=states,
-            u=self.u[i],
+            u=u,
             params=params,
             controller=self.controller.with_gains(self.gains[i]),
             method=self.method if self.method in ADAPTIVE_METHODS else f"rk4 ({self.method})",
             info={"h": self.dt} if self.method not in ADAPTIVE_METHODS else _run_info(self.info, i),
             u_max=self.u_max,
+            status="off-track" if off_track else "ok",
+            x_max=self.x_max,
         )
+
+    def _force_at(self, states: np.ndarray, i: int) -> np.ndarray:
+        """The control force of run ``i`` at states (n, 4), N."""
+        force = closed_loop_of(self.controller, u_max=self.u_max).force
+        (u,) = evaluate_function(force, states, self.gains[i], self.params[i])
+        return np.ravel(u)
 
 
 def _batch_size(**arrays: np.ndarray) -> int:
@@ -354,6 +393,7 @@ def simulate_batch(
     atol: float | None = None,
     max_steps: int | None = None,
     u_max: float | None = None,
+    x_max: float | None = None,
 ) -> BatchResult:
     """Simulate many runs of the closed loop at once, with fixed-step RK4 (default) or DOPRI5/DOP853 in compiled C.
 
@@ -407,6 +447,16 @@ def simulate_batch(
     u_max : float, optional
         Force limit, N (> 0), applied in the composed closed loop of every
         run (see :func:`pendulum.simulate`).
+    x_max : float, optional
+        Half-length of the track, centred at x = 0, m (> 0; None or
+        ``math.inf``: no track).  A run whose cart first reaches ``|x| >
+        x_max`` stops there with status "off-track"; its ``final`` state is
+        the state on the edge and ``info["t_off_track"]`` the time.
+        ``"dopri5"``/``"dop853"`` locate the event in the step by dense
+        output (:func:`pendulum.simulation.integrate_adaptive`); the RK4
+        methods check after each step and locate the crossing within it by
+        cubic Hermite interpolation (:func:`pendulum.simulation.track_events`).
+        A run that starts off the track is "off-track" at t = 0.
 
     Returns
     -------
@@ -422,8 +472,8 @@ def simulate_batch(
         On bad shapes, non-finite inputs, ``t_final <= 0``, ``dt <= 0``,
         ``n_points < 2``, an unknown method, ``threads < 1``, mismatched batch
         sizes, ``plants`` given together with a non-default ``params``, an
-        option the method would ignore, a bad tolerance or ``max_steps``, or a
-        size beyond a limit of :mod:`pendulum.simulation`.
+        option the method would ignore, a bad tolerance, ``max_steps`` or
+        ``x_max``, or a size beyond a limit of :mod:`pendulum.simulation`.
     CompilerError
         With ``"dopri5"``/``"dop853"``, if no C compiler is found or it fails.
 
@@ -444,6 +494,12 @@ def simulate_batch(
     >>> adaptive = simulate_batch(x0, 10.0, method="dopri5", rtol=1e-8, atol=1e-8)
     >>> adaptive.status.tolist(), bool(adaptive.info["t_reached"][1] < 10.0)
     (['converged', 'diverged'], True)
+
+    On a track of half-length 0.5 m, case 1 (hanging, x0 = 1 cm) leaves it; a run near upright stays on it:
+
+    >>> track = simulate_batch([[0.01, np.pi, 0, 0], [0.0, 0.05, 0, 0]], 10.0, x_max=0.5)
+    >>> track.status.tolist(), track.info["t_off_track"].round(4).tolist()
+    (['off-track', 'converged'], [0.2574, nan])
     """
     if method not in BATCH_METHODS:
         raise ValueError(f"unknown method {method!r}; expected one of {', '.join(BATCH_METHODS)}")
@@ -475,9 +531,11 @@ def simulate_batch(
     n_out = 1 if n_points is None else int(n_points) - 1
     check_output_size(batch, n_out + 1)
     u_max = check_force_limit(u_max)
+    x_max = check_track_limit(x_max)
     loop = closed_loop_of(controller, u_max=u_max)
 
     traj, stopped, info, h = None, None, {}, math.nan
+    events = None  # RK4 with x_max: the (B, 6) event records of the tracked integrators
     if adaptive:
         runs = integrate_adaptive(
             loop, states0, rows, param_rows, np.linspace(0.0, t_final, n_out + 1)[1:],
@@ -485,6 +543,7 @@ def simulate_batch(
             rtol=1e-8 if rtol is None else rtol, atol=1e-8 if atol is None else atol,
             max_steps=100_000 if max_steps is None else max_steps,
             runaway=tolerance.runaway, x_ref=x_refs(controller, rows), threads=threads or available_threads(),
+            x_max=math.inf if x_max is None else x_max,
         )  # fmt: skip
         traj, stopped = runs.states, runs.status
         info = {
@@ -495,6 +554,8 @@ def simulate_batch(
             "nfevals": runs.evaluations,
             "t_reached": runs.t_reached,
         }
+        if x_max is not None:
+            info["t_off_track"] = np.where(runs.status == "off-track", runs.t_reached, np.nan)
     else:
         steps, h = rk4_grid(t_final, n_out + 1, dt)
     if method == "compiled":
@@ -508,24 +569,40 @@ def simulate_batch(
             method = "numpy"
         else:
             try:
-                traj = _run_compiled(loop, compiler, steps, n_out, h, batch, states0, rows, param_rows, threads)
+                traj, events = _run_compiled(
+                    loop, compiler, steps, n_out, h, batch, states0, rows, param_rows, threads, x_max
+                )
             except CompilerError as error:
                 warnings.warn(
                     f"pendulum: {error}; simulate_batch uses the slower numpy RK4", RuntimeWarning, stacklevel=2
                 )
                 method = "numpy"
     if method == "numpy":
-        traj = compiled.rk4_numpy(
-            loop, np.broadcast_to(states0.T, (_N, batch)), rows.T, param_rows.T, h, steps, n_out
-        ).transpose(2, 1, 0)
+        x0_columns = np.broadcast_to(states0.T, (_N, batch))
+        if x_max is None:
+            traj = compiled.rk4_numpy(loop, x0_columns, rows.T, param_rows.T, h, steps, n_out).transpose(2, 1, 0)
+        else:
+            traj, events = compiled._rk4_numpy_tracked(loop, x0_columns, rows.T, param_rows.T, h, steps, n_out, x_max)
+            traj = traj.transpose(2, 1, 0)
 
     final = traj[:, -1, :].copy()
+    off_track = np.zeros(batch, dtype=bool)
+    if events is not None:  # RK4 on a track: where each run left it, and NaN after that
+        t_off, event_states = compiled.track_events(loop, events, final, rows, param_rows, h, x_max)
+        off_track = ~np.isnan(t_off)
+        final[off_track] = event_states[off_track]
+        traj[np.linspace(0.0, t_final, n_out + 1)[None, 1:] > t_off[:, None]] = np.nan
+        info = {"t_reached": np.where(off_track, t_off, t_final), "t_off_track": t_off}
+    elif stopped is not None and x_max is not None:
+        off_track = stopped == "off-track"
+        final[off_track] = runs.final[off_track]
     x0_all = np.broadcast_to(states0, (batch, _N)).copy()
     gains_all = np.broadcast_to(rows, (batch, rows.shape[1])).copy()
     status = _classify(final, x_refs(controller, gains_all), tolerance)
     if stopped is not None:
         for code, name in _STOPPED.items():
             status[stopped == code] = name
+    status[off_track] = "off-track"
     t = states = None
     if n_points is not None:
         t = np.linspace(0.0, t_final, int(n_points))
@@ -544,6 +621,7 @@ def simulate_batch(
         states=states,
         info=info,
         u_max=u_max,
+        x_max=x_max,
     )
 
 
@@ -558,18 +636,22 @@ def _run_compiled(
     rows: np.ndarray,
     param_rows: np.ndarray,
     threads: int | None,
-) -> np.ndarray:
-    """The compiled map over the batch, in chunks of runs; returns (B, n_out, 4)."""
+    x_max: float | None = None,
+) -> tuple[np.ndarray, np.ndarray | None]:
+    """The compiled map over the batch, in chunks of runs: (B, n_out, 4), and with x_max the (B, 6) event records."""
     # one plant for all runs: compile it in as constants (faster); per-run plants stay inputs
     shared_plant = param_rows[0] if param_rows.shape[0] == 1 else None
-    function = compiled.rk4_compiled(loop, steps, n_out, compiler, shared_plant)
+    track = x_max is not None
+    function = compiled.rk4_compiled(loop, steps, n_out, compiler, shared_plant, track=track)
     # Evaluate through CasADi buffers on numpy memory: a column-major (k, B) CasADi matrix is a
     # row-major (B, k) array, and the (4, B * n_out) output is the row-major (B, n_out, 4) trajectory.
     inputs = [
         np.ascontiguousarray(np.broadcast_to(r, (batch, r.shape[1])), dtype=float) for r in (states0, rows, param_rows)
     ]
     steps_h = np.full(batch, h)  # every input of a mapped Function has one column per run
+    scalars = [steps_h, np.full(batch, x_max)] if track else [steps_h]
     traj = np.empty((batch, n_out, _N))
+    events = np.empty((batch, compiled._NE)) if track else None
     # CasADi builds the (dense) sparsity of a mapped output explicitly, which costs seconds for
     # tens of millions of entries; so long trajectories are mapped in chunks of runs (a loop over
     # chunks, each chunk one threaded call).
@@ -577,8 +659,10 @@ def _run_compiled(
     for start in range(0, batch, chunk):
         stop = min(batch, start + chunk)
         buffer, run = _mapped(function, stop - start, threads or available_threads()).buffer()
-        for k, array in enumerate([*inputs, steps_h]):
+        for k, array in enumerate([*inputs, *scalars]):
             buffer.set_arg(k, memoryview(array[start:stop]))
         buffer.set_res(0, memoryview(traj[start:stop]))
+        if track:
+            buffer.set_res(1, memoryview(events[start:stop]))
         run()
-    return traj
+    return traj, events

@@ -13,6 +13,14 @@ is the same Function turned into C by CasADi's code generator and loaded from
 the content-addressed cache of :mod:`pendulum.simulation._cache`.
 :func:`rk4_numpy` is the numpy-vectorised RK4 used where no compiler exists.
 
+With ``track=True`` the integrator also stops each run at the edge of a
+track ``|x| <= x_max``: after every step, a run not yet off the track whose
+new ``|x|`` exceeds ``x_max`` is frozen (its state no longer advances) and
+the step is recorded; :func:`track_events` then locates the crossing inside
+that step by cubic Hermite interpolation.  The steps themselves are the same
+expressions, so a run that stays on the track gives the untracked result bit
+for bit.
+
 Memory does not grow with the number of steps: CasADi's ``fold`` keeps every
 intermediate state of its loop, so an interval of N steps is a fold of folds
 of at most :data:`MAX_FOLD` steps each (plus a remainder).
@@ -25,15 +33,29 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
-from pendulum.model import PARAM_NAMES, STATE_NAMES, ClosedLoop
+from pendulum.model import PARAM_NAMES, STATE_NAMES, ClosedLoop, evaluate_function
 from pendulum.simulation._cache import load_function
 
-__all__ = ["MAX_FOLD", "rk4_compiled", "rk4_graph", "rk4_numpy", "rk4_source"]
+__all__ = ["MAX_FOLD", "rk4_compiled", "rk4_graph", "rk4_numpy", "rk4_source", "track_events"]
 
 #: Longest loop of steps in one CasADi fold; longer intervals nest folds (memory ~ its square root).
 MAX_FOLD = 4096
 
 _NX, _NP = len(STATE_NAMES), len(PARAM_NAMES)
+_IX = STATE_NAMES.index("x")
+# The event record of a tracked run: [off (0 or 1), steps taken on the track, the state before the crossing step].
+_NE = 2 + _NX
+# Crossings are bracketed among this many equal parts of the crossing step, then bisected this many times.
+_SAMPLES, _BISECTIONS = 16, 50
+
+
+def _rk4_update(f, x, gains, params, h):
+    """The classical RK4 step of f from x (the same expressions for the plain and the tracked steps)."""
+    k1 = f(x, gains, params)
+    k2 = f(x + h / 2 * k1, gains, params)
+    k3 = f(x + h / 2 * k2, gains, params)
+    k4 = f(x + h * k3, gains, params)
+    return x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
 
 
 @lru_cache(maxsize=128)  # bounded: sweeps over plants or horizons must not grow memory without end
@@ -48,13 +70,39 @@ def _step(loop: ClosedLoop, plant: tuple[float, ...] | None) -> ca.Function:
     z = ca.SX.sym("z", _NX + k + (0 if plant is not None else _NP) + 1)
     x, gains, h = z[:_NX], z[_NX : _NX + k], z[-1]
     params = ca.DM(plant) if plant is not None else z[_NX + k : _NX + k + _NP]
-    f = loop.rhs
-    k1 = f(x, gains, params)
-    k2 = f(x + h / 2 * k1, gains, params)
-    k3 = f(x + h / 2 * k2, gains, params)
-    k4 = f(x + h * k3, gains, params)
     # gains, params and h ride along unchanged, so the loops need no broadcast copies.
-    return ca.Function("rk4_step", [z], [ca.vertcat(x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4), z[_NX:])])
+    return ca.Function("rk4_step", [z], [ca.vertcat(_rk4_update(loop.rhs, x, gains, params, h), z[_NX:])])
+
+
+@lru_cache(maxsize=128)  # bounded, as _step
+def _tracked_step(loop: ClosedLoop, plant: tuple[float, ...] | None) -> ca.Function:
+    """One RK4 step on z = [x, gains, params, h, x_max, off, steps, x_prev] that stops at the track's edge.
+
+    A run with ``off`` = 0 whose new ``|x|`` exceeds ``x_max`` gets ``off`` = 1 and keeps, in ``x``, the
+    state after its crossing step and, in ``x_prev``, the state before it; ``steps`` counts the steps taken
+    before it.  From then on its state is frozen.
+    """
+    k, n_p = loop.n_gains, 0 if plant is not None else _NP
+    z = ca.SX.sym("z", _NX + k + n_p + 2 + _NE)
+    x, gains, h = z[:_NX], z[_NX : _NX + k], z[_NX + k + n_p]
+    params = ca.DM(plant) if plant is not None else z[_NX + k : _NX + k + _NP]
+    x_max, off, steps, x_prev = z[_NX + k + n_p + 1], z[-_NE], z[-_NE + 1], z[-_NX:]
+    x_new = _rk4_update(loop.rhs, x, gains, params, h)
+    leave = ca.logic_and(off == 0, ca.fabs(x_new[_IX]) > x_max)
+    now_off = ca.logic_or(off, leave)
+    return ca.Function(
+        "rk4_tracked_step",
+        [z],
+        [
+            ca.vertcat(
+                ca.if_else(off, x, x_new),
+                z[_NX : _NX + k + n_p + 2],
+                now_off,
+                steps + (1 - now_off),
+                ca.if_else(leave, x, x_prev),
+            )
+        ],
+    )
 
 
 def _repeat(step: ca.Function, n: int) -> ca.Function:
@@ -71,8 +119,9 @@ def _repeat(step: ca.Function, n: int) -> ca.Function:
     return ca.Function(f"repeat_{n}", [z], [tail(outer(z))])
 
 
-def _name(loop: ClosedLoop, steps_per_output: int, n_outputs: int, plant) -> str:
-    return f"pendulum_rk4_{loop.key}_{steps_per_output}x{n_outputs}" + ("" if plant is None else "_plant")
+def _name(loop: ClosedLoop, steps_per_output: int, n_outputs: int, plant, track: bool = False) -> str:
+    kind = "rk4_track" if track else "rk4"
+    return f"pendulum_{kind}_{loop.key}_{steps_per_output}x{n_outputs}" + ("" if plant is None else "_plant")
 
 
 def _plant(plant) -> tuple[float, ...] | None:
@@ -84,12 +133,20 @@ def _plant(plant) -> tuple[float, ...] | None:
     return values
 
 
-def rk4_graph(loop: ClosedLoop, steps_per_output: int, n_outputs: int, plant=None) -> ca.Function:
+def rk4_graph(
+    loop: ClosedLoop, steps_per_output: int, n_outputs: int, plant=None, *, track: bool = False
+) -> ca.Function:
     """The RK4 integrator ``rk4(x0, gains, params, h) -> X (4, n_outputs)`` as a CasADi Function.
 
     Built once per configuration and cached.  The loops are CasADi ``fold``
     (steps within an output interval, nested for long intervals) and
-    ``mapaccum`` (output intervals).
+    ``mapaccum`` (output intervals).  With ``track=True`` it is
+    ``rk4(x0, gains, params, h, x_max) -> (X, E)``: a run stops at the first
+    step after which ``|x| > x_max`` (its later columns of ``X`` repeat the
+    state after that step), and ``E`` (6) records ``[off, steps, x_prev]``:
+    1 if it left the track, the number of steps taken before the crossing
+    step (all steps if none), and the state before the crossing step; give
+    ``E`` and ``X[:, -1]`` to :func:`track_events`.
 
     Parameters
     ----------
@@ -102,12 +159,16 @@ def rk4_graph(loop: ClosedLoop, steps_per_output: int, n_outputs: int, plant=Non
     plant : array_like of 6 floats, optional
         If given, these plant parameters ``[M, m, l, g, beta, J]`` are built
         into the Function as constants and its ``params`` input is ignored.
+    track : bool
+        Whether the Function stops runs at the track's edge (input
+        ``x_max``, output ``E``); the steps are the same expressions either way.
 
     Returns
     -------
     casadi.Function
-        Inputs ``x0`` (4), ``gains`` (k), ``params`` (6), ``h`` (1); output
-        ``X`` (4 x n_outputs), column j the state at time ``(j + 1) h steps_per_output``.
+        Inputs ``x0`` (4), ``gains`` (k), ``params`` (6), ``h`` (1) (and
+        ``x_max`` (1)); output ``X`` (4 x n_outputs), column j the state at
+        time ``(j + 1) h steps_per_output`` (and ``E`` (6)).
 
     Examples
     --------
@@ -118,41 +179,66 @@ def rk4_graph(loop: ClosedLoop, steps_per_output: int, n_outputs: int, plant=Non
     >>> X = np.array(F([0.0, 0.0, 0.0, 0.0], Unified().vector(), Params().vector(), 1e-3))
     >>> X.shape, float(abs(X).max())
     ((4, 2), 0.0)
+
+    Tracked, on a track of half-length 0.5 m (case 1 leaves it during its first 0.3 s):
+
+    >>> G = rk4_graph(closed_loop_of(Unified()), 100, 3, track=True)
+    >>> X, E = G([0.01, np.pi, 0.0, 0.0], Unified().vector(), Params().vector(), 1e-3, 0.5)
+    >>> np.array(E).ravel()[:2].tolist()
+    [1.0, 257.0]
     """
     if steps_per_output < 1 or n_outputs < 1:
         raise ValueError(f"steps_per_output and n_outputs must be >= 1, got {steps_per_output}, {n_outputs}")
-    return _graph(loop, int(steps_per_output), int(n_outputs), _plant(plant))
+    return _graph(loop, int(steps_per_output), int(n_outputs), _plant(plant), bool(track))
 
 
 @lru_cache(maxsize=128)  # bounded: sweeps over plants or horizons must not grow memory without end
-def _graph(loop: ClosedLoop, steps_per_output: int, n_outputs: int, plant: tuple[float, ...] | None) -> ca.Function:
-    interval = _repeat(_step(loop, plant), steps_per_output)
+def _graph(
+    loop: ClosedLoop, steps_per_output: int, n_outputs: int, plant: tuple[float, ...] | None, track: bool = False
+) -> ca.Function:
+    step = _tracked_step(loop, plant) if track else _step(loop, plant)
+    interval = _repeat(step, steps_per_output)
     outputs = interval.mapaccum("outputs", n_outputs)
     x0, gains = ca.MX.sym("x0", _NX), ca.MX.sym("gains", loop.n_gains)
-    params, h = ca.MX.sym("params", _NP), ca.MX.sym("h")
-    Z = outputs(ca.vertcat(x0, gains, h) if plant is not None else ca.vertcat(x0, gains, params, h))
+    params, h, x_max = ca.MX.sym("params", _NP), ca.MX.sym("h"), ca.MX.sym("x_max")
+    start = [x0, gains] + ([] if plant is not None else [params]) + [h]
+    if not track:
+        Z = outputs(ca.vertcat(*start))
+        return ca.Function(
+            _name(loop, steps_per_output, n_outputs, plant),
+            [x0, gains, params, h],
+            [Z[:_NX, :]],
+            ["x0", "gains", "params", "h"],
+            ["X"],
+        )
+    Z = outputs(ca.vertcat(*start, x_max, ca.DM.zeros(_NE)))
     return ca.Function(
-        _name(loop, steps_per_output, n_outputs, plant),
-        [x0, gains, params, h],
-        [Z[:_NX, :]],
-        ["x0", "gains", "params", "h"],
-        ["X"],
+        _name(loop, steps_per_output, n_outputs, plant, track=True),
+        [x0, gains, params, h, x_max],
+        [Z[:_NX, :], Z[-_NE:, -1]],
+        ["x0", "gains", "params", "h", "x_max"],
+        ["X", "E"],
     )
 
 
 @lru_cache(maxsize=128)  # bounded: sweeps over plants or horizons must not grow memory without end
-def _source(loop: ClosedLoop, steps_per_output: int, n_outputs: int, plant: tuple[float, ...] | None) -> str:
-    generator = ca.CodeGenerator(f"{_name(loop, steps_per_output, n_outputs, plant)}.c", {"with_header": False})
-    generator.add(_graph(loop, steps_per_output, n_outputs, plant))
+def _source(
+    loop: ClosedLoop, steps_per_output: int, n_outputs: int, plant: tuple[float, ...] | None, track: bool = False
+) -> str:
+    name = _name(loop, steps_per_output, n_outputs, plant, track)
+    generator = ca.CodeGenerator(f"{name}.c", {"with_header": False})
+    generator.add(_graph(loop, steps_per_output, n_outputs, plant, track))
     return generator.dump()
 
 
-def rk4_source(loop: ClosedLoop, steps_per_output: int, n_outputs: int, plant=None) -> tuple[str, str]:
+def rk4_source(
+    loop: ClosedLoop, steps_per_output: int, n_outputs: int, plant=None, *, track: bool = False
+) -> tuple[str, str]:
     """The C source of :func:`rk4_graph` and the name of its entry point.
 
     Parameters
     ----------
-    loop, steps_per_output, n_outputs, plant
+    loop, steps_per_output, n_outputs, plant, track
         As for :func:`rk4_graph`.
 
     Returns
@@ -168,17 +254,22 @@ def rk4_source(loop: ClosedLoop, steps_per_output: int, n_outputs: int, plant=No
     >>> name in source
     True
     """
-    plant = _plant(plant)
-    rk4_graph(loop, steps_per_output, n_outputs, plant)  # validates the sizes
-    return _name(loop, steps_per_output, n_outputs, plant), _source(loop, steps_per_output, n_outputs, plant)
+    plant, track = _plant(plant), bool(track)
+    rk4_graph(loop, steps_per_output, n_outputs, plant, track=track)  # validates the sizes
+    return (
+        _name(loop, steps_per_output, n_outputs, plant, track),
+        _source(loop, steps_per_output, n_outputs, plant, track),
+    )
 
 
-def rk4_compiled(loop: ClosedLoop, steps_per_output: int, n_outputs: int, compiler: str, plant=None) -> ca.Function:
+def rk4_compiled(
+    loop: ClosedLoop, steps_per_output: int, n_outputs: int, compiler: str, plant=None, *, track: bool = False
+) -> ca.Function:
     """The integrator of :func:`rk4_graph` as compiled C, from the verified on-disk cache.
 
     Parameters
     ----------
-    loop, steps_per_output, n_outputs, plant
+    loop, steps_per_output, n_outputs, plant, track
         As for :func:`rk4_graph`.
     compiler : str
         Path of the C compiler (see :func:`pendulum.simulation.find_compiler`).
@@ -205,8 +296,60 @@ def rk4_compiled(loop: ClosedLoop, steps_per_output: int, n_outputs: int, compil
     >>> bool(np.allclose(np.array(F(*args)), np.array(rk4_graph(loop, 10, 2)(*args)), rtol=0, atol=1e-14))
     True
     """
-    name, source = rk4_source(loop, steps_per_output, n_outputs, plant)
+    name, source = rk4_source(loop, steps_per_output, n_outputs, plant, track=track)
     return load_function(name, source, compiler)
+
+
+def _numpy_rhs(loop: ClosedLoop, gains: np.ndarray, plants: np.ndarray, batch: int):
+    """The closed loop's right-hand side on (4, B) states, by its numpy expressions or a mapped CasADi Function."""
+    if loop.numpy_rhs is not None:
+        g, p = list(gains), list(plants)
+
+        def rhs(state: np.ndarray) -> np.ndarray:
+            rows = loop.numpy_rhs(state, g, p)
+            return np.stack(np.broadcast_arrays(*rows, np.empty(batch))[:_NX])
+
+        return rhs
+    mapped = loop.rhs.map(batch)
+    g, p = np.broadcast_to(gains, (gains.shape[0], batch)), np.broadcast_to(plants, (_NP, batch))
+
+    def rhs(state: np.ndarray) -> np.ndarray:
+        return np.asarray(mapped(state, g, p))
+
+    return rhs
+
+
+def _rk4_numpy_tracked(
+    loop: ClosedLoop,
+    x0: np.ndarray,
+    gains: np.ndarray,
+    plants: np.ndarray,
+    h: float,
+    steps_per_output: int,
+    n_outputs: int,
+    x_max: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`rk4_numpy` on a track, as the tracked :func:`rk4_graph`: (4, n_outputs, B) and the (B, 6) events."""
+    rhs = _numpy_rhs(loop, gains, plants, x0.shape[1])
+    batch = x0.shape[1]
+    out = np.empty((_NX, n_outputs, batch))
+    state = np.array(x0, dtype=float)
+    off, steps, before = np.zeros(batch, dtype=bool), np.zeros(batch), np.zeros((_NX, batch))
+    with np.errstate(all="ignore"):
+        for j in range(n_outputs):
+            for _ in range(steps_per_output):
+                k1 = rhs(state)
+                k2 = rhs(state + h / 2 * k1)
+                k3 = rhs(state + h / 2 * k2)
+                k4 = rhs(state + h * k3)
+                new = state + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+                leave = ~off & (np.abs(new[_IX]) > x_max)
+                before[:, leave] = state[:, leave]
+                state = np.where(off, state, new)
+                off |= leave
+                steps += ~off
+            out[:, j, :] = state
+    return out, np.column_stack([off.astype(float), steps, before.T])
 
 
 def rk4_numpy(
@@ -253,20 +396,8 @@ def rk4_numpy(
     >>> X.shape
     (4, 2, 3)
     """
+    rhs = _numpy_rhs(loop, gains, plants, x0.shape[1])
     batch = x0.shape[1]
-    if loop.numpy_rhs is not None:
-        g, p = list(gains), list(plants)
-
-        def rhs(state: np.ndarray) -> np.ndarray:
-            rows = loop.numpy_rhs(state, g, p)
-            return np.stack(np.broadcast_arrays(*rows, np.empty(batch))[:_NX])
-    else:
-        mapped = loop.rhs.map(batch)
-        g, p = np.broadcast_to(gains, (gains.shape[0], batch)), np.broadcast_to(plants, (_NP, batch))
-
-        def rhs(state: np.ndarray) -> np.ndarray:
-            return np.asarray(mapped(state, g, p))
-
     out = np.empty((_NX, n_outputs, batch))
     state = np.array(x0, dtype=float)
     with np.errstate(all="ignore"):  # divergent runs overflow to inf/NaN; they are flagged by the caller
@@ -279,3 +410,94 @@ def rk4_numpy(
                 state = state + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
             out[:, j, :] = state
     return out
+
+
+def track_events(
+    loop: ClosedLoop,
+    events: np.ndarray,
+    after: np.ndarray,
+    gains: np.ndarray,
+    plants: np.ndarray,
+    h: float,
+    x_max: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Where tracked RK4 runs left the track: the time and state of each crossing of ``|x| = x_max``.
+
+    The crossing step of a run goes from ``x_prev`` (time ``steps * h``) to
+    ``after`` (one step later).  On it, every state component is the cubic
+    Hermite interpolant of its values and derivatives (the closed loop's
+    right-hand side) at both ends; the cart position's is searched for its
+    first crossing of the edge among 16 equal parts of the step, then
+    bisected 50 times.  The interpolant's error, O(h^4) in the state, is of
+    the order of RK4's own.
+
+    Parameters
+    ----------
+    loop : ClosedLoop
+        The closed loop that was integrated.
+    events : numpy.ndarray, shape (B, 6)
+        The ``E`` output of the tracked :func:`rk4_graph` per run: ``[off, steps, x_prev]``.
+    after : numpy.ndarray, shape (B, 4)
+        The last state of each run (the state after the crossing step for a run that left the track).
+    gains : numpy.ndarray, shape (B, k) or (1, k)
+        The gains of the runs.
+    plants : numpy.ndarray, shape (B, 6) or (1, 6)
+        The plant parameters of the runs.
+    h : float
+        The RK4 step, s.
+    x_max : float
+        The track's half-length, m.
+
+    Returns
+    -------
+    t_off : numpy.ndarray, shape (B,)
+        The time each run reached the edge, s (NaN for runs that stayed on the track).
+    state : numpy.ndarray, shape (B, 4)
+        The state there, ``|x| = x_max`` to rounding (NaN for runs that stayed on the track).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from pendulum import Params, Unified
+    >>> from pendulum.model import closed_loop_of
+    >>> loop = closed_loop_of(Unified())
+    >>> X, E = rk4_graph(loop, 300, 1, track=True)([0.01, np.pi, 0, 0], Unified().vector(), Params().vector(),
+    ...                                            1e-3, 0.5)
+    >>> t_off, state = track_events(loop, np.array(E).T, np.array(X).T, Unified().vector()[None],
+    ...                             Params().vector()[None], 1e-3, 0.5)
+    >>> round(float(t_off[0]), 5), round(float(state[0, 0]), 12)
+    (0.25736, 0.5)
+    """
+    events, after = np.asarray(events, dtype=float), np.asarray(after, dtype=float)
+    t_off, state = np.full(events.shape[0], np.nan), np.full((events.shape[0], _NX), np.nan)
+    off = np.flatnonzero(events[:, 0] == 1)
+    if off.size == 0:
+        return t_off, state
+    before, end = events[off, 2:], after[off]
+    rows = [np.broadcast_to(r, (events.shape[0], r.shape[1]))[off] for r in (gains, plants)]
+    (slopes,) = evaluate_function(loop.rhs, np.concatenate([before, end]), *(np.concatenate([r, r]) for r in rows))
+    slopes = slopes.reshape(2 * off.size, _NX) * h  # derivatives in the step's unit time theta
+
+    d0, d1 = slopes[: off.size], slopes[off.size :]
+
+    def hermite(theta: np.ndarray, i) -> np.ndarray:
+        """The interpolant of component(s) i at theta, broadcast: (n, m) thetas and one i, or (n, 1) and all."""
+        t2, t3 = theta * theta, theta * theta * theta
+        h00, h10, h01, h11 = 2 * t3 - 3 * t2 + 1, t3 - 2 * t2 + theta, 3 * t2 - 2 * t3, t3 - t2
+        column = (lambda a: a[:, i, None]) if isinstance(i, int) else (lambda a: a)
+        return h00 * column(before) + h10 * column(d0) + h01 * column(end) + h11 * column(d1)
+
+    side = np.where(end[:, _IX] < 0, -1.0, 1.0)
+    grid = np.linspace(0.0, 1.0, _SAMPLES + 1)[1:]
+    samples = side[:, None] * hermite(np.broadcast_to(grid, (off.size, _SAMPLES)), _IX) - x_max
+    samples[:, -1] = side * end[:, _IX] - x_max  # > 0: the crossing step ends off the track
+    first = np.argmax(samples > 0, axis=1)
+    lo, hi = grid[first] - 1.0 / _SAMPLES, grid[first]
+    for _ in range(_BISECTIONS):
+        mid = 0.5 * (lo + hi)
+        beyond = side * hermite(mid[:, None], _IX)[:, 0] - x_max > 0
+        lo, hi = np.where(beyond, lo, mid), np.where(beyond, mid, hi)
+    hi[np.abs(before[:, _IX]) > x_max] = 0.0  # the run started off the track: the event is at t = 0
+    t_off[off] = (events[off, 1] + hi) * h
+    state[off] = hermite(hi[:, None], slice(None))
+    return t_off, state

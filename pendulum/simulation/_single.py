@@ -35,14 +35,21 @@ from pendulum.model import (
     closed_loop_of,
     evaluate_function,
 )
-from pendulum.simulation._adaptive import ADAPTIVE_METHODS, _available_compiler, _compiler_for, _force, _run_one
-from pendulum.simulation._compiled import rk4_graph
+from pendulum.simulation._adaptive import (
+    ADAPTIVE_METHODS,
+    _available_compiler,
+    _compiler_for,
+    _force,
+    _run_one,
+    track_limit,
+)
+from pendulum.simulation._compiled import rk4_graph, track_events
 from pendulum.simulation._limits import check_output_size, check_steps
 
 if TYPE_CHECKING:
     from pendulum.simulation._metrics import Metrics
 
-__all__ = ["MAX_ANGLE", "METHODS", "Trajectory", "rk4_grid", "simulate", "wrap_angle"]
+__all__ = ["MAX_ANGLE", "METHODS", "Trajectory", "check_track_limit", "rk4_grid", "simulate", "wrap_angle"]
 
 #: Integration methods accepted by :func:`simulate`.
 METHODS = ("cvodes", "rk4", *ADAPTIVE_METHODS)
@@ -95,7 +102,8 @@ class Trajectory:
     Attributes
     ----------
     t : numpy.ndarray, shape (N,)
-        Output times, s, from 0 to ``t_final``.
+        Output times, s, from 0 to ``t_final`` (for a run that left the
+        track, the output times before the event and then the event time).
     states : numpy.ndarray, shape (N, 4)
         Columns ``[x, theta, xdot, thetadot]`` in m, rad, m/s, rad/s.
         ``theta`` is continuous (not wrapped): a full turn adds 2 pi.
@@ -109,6 +117,11 @@ class Trajectory:
         ``"cvodes"``, ``"rk4"``, ``"dopri5"`` or ``"dop853"``.
     u_max : float or None
         The force limit the run was simulated under, N (None: none).
+    status : str
+        ``"ok"``, or ``"off-track"`` if the cart left the track ``|x| <= x_max``
+        (the trajectory then ends at the event, on the track's edge).
+    x_max : float or None
+        The track's half-length the run was simulated on, m (None: no track).
     info : dict
         Solver statistics (CVODES, DOPRI5, DOP853: steps ``nsteps``, RHS
         evaluations ``nfevals``, error-test failures ``netfails``; RK4: the
@@ -130,6 +143,8 @@ class Trajectory:
     method: str
     info: dict = field(default_factory=dict, compare=False)
     u_max: float | None = None
+    status: str = "ok"
+    x_max: float | None = None
 
     @property
     def x(self) -> np.ndarray:
@@ -288,6 +303,40 @@ def check_force_limit(u_max) -> float | None:
     return value
 
 
+def check_track_limit(x_max) -> float | None:
+    """``x_max`` as a positive float, or None for no track (also for ``math.inf``); else ValueError naming it.
+
+    Parameters
+    ----------
+    x_max : float or None
+        Half-length of the track, centred at x = 0, m.
+
+    Returns
+    -------
+    float or None
+
+    Raises
+    ------
+    ValueError
+        If ``x_max`` is not a real number (a bool or a string is not), or is NaN, zero or negative.
+
+    Examples
+    --------
+    >>> check_track_limit(0.5), check_track_limit(None), check_track_limit(math.inf)
+    (0.5, None, None)
+    """
+    if x_max is None:
+        return None
+    value = track_limit(x_max)
+    return None if value == math.inf else value
+
+
+def _until_event(t: np.ndarray, states: np.ndarray, t_event: float, state_event: np.ndarray):
+    """The output times and states before ``t_event``, then the event itself as the last sample."""
+    keep = int(np.searchsorted(t, t_event, side="left"))
+    return np.append(t[:keep], t_event), np.concatenate([states[:keep], state_event[None, :]])
+
+
 def _failure(message: str, t_reached: float, t_final: float, method: str) -> SimulationError:
     return SimulationError(
         f"{method} integration failed at t = {t_reached:.6g} s (of {t_final:g} s): {message}; "
@@ -320,6 +369,7 @@ def simulate(
     dt: float | None = None,
     max_steps: int = 100_000,
     u_max: float | None = None,
+    x_max: float | None = None,
 ) -> Trajectory:
     """Simulate the pendulum on a cart under a controller (default: the paper's law (9)).
 
@@ -362,6 +412,18 @@ def simulate(
         Force limit, N (> 0): the controller's force is clipped to
         ``[-u_max, u_max]`` in the composed closed loop, so the saturated law
         is what is simulated (and ``Trajectory.u`` is the clipped force).
+    x_max : float, optional
+        Half-length of the track, centred at x = 0, m (> 0; None or
+        ``math.inf``: no track).  A run whose cart first reaches ``|x| >
+        x_max`` does not raise: it ends there, with ``Trajectory.status ==
+        "off-track"``, its output times before the event and then the event
+        time, and its last state on the edge.  ``"dopri5"``/``"dop853"``
+        locate the event in the step by dense output (see
+        :func:`pendulum.simulation.integrate_adaptive`); ``"rk4"`` checks
+        after each step and locates the crossing within the step by cubic
+        Hermite interpolation (:func:`pendulum.simulation.track_events`), so
+        an excursion shorter than one step is not seen; ``"cvodes"`` does not
+        take ``x_max`` (ValueError).
 
     Returns
     -------
@@ -375,7 +437,8 @@ def simulate(
     ValueError
         If ``x0`` is not 4 finite numbers, ``t_final``, ``dt``, ``rtol`` or
         ``atol`` is not positive, ``n_points < 2``, the method is unknown, an
-        option is given that the method ignores, or the run exceeds a size
+        option is given that the method ignores, ``x_max`` is not positive,
+        is given with ``"cvodes"`` or is below ``|x0[0]|``, or the run exceeds a size
         limit (:data:`pendulum.simulation.MAX_OUTPUT_VALUES`,
         :data:`pendulum.simulation.MAX_RK4_STEPS`).
     SimulationError
@@ -407,6 +470,12 @@ def simulate(
     >>> fast = simulate([0.01, np.pi, 0, 0], 20.0, method="dop853", rtol=1e-10, atol=1e-10)
     >>> bool(np.abs(fast.states - traj.states).max() < 1e-4), fast.info["nsteps"] < 2000
     (True, True)
+
+    On a track of half-length 0.5 m the swing-up of case 1 takes the cart off it:
+
+    >>> short = simulate([0.01, np.pi, 0, 0], 20.0, method="dop853", x_max=0.5)
+    >>> short.status, round(float(short.t[-1]), 4), round(float(short.x[-1]), 9)
+    ('off-track', 0.2574, 0.5)
     """
     if method is None:
         method = "dop853" if _available_compiler() is not None else "cvodes"
@@ -417,8 +486,17 @@ def simulate(
     t_final = _positive("t_final", t_final)
     n_points = _n_points(n_points)
     u_max = check_force_limit(u_max)
+    x_max = check_track_limit(x_max)
+    if x_max is not None and method == "cvodes":
+        raise ValueError(
+            "x_max needs method 'dop853', 'dopri5' or 'rk4' (they locate where the cart leaves the track); "
+            "CVODES here has no event location"
+        )
+    if x_max is not None and abs(state0[0]) > x_max:
+        raise ValueError(f"x0: the cart starts off the track, |x| = {abs(state0[0]):g} m > x_max = {x_max:g} m")
     loop = closed_loop_of(controller, u_max=u_max)
     gains, plant = np.asarray(controller.vector(), dtype=float), params.vector()
+    event = None  # (t, state) where the cart left the track
     t = np.linspace(0.0, t_final, n_points)
     states = np.empty((n_points, _N))
     states[0] = state0
@@ -430,9 +508,14 @@ def simulate(
             raise ValueError(f"max_steps must be a positive integer, got {max_steps!r}")
     if method in ADAPTIVE_METHODS:
         compiler = _compiler_for(method)
-        runs = _run_one(loop, compiler, method, state0, gains, plant, t[1:], rtol, atol, int(max_steps))
+        runs = _run_one(
+            loop, compiler, method, state0, gains, plant, t[1:], rtol, atol, int(max_steps),
+            math.inf if x_max is None else x_max,
+        )  # fmt: skip
         status = str(runs.status[0])
-        if status != "ok":
+        if status == "off-track":
+            event = (float(runs.t_reached[0]), runs.final[0])
+        elif status != "ok":
             reason = _ADAPTIVE_FAILURES[status].format(max_steps=max_steps)
             raise _failure(reason, float(runs.t_reached[0]), t_final, method.upper())
         states[1:] = runs.states[0]
@@ -461,8 +544,17 @@ def simulate(
         steps, h = rk4_grid(t_final, n_points, dt)
         rk4_stability_warning(loop, state0, gains, plant, h, controller.x_ref)
         with np.errstate(all="ignore"):
-            states[1:] = np.asarray(rk4_graph(loop, steps, n_points - 1)(state0, gains, plant, h)).T
+            if x_max is None:
+                states[1:] = np.asarray(rk4_graph(loop, steps, n_points - 1)(state0, gains, plant, h)).T
+            else:
+                X, E = rk4_graph(loop, steps, n_points - 1, track=True)(state0, gains, plant, h, x_max)
+                states[1:] = np.asarray(X).T
+                t_off, state_off = track_events(loop, np.asarray(E).T, states[-1:], gains[None], plant[None], h, x_max)
+                if not math.isnan(t_off[0]):
+                    event = (float(t_off[0]), state_off[0])
         info = {"h": h, "steps": steps * (n_points - 1)}
+    if event is not None:
+        t, states = _until_event(t, states, *event)
     finite = np.isfinite(states).all(axis=1)
     if not finite.all():
         first_bad = int(np.argmin(finite))
@@ -481,4 +573,6 @@ def simulate(
         method=method,
         info=info,
         u_max=u_max,
+        status="ok" if event is None else "off-track",
+        x_max=x_max,
     )

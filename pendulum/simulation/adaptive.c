@@ -42,7 +42,22 @@
  *   |x - x_ref| or |xdot| exceeds `runaway` after an accepted step         STATUS_RUNAWAY
  *   max_steps steps (accepted and rejected) were taken                     STATUS_MAX_STEPS
  *   the step fell below 10 units in the last place of t (SciPy's floor)    STATUS_STEP_TOO_SMALL
- * and its outputs after the time it reached are NaN.
+ *   the cart left the track, |x| > x_max (at t0 or inside a step)          STATUS_OFF_TRACK
+ * and its outputs after the time it reached are NaN; `final` holds its state at that time.
+ *
+ * The track (x_max = INFINITY: none; the test costs one predictable branch per accepted step).  After an
+ * accepted step from (t, y) to (t_new, y_new), the step is searched for a crossing of |x| = x_max when
+ * |x_new| > x_max, or when the cubic Hermite bound max(|x|, |x_new|) + 4/27 h (|xdot| + |xdot_new|) of x
+ * over the step, taken with a safety factor of 3, reaches x_max.  The search evaluates x by the step's
+ * dense output at the 7 interior points theta = k/8 and takes y_new at theta = 1; the first of these
+ * points beyond the track brackets the crossing with the point before it, and the Illinois method (regula
+ * falsi) on s x(theta) - x_max, s the side crossed, narrows the bracket to 2^-50 of the step (so the event
+ * time is found to about 1e-15 of the step, far below the error of the dense output itself).  Guaranteed:
+ * a crossing is found whenever the dense output of x is beyond the track at the end of a step or at one of
+ * those interior points; an excursion that leaves and re-enters the track between two neighbouring points
+ * (within 1/8 of a step) is not seen.  An off-track run gets the outputs up to the event time by dense
+ * output as usual; its t_reached is the event time, and its final state the dense output there, on the edge
+ * of the track (|x| = x_max to the rounding of the root).  A run that starts off the track stops at t0.
  *
  * Batches: every run has its own step size.  Runs are spread over threads with OpenMP (dynamically, in
  * chunks), and each thread integrates up to PENDULUM_MAX_LANES runs in lockstep, one step attempt of each
@@ -75,7 +90,8 @@ enum {
     STATUS_NONFINITE = 1,
     STATUS_RUNAWAY = 2,
     STATUS_MAX_STEPS = 3,
-    STATUS_STEP_TOO_SMALL = 4
+    STATUS_STEP_TOO_SMALL = 4,
+    STATUS_OFF_TRACK = 5
 };
 
 enum { METHOD_DOPRI5 = 0, METHOD_DOP853 = 1 };
@@ -393,7 +409,7 @@ static inline double step_factor(const controller *ctl, double alpha, int accept
 typedef struct {
     const double *t_out; /* output times, increasing, after t0; the last is the end time */
     int64_t n_out;
-    double t0, t_end, rtol, atol, runaway;
+    double t0, t_end, rtol, atol, runaway, x_max;
     int64_t max_steps;
     controller ctl;
     double alpha;
@@ -413,6 +429,61 @@ typedef struct {
     double K[MAX_STAGES][NX];
 } run_state;
 
+/* x(t + theta h) alone, by the dense output (the same arithmetic as dense_eval's for that component). */
+static inline __attribute__((always_inline)) double dense_x(const tableau *T, double F[][NX], const double *y,
+                                                            double theta) {
+    const double weight[2] = {theta, 1.0 - theta};
+    double acc = 0.0;
+    UNROLL
+    for (int k = 3 + T->dense_rows - 1; k >= 0; --k) acc = (F[k][PENDULUM_IX] + acc) * weight[k & 1];
+    return y[PENDULUM_IX] + acc;
+}
+
+/* Whether the accepted step of run R may take the cart off the track: |x_new| > x_max, or the cubic Hermite
+ * bound max(|x|, |x_new|) + 4/27 h (|xdot| + |xdot_new|) of x over the step, times 3, reaches x_max. */
+static inline int may_leave(const tableau *T, const problem *P, const run_state *R) {
+    const double x = fabs(R->y[PENDULUM_IX]), x_new = fabs(R->y_new[PENDULUM_IX]);
+    const double speeds = fabs(R->K[0][PENDULUM_IX]) + fabs(R->K[T->stages][PENDULUM_IX]);
+    return x_new > P->x_max || MAX(x, x_new) + (3.0 * 4.0 / 27.0) * R->step * speeds >= P->x_max;
+}
+
+/* The first crossing of the track's edge in the accepted step of run R (dense-output terms F): theta in (0, 1]
+ * of the event, or 0 if no sampled point of the step is off the track.  See the header for what is found. */
+static __attribute__((noinline)) double crossing(const tableau *T, const problem *P, const run_state *R,
+                                                 double F[][NX]) {
+    enum { SAMPLES = 8 };
+    double lo = 0.0, x_lo = R->y[PENDULUM_IX], hi = 0.0, x_hi = 0.0;
+    int k = 1;
+    for (; k <= SAMPLES; ++k) {
+        hi = (double)k / SAMPLES;
+        x_hi = k < SAMPLES ? dense_x(T, F, R->y, hi) : R->y_new[PENDULUM_IX];
+        if (!(fabs(x_hi) <= P->x_max)) break; /* off the track (or NaN, which ends the run anyway) */
+        lo = hi;
+        x_lo = x_hi;
+    }
+    if (k > SAMPLES) return 0.0;
+    const double side = x_hi < 0.0 ? -1.0 : 1.0;
+    double g_lo = side * x_lo - P->x_max, g_hi = side * x_hi - P->x_max; /* g_lo <= 0 < g_hi */
+    double w_lo = g_lo, w_hi = g_hi; /* the Illinois method's weighted values */
+    int kept = 0;                    /* the end kept by the last iteration: -1 lo, +1 hi */
+    for (int iteration = 0; iteration < 200 && hi - lo > 0x1p-50; ++iteration) {
+        double c = hi - w_hi * (hi - lo) / (w_hi - w_lo);
+        if (!(c > lo && c < hi)) c = 0.5 * (lo + hi);
+        const double g = side * dense_x(T, F, R->y, c) - P->x_max;
+        if (g == 0.0) return c;
+        if (g < 0.0) {
+            lo = c, g_lo = w_lo = g;
+            if (kept == 1) w_hi *= 0.5;
+            kept = 1;
+        } else { /* beyond the edge, or NaN */
+            hi = c, g_hi = w_hi = g;
+            if (kept == -1) w_lo *= 0.5;
+            kept = -1;
+        }
+    }
+    return -g_lo < g_hi ? (lo > 0.0 ? lo : hi) : hi; /* the end nearer the edge (never theta = 0) */
+}
+
 /* Start run R at y0: K[0] and the first step.  Returns 1 if the run is already over. */
 static inline int start(const tableau *T, const problem *P, run_state *R, const double *y0) {
     R->t = P->t0;
@@ -426,6 +497,10 @@ static inline int start(const tableau *T, const problem *P, run_state *R, const 
     rhs(R->y, R->gains, R->params, R->K[0]);
     if (!all_finite(R->y) || !all_finite(R->K[0])) {
         R->status = STATUS_NONFINITE;
+        return 1;
+    }
+    if (fabs(R->y[PENDULUM_IX]) > P->x_max) {
+        R->status = STATUS_OFF_TRACK;
         return 1;
     }
     R->h = initial_step(T, R->gains, R->params, R->y, R->K[0], P->t_end - P->t0, P->rtol, P->atol);
@@ -498,10 +573,43 @@ static inline __attribute__((always_inline)) int conclude(const tableau *T, cons
     R->log_err_old = MAX(log_err, LOG_MIN_ERR_OLD);
     R->after_rejection = 0;
     const double *t_out = P->t_out;
-    if (R->next < P->n_out && t_out[R->next] < R->t_new) { /* outputs inside the step: dense output */
-        double F[MAX_DENSE_TERMS][NX];
+    double F[MAX_DENSE_TERMS][NX];
+    int have_dense = 0;
+    double theta_event = 0.0; /* > 0: the cart leaves the track at t + theta_event step */
+    if (P->x_max < INFINITY && may_leave(T, P, R) && all_finite(R->y_new) && all_finite(R->K[T->stages])) {
         dense_terms(T, R->gains, R->params, R->y, R->y_new, R->step, R->K, F);
         R->evaluations += T->dense_stages;
+        have_dense = 1;
+        theta_event = crossing(T, P, R, F);
+    }
+    if (theta_event > 0.0) { /* outputs up to the event, the event state, and the end of the run */
+        const double t_event = theta_event < 1.0 ? R->t + theta_event * R->step : R->t_new;
+        double y_event[NX];
+        if (theta_event < 1.0)
+            dense_eval(T, F, R->y, theta_event, y_event);
+        else
+            for (int i = 0; i < NX; ++i) y_event[i] = R->y_new[i];
+        for (; R->next < P->n_out && t_out[R->next] < t_event; ++R->next)
+            dense_eval(T, F, R->y, (t_out[R->next] - R->t) / R->step, R->out + R->next * NX);
+        if (R->next < P->n_out && t_out[R->next] == t_event) {
+            for (int i = 0; i < NX; ++i) R->out[R->next * NX + i] = y_event[i];
+            ++R->next;
+        }
+        R->t = t_event;
+        for (int i = 0; i < NX; ++i) R->y[i] = y_event[i];
+        if (R->trace != NULL && R->accepted <= R->trace_capacity) {
+            double *row = R->trace + (R->accepted - 1) * (NX + 1);
+            row[0] = R->t;
+            for (int i = 0; i < NX; ++i) row[1 + i] = R->y[i];
+        }
+        R->status = STATUS_OFF_TRACK;
+        return 1;
+    }
+    if (R->next < P->n_out && t_out[R->next] < R->t_new) { /* outputs inside the step: dense output */
+        if (!have_dense) {
+            dense_terms(T, R->gains, R->params, R->y, R->y_new, R->step, R->K, F);
+            R->evaluations += T->dense_stages;
+        }
         for (; R->next < P->n_out && t_out[R->next] < R->t_new; ++R->next)
             dense_eval(T, F, R->y, (t_out[R->next] - R->t) / R->step, R->out + R->next * NX);
     }
@@ -535,7 +643,7 @@ typedef struct {
     int64_t n_runs;
     const double *x0, *gains, *params, *x_ref;
     int64_t x0_stride, gains_stride, params_stride, x_ref_stride;
-    double *out, *t_reached, *trace;
+    double *out, *t_reached, *final, *trace;
     int *status;
     int64_t *stats;
     int64_t trace_capacity;
@@ -549,6 +657,7 @@ static inline void finish(const problem *P, const batch *B, int64_t run, const r
     B->stats[3 * run + 1] = R->rejected;
     B->stats[3 * run + 2] = R->evaluations;
     B->t_reached[run] = R->t;
+    for (int i = 0; i < NX; ++i) B->final[run * NX + i] = R->y[i];
 }
 
 /* The runs this thread takes, chunk by chunk from the shared counter, `lanes` of them in lockstep. */
@@ -643,24 +752,25 @@ EXPORT double pendulum_adaptive_beta(int method) {
 }
 
 /* Integrate n_runs runs from t0 through the output times t_out[0..n_out-1].  Row r of x0, gains, params
- * and x_ref is at r times its stride (0: one row shared by all runs).  Writes out (n_runs, n_out, NX),
- * status (n_runs), stats (n_runs, 3: accepted steps, rejected steps, evaluations of f) and t_reached
- * (n_runs); trace (trace_capacity, 1 + NX) or NULL receives (t, y) after each accepted step of a single
+ * and x_ref is at r times its stride (0: one row shared by all runs); x_max is the track's half-length
+ * (INFINITY: no track).  Writes out (n_runs, n_out, NX), status (n_runs), stats (n_runs, 3: accepted steps,
+ * rejected steps, evaluations of f), t_reached (n_runs) and final (n_runs, NX: the state at t_reached); trace (trace_capacity, 1 + NX) or NULL receives (t, y) after each accepted step of a single
  * run.  Returns 0, -1 for an unknown method, -2 for a bad argument. */
 EXPORT int pendulum_adaptive_run(int method, int64_t n_runs, const double *x0, int64_t x0_stride, const double *gains,
                                  int64_t gains_stride, const double *params, int64_t params_stride,
-                                 const double *x_ref, int64_t x_ref_stride, double runaway, double t0,
+                                 const double *x_ref, int64_t x_ref_stride, double runaway, double x_max, double t0,
                                  const double *t_out, int64_t n_out, double rtol, double atol, int64_t max_steps,
                                  double safety, double min_factor, double max_factor, double beta, int threads,
                                  int lanes, int64_t chunk, double *out, int *status, int64_t *stats,
-                                 double *t_reached, double *trace, int64_t trace_capacity) {
+                                 double *t_reached, double *final, double *trace, int64_t trace_capacity) {
     if (method != METHOD_DOPRI5 && method != METHOD_DOP853) return -1;
     if (n_runs < 0 || n_out < 1 || lanes < 1 || lanes > PENDULUM_MAX_LANES || chunk < 1) return -2;
+    if (!(x_max > 0.0)) return -2;
     const tableau *T = method == METHOD_DOPRI5 ? &DOPRI5 : &DOP853;
-    const problem P = {t_out, n_out, t0, t_out[n_out - 1], rtol, atol, runaway, max_steps,
+    const problem P = {t_out, n_out, t0, t_out[n_out - 1], rtol, atol, runaway, x_max, max_steps,
                        {safety, min_factor, max_factor, beta}, 1.0 / (T->error_order + 1) - T->beta_weight * beta};
     const batch B = {n_runs, x0, gains, params, x_ref, x0_stride, gains_stride, params_stride, x_ref_stride,
-                     out, t_reached, trace, status, stats, trace_capacity};
+                     out, t_reached, final, trace, status, stats, trace_capacity};
     int64_t counter = 0;
     if (threads < 1) threads = 1;
     if (threads > n_runs) threads = (int)MAX(n_runs, 1);
@@ -699,7 +809,7 @@ static inline __attribute__((always_inline)) void one_step(const tableau *T, con
                                                            const double *params, double h, double rtol,
                                                            double atol, const double *theta, int64_t n_theta,
                                                            double *y_new, double *err, double *dense) {
-    const problem P = {&h, 1, 0.0, h, rtol, atol, INFINITY, 1, {0.9, 0.2, 10.0, 0.0}, 0.0};
+    const problem P = {&h, 1, 0.0, h, rtol, atol, INFINITY, INFINITY, 1, {0.9, 0.2, 10.0, 0.0}, 0.0};
     run_state R = {.gains = gains, .params = params, .t = 0.0, .h = h};
     run_state *lanes[1] = {&R};
     double err2, F[MAX_DENSE_TERMS][NX];
