@@ -27,6 +27,7 @@ COMMAND_MODULES = (
     "pendulum.commands.plot",
     "pendulum.commands.compare",
     "pendulum.commands.animate",
+    "pendulum.commands.study",
 )
 
 

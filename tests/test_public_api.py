@@ -10,7 +10,7 @@ import pytest
 import pendulum
 
 #: The public subpackages of the runtime (private modules re-exported, SciPy's convention).
-SUBPACKAGES = ("pendulum.model", "pendulum.simulation", "pendulum.stability", "pendulum.paper")
+SUBPACKAGES = ("pendulum.model", "pendulum.simulation", "pendulum.stability", "pendulum.paper", "pendulum.studies")
 MODULES = ("pendulum", *SUBPACKAGES, "pendulum.errors")
 
 

@@ -1,0 +1,308 @@
+"""``pendulum study basin|robustness|limits|plot``: the studies of :mod:`pendulum.studies` from the command line.
+
+Every study takes the same options (grid, horizon, controller, limits, output,
+scale-out); ``plot`` redraws a saved study.  Runs per second are printed (and
+given in ``--json``).  ``--workers N`` starts a local dask cluster of N
+single-threaded worker processes; ``--dask-scheduler ADDRESS`` connects to a
+running one.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import json
+import math
+import sys
+import time
+
+from pendulum.commands._options import check_dpi, figure_path, parse_number
+from pendulum.commands._runs import CONTROLLERS, check_t_final
+
+#: Largest --workers of a local cluster.
+MAX_WORKERS = 256
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "study",
+        help="studies at scale: basin of attraction, plant robustness, force/track limits; plot a saved study",
+        description="Sweeps of the paper's claims as labelled xarray Datasets (see pendulum.studies).",
+    )
+    actions = parser.add_subparsers(dest="study", metavar="STUDY", parser_class=type(parser))
+    actions.required = True
+    basin = _common(
+        actions.add_parser(
+            "basin",
+            help="success over a plane of initial states (default theta0 x thetadot0, 201x201, 30 s)",
+            description="The basin of attraction of upright: a grid over two initial-state coordinates "
+            "(the others zero), or --monte-carlo N samples of the 4-D box.",
+        ),
+        grid_help="grid points, NxM (default 201x201)",
+    )
+    basin.add_argument("--plane", default="theta0,thetadot0", help="two of x0,theta0,xdot0,thetadot0")
+    basin.add_argument("--monte-carlo", type=int, metavar="N", help="sample N initial states of the 4-D box instead")
+    basin.add_argument("--seed", type=int, default=0, help="seed of --monte-carlo (default: %(default)s)")
+    robustness = _common(
+        actions.add_parser(
+            "robustness",
+            help="gains fixed, plant varied: admissible (local conditions) vs simulated swing-up from hanging",
+            description="The paper's gains on plants around the nominal one (default M, m, l +-50 %, 21^3), "
+            "the swing-up from x0 = [0.01, pi, 0, 0]; both rates and where they disagree.",
+        ),
+        grid_help="points per varied parameter, N or NxMxK (default 21)",
+    )
+    robustness.add_argument("--spread", type=float, default=0.5, help="+- fraction of nominal (default: 0.5)")
+    robustness.add_argument("--vary", default="M,m,l", help="varied parameters, of M,m,l,beta,J (default M,m,l)")
+    robustness.add_argument("--monte-carlo", type=int, metavar="N", help="sample N plants of the box instead")
+    robustness.add_argument("--seed", type=int, default=0, help="seed of --monte-carlo (default: %(default)s)")
+    limits = _common(
+        actions.add_parser(
+            "limits",
+            help="success from hanging and over a coarse basin against u_max and x_max",
+            description="Force limits (--grid N values log-spaced from 10 to 500 N, or --u-max a,b,...) "
+            "times track half-lengths (--x-max, default 0.5,1,2,inf); swing-up time and peak |x| from hanging.",
+        ),
+        grid_help="number of u_max values log-spaced over 10..500 N (default 15)",
+        limits_lists=True,
+    )
+    limits.add_argument("--basin-grid", default="21x21", help="coarse basin grid, NxM (default: %(default)s)")
+    plot = actions.add_parser("plot", help="redraw a saved study (.nc or .zarr)", description="Redraw a study.")
+    plot.add_argument("file", help="a study saved with --save")
+    plot.add_argument("-o", "--output", metavar="FIGURE", required=True, help="figure file, e.g. basin.png")
+    plot.add_argument("--dpi", type=int, default=120, help="resolution (default: %(default)s)")
+    plot.set_defaults(run=run_plot)
+
+
+def _common(parser, *, grid_help: str, limits_lists: bool = False):
+    parser.add_argument("--grid", help=grid_help)
+    parser.add_argument("--t-final", type=float, default=30.0, help="horizon, s (default: %(default)s)")
+    parser.add_argument("--controller", choices=tuple(CONTROLLERS), default="unified", help="(default: unified)")
+    if limits_lists:
+        parser.add_argument("--u-max", help="force limits, N, comma-separated (inf: none); overrides --grid")
+        parser.add_argument("--x-max", default="0.5,1,2,inf", help="track half-lengths, m (default: %(default)s)")
+    else:
+        parser.add_argument("--u-max", help="force limit, N (default: none)")
+        parser.add_argument("--x-max", help="track half-length |x| <= x_max, m (default: none)")
+    parser.add_argument("--save", metavar="FILE", help="write the Dataset to FILE (.nc or .zarr)")
+    parser.add_argument("--json", action="store_true", help="print a machine-readable summary on stdout")
+    parser.add_argument("-o", "--output", metavar="FIGURE", help="write the study's figure to FIGURE")
+    parser.add_argument("--dpi", type=int, default=120, help="figure resolution (default: %(default)s)")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    parser.add_argument("--workers", type=int, metavar="N", help="run on a local dask cluster of N workers")
+    parser.add_argument("--dask-scheduler", metavar="ADDRESS", help="run on the dask cluster at ADDRESS")
+    parser.set_defaults(run=run_study)
+    return parser
+
+
+def parse_grid(text: str | None, dims: int, default: tuple[int, ...], option: str = "--grid") -> tuple[int, ...]:
+    """``"NxM"`` (or ``"N"`` for every axis) as ``dims`` positive ints; ValueError naming the option."""
+    if text is None:
+        return default
+    pieces = text.lower().split("x")
+    try:
+        sizes = tuple(int(p) for p in pieces)
+    except ValueError:
+        raise ValueError(f"{option}: expected {'x'.join(['N'] * dims)} with positive integers, got {text!r}") from None
+    if len(sizes) == 1:
+        sizes = sizes * dims
+    if len(sizes) != dims:
+        raise ValueError(f"{option}: expected {dims} sizes ({'x'.join(['N'] * dims)}), got {text!r}")
+    if any(n < 1 for n in sizes):
+        raise ValueError(f"{option}: grid sizes must be positive integers, got {text!r}")
+    return sizes
+
+
+def _limit(text: str | None, option: str, unit: str) -> float | None:
+    if text is None:
+        return None
+    if text.strip().lower() in ("inf", "none"):
+        return None
+    value = parse_number(text.strip(), option)
+    if value <= 0:
+        raise ValueError(f"{option} must be a positive {'force in N' if unit == 'N' else 'length in m'}, got {text!r}")
+    return value
+
+
+def _limit_list(text: str, option: str, unit: str) -> list[float]:
+    values = []
+    for piece in (p.strip() for p in text.split(",")):
+        if not piece:
+            continue
+        value = _limit(piece, option, unit)
+        values.append(math.inf if value is None else value)
+    if not values:
+        raise ValueError(f"{option}: give at least one value")
+    return values
+
+
+def _count(value: int | None, option: str) -> int | None:
+    if value is not None and value < 1:
+        raise ValueError(f"{option} must be a positive number of samples, got {value}")
+    return value
+
+
+@contextlib.contextmanager
+def _executor(args):
+    """None (local), or the executor of a dask client (a LocalCluster of --workers, or --dask-scheduler)."""
+    if args.workers is not None and args.dask_scheduler is not None:
+        raise ValueError("give either --workers or --dask-scheduler, not both")
+    if args.workers is None and args.dask_scheduler is None:
+        yield None
+        return
+    try:
+        from dask.distributed import Client, LocalCluster
+    except ImportError:
+        raise ValueError("--workers and --dask-scheduler need dask: pip install 'pendulum[dask]'") from None
+    if args.workers is not None:
+        if not 1 <= args.workers <= MAX_WORKERS:
+            raise ValueError(f"--workers must be from 1 to {MAX_WORKERS}, got {args.workers}")
+        with (
+            LocalCluster(n_workers=args.workers, threads_per_worker=1, processes=True, dashboard_address=None) as c,
+            Client(c) as client,
+        ):
+            yield client.get_executor()
+    else:
+        try:
+            client = Client(args.dask_scheduler, timeout=10)
+        except (OSError, TimeoutError) as error:
+            raise ValueError(f"--dask-scheduler: cannot connect to {args.dask_scheduler!r}: {error}") from None
+        with client:
+            yield client.get_executor()
+
+
+def _build(args):
+    """The study function and its keyword arguments, all values checked (before any run)."""
+    import numpy as np
+
+    from pendulum import studies
+    from pendulum.commands._runs import case_controller
+
+    t_final = check_t_final(args.t_final)
+    common = {"t_final": t_final, "controller": case_controller(1, args.controller), "progress": not args.quiet}
+    if args.study == "limits":
+        u_max = (
+            _limit_list(args.u_max, "--u-max", "N")
+            if args.u_max is not None
+            else np.geomspace(10.0, 500.0, parse_grid(args.grid, 1, (15,))[0]).tolist()
+        )
+        shape = parse_grid(args.basin_grid, 2, (21, 21), "--basin-grid")
+        x_max = _limit_list(args.x_max, "--x-max", "m")
+        return studies.limits, {"u_max": u_max, "x_max": x_max, "shape": shape, **common}
+    common["u_max"] = _limit(args.u_max, "--u-max", "N")
+    common["x_max"] = _limit(args.x_max, "--x-max", "m")
+    n = _count(args.monte_carlo, "--monte-carlo")
+    if args.seed < 0:
+        raise ValueError(f"--seed must be a non-negative integer, got {args.seed}")
+    if args.study == "basin":
+        plane = tuple(p.strip() for p in args.plane.split(","))
+        if n is not None:
+            if args.grid is not None:
+                raise ValueError("give either --grid or --monte-carlo, not both")
+            return studies.basin_monte_carlo, {"n": n, "seed": args.seed, **common}
+        studies.check_plane(plane)
+        return studies.basin, {"shape": parse_grid(args.grid, 2, (201, 201)), "plane": plane, **common}
+    vary = tuple(v.strip() for v in args.vary.split(",") if v.strip())
+    if n is not None:
+        if args.grid is not None:
+            raise ValueError("give either --grid or --monte-carlo, not both")
+        return studies.robustness_monte_carlo, {
+            "n": n,
+            "seed": args.seed,
+            "spread": args.spread,
+            "vary": vary,
+            **common,
+        }
+    shape = parse_grid(args.grid, len(vary), (21,) * len(vary))
+    return studies.robustness, {"shape": shape, "spread": args.spread, "vary": vary, **common}
+
+
+def run_study(args: argparse.Namespace) -> int:
+    from pendulum.studies import check_study_path, plot_study, save
+
+    if args.output is not None:
+        figure_path(args.output, "--output")
+        check_dpi(args.dpi)
+    if args.save is not None:
+        check_study_path(args.save)
+    function, kwargs = _build(args)
+    with _executor(args) as executor:
+        start = time.perf_counter()
+        dataset = function(**kwargs, executor=executor)
+        elapsed = time.perf_counter() - start
+    runs = int(dataset.status.size + (dataset.hanging_status.size if "hanging_status" in dataset else 0))
+    if args.save:
+        save(dataset, args.save)
+    if args.output:
+        try:
+            plot_study(dataset).savefig(args.output, dpi=args.dpi)
+        except OSError as error:
+            raise ValueError(f"--output: cannot write {args.output!r}: {error.strerror or error}") from None
+    summary = _summary(dataset, runs, elapsed)
+    summary.update({"saved": args.save, "figure": args.output})
+    if args.json:
+        print(json.dumps(summary, indent=2))
+        return 0
+    _print_summary(summary)
+    return 0
+
+
+_SUMMARY_KEYS = (
+    "study", "controller", "grid", "t_final", "u_max", "x_max", "success_rate", "success_ci_low", "success_ci_high",
+    "runaway_fraction", "counts", "admissible_rate", "admissible_but_fails", "succeeds_not_admissible",
+    "hanging_success_rate",
+)  # fmt: skip
+
+
+def _summary(dataset, runs: int, elapsed: float) -> dict:
+    import numpy as np
+
+    out = {}
+    for key in _SUMMARY_KEYS:
+        if key in dataset.attrs:
+            value = dataset.attrs[key]
+            if isinstance(value, str) and value[:1] in "[{":
+                value = json.loads(value)
+            elif isinstance(value, np.ndarray):
+                value = value.tolist()
+            elif isinstance(value, (np.integer, np.floating)):
+                value = value.item()
+            out[key] = value
+    for key in ("u_max", "x_max"):
+        value = out.get(key)
+        if isinstance(value, float) and math.isinf(value):
+            out[key] = None
+        elif isinstance(value, list):
+            out[key] = [None if math.isinf(v) else v for v in value]
+    if dataset.attrs["study"] == "limits":
+        out["basin_success_rate"] = dataset.basin_success_rate.values.tolist()
+        out["hanging_success"] = dataset.hanging_success.values.tolist()
+        out["hanging_swing_up_time"] = [
+            [None if math.isnan(v) else v for v in row] for row in dataset.hanging_swing_up_time.values.tolist()
+        ]
+    out.update({"runs": runs, "elapsed_s": elapsed, "runs_per_second": runs / elapsed if elapsed > 0 else None})
+    return out
+
+
+def _print_summary(summary: dict) -> None:
+    for key, value in summary.items():
+        if value is None or key in ("runs", "elapsed_s", "runs_per_second"):
+            continue
+        if isinstance(value, float):
+            value = f"{value:.4g}"
+        print(f"{key:<24} {value}")
+    print(f"{summary['runs']} runs in {summary['elapsed_s']:.2f} s: {summary['runs_per_second']:.0f} runs/s")
+
+
+def run_plot(args: argparse.Namespace) -> int:
+    from pendulum.studies import load, plot_study
+
+    figure_path(args.output, "--output")
+    check_dpi(args.dpi)
+    dataset = load(args.file)
+    try:
+        plot_study(dataset).savefig(args.output, dpi=args.dpi)
+    except OSError as error:
+        raise ValueError(f"--output: cannot write {args.output!r}: {error.strerror or error}") from None
+    print(f"figure written to {args.output}", file=sys.stdout)
+    return 0

@@ -1,0 +1,337 @@
+"""Figures of study Datasets (matplotlib, Agg canvas; no pyplot), one function per figure, and :func:`plot_study`."""
+
+from __future__ import annotations
+
+import json
+import math
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+if TYPE_CHECKING:  # matplotlib is imported when a figure is drawn
+    from matplotlib.figure import Figure
+
+__all__ = ["basin_figure", "limits_figure", "plot_study", "robustness_figure"]
+
+#: Statuses in the order of the basin's colour map, and their colours.
+STATUS_COLOURS = {
+    "converged": "#2ca02c",
+    "unsettled": "#ffdd57",
+    "diverged": "#d62728",
+    "non-finite": "#000000",
+    "failed": "#7f7f7f",
+    "off-track": "#9467bd",
+}
+
+#: Axis labels (with units) of the coordinates a study sweeps.
+LABELS = {
+    "x0": "initial cart position x₀ (m)",
+    "theta0": "initial angle θ₀ (rad)",
+    "xdot0": "initial cart velocity ẋ₀ (m/s)",
+    "thetadot0": "initial angular velocity θ̇₀ (rad/s)",
+    "M": "cart mass M (kg)",
+    "m": "pendulum mass m (kg)",
+    "l": "pivot to centre of mass l (m)",
+    "beta": "cart friction β (N s/m)",
+    "J": "pendulum inertia J (kg m²)",
+    "u_max": "force limit u_max (N)",
+    "x_max": "track half-length x_max (m)",
+}
+
+
+def _figure(size):
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=size, layout="constrained")
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def _require(dataset, studies: tuple[str, ...]) -> str:
+    study = dataset.attrs.get("study")
+    if study not in studies:
+        raise ValueError(f"expected a Dataset of study {' or '.join(studies)}, got study {study!r}")
+    return study
+
+
+def _status_image(ax, dataset, xname: str, yname: str):
+    from matplotlib.colors import BoundaryNorm, ListedColormap
+    from matplotlib.patches import Patch
+
+    names = list(STATUS_COLOURS)
+    codes = np.vectorize(names.index)(dataset.status.transpose(yname, xname).values)
+    cmap = ListedColormap(list(STATUS_COLOURS.values()))
+    norm = BoundaryNorm(np.arange(len(names) + 1) - 0.5, cmap.N)
+    ax.pcolormesh(dataset[xname].values, dataset[yname].values, codes, cmap=cmap, norm=norm, shading="nearest")
+    present = [n for n in names if (dataset.status.values == n).any()]
+    ax.legend(
+        handles=[Patch(color=STATUS_COLOURS[n], label=n) for n in present],
+        loc="upper right", fontsize=8, framealpha=0.8,
+    )  # fmt: skip
+
+
+def _mark_paper_start(ax, dataset, xname: str, yname: str) -> None:
+    """Mark theta0 = +-pi, thetadot0 = 0 (hanging; the paper's case 1 is this with x0 = 0.01)."""
+    if (xname, yname) != ("theta0", "thetadot0"):
+        return
+    for theta in (-math.pi, math.pi):
+        if dataset.theta0.min() <= theta <= dataset.theta0.max():
+            ax.plot([theta], [0.0], marker="*", ms=14, mec="white", mfc="none", mew=1.5, ls="none")
+    ax.annotate(
+        "★ hanging (θ₀ = ±π, θ̇₀ = 0); paper's case 1 adds x₀ = 0.01 m",
+        (0.01, 0.01), xycoords="axes fraction", fontsize=8, color="white",
+        bbox={"facecolor": "black", "alpha": 0.5, "pad": 2},
+    )  # fmt: skip
+
+
+def basin_figure(dataset) -> Figure:
+    """The basin: status of every cell (success and the failure kinds) and the swing-up time of successes.
+
+    Parameters
+    ----------
+    dataset : xarray.Dataset
+        From :func:`pendulum.studies.basin` (a grid) or
+        :func:`pendulum.studies.basin_monte_carlo` (then a scatter of the samples
+        projected on (theta0, thetadot0)).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    Raises
+    ------
+    ValueError
+        If the Dataset is not a basin study.
+
+    Examples
+    --------
+    >>> from pendulum.studies import basin
+    >>> fig = basin_figure(basin(3, t_final=5.0, progress=False))
+    >>> [ax.get_xlabel() for ax in fig.axes[:2]]
+    ['initial angle θ₀ (rad)', 'initial angle θ₀ (rad)']
+    """
+    study = _require(dataset, ("basin", "basin_monte_carlo"))
+    fig = _figure((12, 5))
+    left, right = fig.subplots(1, 2)
+    if study == "basin":
+        xname, yname = json.loads(dataset.attrs["plane"])
+        _status_image(left, dataset, xname, yname)
+        times = dataset.swing_up_time.where(dataset.success).transpose(yname, xname)
+        mesh = right.pcolormesh(dataset[xname].values, dataset[yname].values, times.values, shading="nearest")
+        right.set_facecolor("#dddddd")
+        for ax in (left, right):
+            _mark_paper_start(ax, dataset, xname, yname)
+    else:
+        xname, yname = "theta0", "thetadot0"
+        colours = [STATUS_COLOURS[s] for s in dataset.status.values]
+        left.scatter(dataset.theta0, dataset.thetadot0, c=colours, s=6)
+        ok = dataset.success.values
+        mesh = right.scatter(dataset.theta0[ok], dataset.thetadot0[ok], c=dataset.swing_up_time[ok], s=6)
+    fig.colorbar(mesh, ax=right, label="swing-up time (s)")
+    rate = dataset.attrs["success_rate"]
+    left.set_title(f"status at t = {dataset.attrs['t_final']:g} s (success {100 * rate:.1f} %)", fontsize=10)
+    right.set_title("swing-up time of the successful runs (grey: failure)", fontsize=10)
+    for ax in (left, right):
+        ax.set_xlabel(LABELS[xname])
+        ax.set_ylabel(LABELS[yname])
+    fig.suptitle(_subtitle(dataset), fontsize=10)
+    return fig
+
+
+def _subtitle(dataset) -> str:
+    a = dataset.attrs
+    limits = []
+    if math.isfinite(a.get("u_max", math.inf)) if np.ndim(a.get("u_max", 0)) == 0 else False:
+        limits.append(f"|u| ≤ {a['u_max']:g} N")
+    if math.isfinite(a.get("x_max", math.inf)) if np.ndim(a.get("x_max", 0)) == 0 else False:
+        limits.append(f"|x| ≤ {a['x_max']:g} m")
+    return f"{a['study']}: controller {a['controller']}, {a['integrator']} rtol {a['rtol']:g}" + (
+        ", " + ", ".join(limits) if limits else ""
+    )
+
+
+def robustness_figure(dataset, slices: int = 3) -> Figure:
+    """Swing-up success over the first and last varied parameter, at a few values of the middle one.
+
+    Cells are green (success) or red (failure); a cross marks "admissible
+    but the swing-up fails", a circle "swing-up succeeds but not admissible".
+    Parameters varied beyond three are held at their middle grid value.
+
+    Parameters
+    ----------
+    dataset : xarray.Dataset
+        From :func:`pendulum.studies.robustness` (or the Monte-Carlo variant:
+        one scatter of the first two varied parameters).
+    slices : int
+        How many values of the middle parameter to show (its first, middle and last by default).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    Raises
+    ------
+    ValueError
+        If the Dataset is not a robustness study.
+
+    Examples
+    --------
+    >>> from pendulum.studies import robustness
+    >>> fig = robustness_figure(robustness(2, vary=("M", "l"), t_final=5.0, progress=False))
+    >>> fig.axes[0].get_xlabel(), fig.axes[0].get_ylabel()
+    ('cart mass M (kg)', 'pivot to centre of mass l (m)')
+    """
+    from matplotlib.colors import ListedColormap
+    from matplotlib.lines import Line2D
+
+    study = _require(dataset, ("robustness", "robustness_monte_carlo"))
+    vary = json.loads(dataset.attrs["vary"])
+    handles = [
+        Line2D([], [], marker="x", color="black", ls="none", label="admissible, swing-up fails"),
+        Line2D([], [], marker="o", mfc="none", color="blue", ls="none", label="swing-up succeeds, not admissible"),
+    ]
+    if study == "robustness_monte_carlo" or len(vary) == 1:
+        fig = _figure((7, 5))
+        ax = fig.subplots()
+        xname = vary[0]
+        yname = vary[1] if len(vary) > 1 else None
+        x = dataset[xname].values.ravel()
+        y = dataset[yname].values.ravel() if yname else np.zeros_like(x)
+        if yname and study == "robustness":  # a 2-D grid: every cell
+            x, y = np.meshgrid(dataset[xname].values, dataset[yname].values, indexing="ij")
+            x, y = x.ravel(), y.ravel()
+        ok, adm = dataset.success.values.ravel(), dataset.admissible.values.ravel()
+        ax.scatter(x, y, c=np.where(ok, "#2ca02c", "#d62728"), s=12)
+        ax.plot(x[adm & ~ok], y[adm & ~ok], "kx", ls="none")
+        ax.plot(x[ok & ~adm], y[ok & ~adm], "o", mfc="none", color="blue", ls="none")
+        ax.set_xlabel(LABELS[xname])
+        ax.set_ylabel(LABELS[yname] if yname else "")
+        ax.legend(handles=handles, fontsize=8)
+        axes = [ax]
+    else:
+        xname, yname = vary[0], vary[-1]
+        middle = vary[1] if len(vary) > 2 else None
+        rest = {name: dataset.sizes[name] // 2 for name in vary[2:-1]}
+        base = dataset.isel(rest) if rest else dataset
+        if middle is None:
+            picks = [None]
+        else:
+            n = base.sizes[middle]
+            picks = sorted({round(k) for k in np.linspace(0, n - 1, min(slices, n))})
+        fig = _figure((4.5 * len(picks) + 1, 4.5))
+        axes = list(np.atleast_1d(fig.subplots(1, len(picks), sharey=True)))
+        cmap = ListedColormap(["#d62728", "#2ca02c"])
+        for ax, pick in zip(axes, picks, strict=True):
+            cut = base if pick is None else base.isel({middle: pick})
+            ok = cut.success.transpose(yname, xname).values
+            adm = cut.admissible.transpose(yname, xname).values
+            X, Y = np.meshgrid(cut[xname].values, cut[yname].values)
+            ax.pcolormesh(X, Y, ok.astype(float), cmap=cmap, vmin=0, vmax=1, shading="nearest")
+            ax.plot(X[adm & ~ok], Y[adm & ~ok], "kx", ls="none")
+            ax.plot(X[ok & ~adm], Y[ok & ~adm], "o", mfc="none", color="blue", ls="none")
+            ax.set_xlabel(LABELS[xname])
+            if pick is not None:
+                ax.set_title(f"{middle} = {float(cut[middle]):.3g}", fontsize=10)
+        axes[0].set_ylabel(LABELS[yname])
+        axes[-1].legend(handles=handles, fontsize=8, loc="upper right")
+    a = dataset.attrs
+    fig.suptitle(
+        f"{_subtitle(dataset)}; gains fixed, plant ±{100 * a['spread']:.0f} %: success {100 * a['success_rate']:.1f} %"
+        f", admissible {100 * a['admissible_rate']:.1f} % (green: swing-up succeeds)",
+        fontsize=10,
+    )
+    return fig
+
+
+def limits_figure(dataset) -> Figure:
+    """Success, swing-up time and peak cart excursion against the force limit, one curve per track length.
+
+    Panels: (a) success rate of the coarse basin (lines) and swing-up from
+    hanging (markers, 1 = success); (b) swing-up time and (c) peak ``|x|`` of
+    the swing-up from hanging, without a track limit (the largest ``x_max``).
+
+    Parameters
+    ----------
+    dataset : xarray.Dataset
+        From :func:`pendulum.studies.limits`.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    Raises
+    ------
+    ValueError
+        If the Dataset is not a limits study.
+
+    Examples
+    --------
+    >>> from pendulum.studies import limits
+    >>> fig = limits_figure(limits([20.0, 400.0], [1.0], shape=2, t_final=5.0, progress=False))
+    >>> fig.axes[0].get_xlabel()
+    'force limit u_max (N)'
+    """
+    _require(dataset, ("limits",))
+    fig = _figure((14, 4.5))
+    a, b, c = fig.subplots(1, 3, sharex=True)
+    u = dataset.u_max.values
+    for x_max in dataset.x_max.values:
+        label = "no track limit" if math.isinf(x_max) else f"|x| ≤ {x_max:g} m"
+        cut = dataset.sel(x_max=x_max)
+        (line,) = a.plot(u, cut.basin_success_rate.values, "-", label=f"basin, {label}")
+        a.plot(u, cut.hanging_success.values.astype(float), "o", color=line.get_color(), mfc="none")
+    widest = dataset.sel(x_max=dataset.x_max.values.max())
+    b.plot(u, widest.hanging_swing_up_time.values, "o-")
+    c.plot(u, widest.hanging_peak_x.values, "o-")
+    a.set_ylabel("success rate (basin lines; hanging start markers)")
+    b.set_ylabel("swing-up time from hanging (s)")
+    c.set_ylabel("peak cart excursion max |x| (m)")
+    a.legend(fontsize=8)
+    for ax, name in zip((a, b, c), ("(a)", "(b)", "(c)"), strict=True):
+        ax.set_xscale("log")
+        ax.set_xlabel(LABELS["u_max"])
+        ax.set_title(name, loc="left", fontsize=10)
+    fig.suptitle(
+        f"limits: controller {dataset.attrs['controller']}, start x0 = {np.round(dataset.attrs['x0'], 3).tolist()}"
+        f", basin grid {dataset.attrs['grid']} over {dataset.attrs['plane']}",
+        fontsize=10,
+    )
+    return fig
+
+
+def plot_study(dataset) -> Figure:
+    """The figure of any study Dataset, chosen by ``dataset.attrs["study"]``.
+
+    Parameters
+    ----------
+    dataset : xarray.Dataset
+        A result of one of the studies (or one reloaded with :func:`pendulum.studies.load`).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    Raises
+    ------
+    ValueError
+        If ``attrs["study"]`` is missing or unknown.
+
+    Examples
+    --------
+    >>> from pendulum.studies import basin_monte_carlo
+    >>> fig = plot_study(basin_monte_carlo(4, seed=2, t_final=5.0, progress=False))
+    >>> fig.axes[0].get_ylabel()
+    'initial angular velocity θ̇₀ (rad/s)'
+    """
+    study = dataset.attrs.get("study")
+    if study in ("basin", "basin_monte_carlo"):
+        return basin_figure(dataset)
+    if study in ("robustness", "robustness_monte_carlo"):
+        return robustness_figure(dataset)
+    if study == "limits":
+        return limits_figure(dataset)
+    raise ValueError(
+        f"not a study Dataset: attrs['study'] is {study!r}; expected basin, basin_monte_carlo, robustness, "
+        "robustness_monte_carlo or limits"
+    )

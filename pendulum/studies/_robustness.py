@@ -1,0 +1,306 @@
+"""Robustness: the controller's gains fixed while the plant varies; local conditions against simulated swing-up.
+
+For each plant two verdicts are recorded:
+
+``admissible``
+    The paper's local conditions (Section III-C) at that plant, exactly:
+    :func:`pendulum.is_admissible` (Routh-Hurwitz on the emitted characteristic
+    coefficients: upright stable, hanging unstable).  For a controller without
+    an emitted analysis, from the eigenvalues of the linearisation
+    (:func:`pendulum.eigenvalues`): all upright ones in Re < 0 and a hanging one
+    in Re > 0 (attrs ``admissible_method`` says which).
+``success``
+    The swing-up from ``x0`` (default the paper's case 1, ``[0.01, pi, 0, 0]``;
+    ``[0, pi, 0, 0]`` is an equilibrium of law (9)) ends "converged".
+
+The plant's inertia follows the rod, ``J = m l^2 / 3``, unless ``J`` is varied
+or ``rod_inertia=False`` (then ``params.J`` is kept).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Sequence
+from concurrent.futures import Executor
+
+import numpy as np
+
+from pendulum.model import PARAM_NAMES, Controller, Params, Unified
+from pendulum.simulation import Tolerance
+from pendulum.studies._basin import _shape, grid_dataset, sample_dataset
+from pendulum.studies._runs import (
+    DEFAULT_ATOL,
+    DEFAULT_RTOL,
+    Group,
+    RunSettings,
+    check_runs,
+    count,
+    run_groups,
+)
+
+__all__ = ["PAPER_START", "VARIABLE_PARAMS", "robustness", "robustness_monte_carlo"]
+
+#: The paper's case-1 start, [x, theta, xdot, thetadot]: hanging, the cart 1 cm off the command.
+PAPER_START: tuple[float, float, float, float] = (0.01, math.pi, 0.0, 0.0)
+
+#: Plant parameters a robustness study may vary.
+VARIABLE_PARAMS: tuple[str, ...] = ("M", "m", "l", "beta", "J")
+
+
+def admissible_plants(settings: RunSettings, plants: np.ndarray) -> np.ndarray:
+    """(B,) whether the controller's gains are admissible at each plant row ``[M, m, l, g, beta, J]``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> admissible_plants(RunSettings(), np.array([[1.0, 1.0, 0.3, 9.81, 1e-4, 0.03]])).tolist()
+    [True]
+    """
+    from pendulum.stability import eigenvalues, is_admissible
+
+    controller = settings.controller
+    out = np.empty(plants.shape[0], dtype=bool)
+    for i, row in enumerate(plants):
+        params = Params(**dict(zip(PARAM_NAMES, row.tolist(), strict=True)))
+        if controller.emitted is not None:
+            out[i] = bool(is_admissible(params=params, controller=controller))
+        else:
+            up = eigenvalues("up", params=params, controller=controller)
+            down = eigenvalues("down", params=params, controller=controller)
+            out[i] = bool(up.real.max() < 0 and down.real.max() > 0)
+    return out
+
+
+def _check_vary(vary) -> tuple[str, ...]:
+    if isinstance(vary, str) or not isinstance(vary, Sequence) or not vary:
+        raise ValueError(f"vary must be a non-empty sequence of names of {', '.join(VARIABLE_PARAMS)}, got {vary!r}")
+    for name in vary:
+        if name not in VARIABLE_PARAMS:
+            raise ValueError(f"vary: unknown parameter {name!r}; expected some of {', '.join(VARIABLE_PARAMS)}")
+    if len(set(vary)) != len(vary):
+        raise ValueError(f"vary: a parameter is given twice in {list(vary)!r}")
+    return tuple(str(v) for v in vary)
+
+
+def _check_spread(spread) -> float:
+    if isinstance(spread, bool) or not isinstance(spread, (int, float, np.integer, np.floating)):
+        raise TypeError(f"spread must be a number, got {type(spread).__name__}")
+    spread = float(spread)
+    if not 0 <= spread < 1:
+        raise ValueError(f"spread must be a fraction in [0, 1) (0.5 is +-50 %), got {spread!r}")
+    return spread
+
+
+def _plant_rows(params: Params, varied: dict[str, np.ndarray], rod_inertia: bool) -> np.ndarray:
+    """(B, 6) plants: ``params`` with the varied columns, and J = m l^2/3 where the rod rule applies."""
+    size = next(iter(varied.values())).size
+    rows = np.tile(params.vector(), (size, 1))
+    for name, values in varied.items():
+        rows[:, PARAM_NAMES.index(name)] = values
+    if rod_inertia and "J" not in varied:
+        rows[:, PARAM_NAMES.index("J")] = rows[:, PARAM_NAMES.index("m")] * rows[:, PARAM_NAMES.index("l")] ** 2 / 3
+    return rows
+
+
+def _x0(x0) -> np.ndarray:
+    state = np.asarray(x0, dtype=float)
+    if state.shape != (4,) or not np.isfinite(state).all():
+        raise ValueError(f"x0 must be 4 finite numbers [x, theta, xdot, thetadot], got {x0!r}")
+    return state
+
+
+def _disagreements(values: dict, coords: dict[str, np.ndarray]) -> dict:
+    """attrs: both rates, and the plants where the local conditions and the swing-up disagree (JSON lists)."""
+    admissible, success = values["admissible"], values["success"]
+    n = admissible.size
+
+    def plants(mask):
+        return json.dumps([[float(coords[name][i]) for name in coords] for i in np.flatnonzero(mask)])
+
+    return {
+        "admissible_rate": float(np.count_nonzero(admissible) / n),
+        "admissible_but_fails": int(np.count_nonzero(admissible & ~success)),
+        "succeeds_not_admissible": int(np.count_nonzero(success & ~admissible)),
+        "admissible_but_fails_plants": plants(admissible & ~success),
+        "succeeds_not_admissible_plants": plants(success & ~admissible),
+        "plant_columns": json.dumps(list(coords)),
+    }
+
+
+def robustness(
+    shape: int | Sequence[int] = 21,
+    *,
+    spread: float = 0.5,
+    vary: Sequence[str] = ("M", "m", "l"),
+    x0: Sequence[float] = PAPER_START,
+    rod_inertia: bool = True,
+    t_final: float = 30.0,
+    params: Params = Params(),
+    controller: Controller = Unified(),
+    tolerance: Tolerance = Tolerance(),
+    u_max: float | None = None,
+    x_max: float | None = None,
+    rtol: float = DEFAULT_RTOL,
+    atol: float = DEFAULT_ATOL,
+    output_dt: float = 0.02,
+    chunk_size: int = 1024,
+    executor: Executor | None = None,
+    progress: bool = True,
+):
+    """Fixed gains, varied plant: local admissibility and simulated swing-up on a grid of plants.
+
+    Parameters
+    ----------
+    shape : int or sequence of int
+        Grid points per varied parameter (an int: the same for each; default 21).
+    spread : float
+        Each varied parameter runs over ``nominal * (1 - spread) .. nominal *
+        (1 + spread)`` (default 0.5: +-50 %), in [0, 1).
+    vary : sequence of str
+        The varied parameters, some of :data:`VARIABLE_PARAMS` (default M, m, l).
+    x0 : sequence of 4 float
+        The start of every swing-up (default :data:`PAPER_START`).
+    rod_inertia : bool
+        Unless ``J`` is varied: J = m l^2/3 of each plant (True, the paper's
+        rod) or ``params.J`` throughout (False).
+    t_final, tolerance, u_max, x_max, rtol, atol, output_dt, chunk_size, executor, progress
+        As for :func:`pendulum.studies.basin`.
+    params : Params
+        The nominal plant.
+    controller : Controller
+        The law with its fixed gains.
+
+    Returns
+    -------
+    xarray.Dataset
+        Coordinates the varied parameters; per-run variables and
+        ``admissible`` (bool); attrs ``study = "robustness"``,
+        ``success_rate``, ``admissible_rate``, the counts
+        ``admissible_but_fails`` and ``succeeds_not_admissible``, and those
+        plants as JSON lists of rows ordered as ``plant_columns``.
+
+    Raises
+    ------
+    TypeError
+        For a wrong type of ``params``, ``controller``, ``tolerance``, ``spread`` or ``executor``.
+    ValueError
+        For a bad shape, spread, parameter name, start, limit or a grid
+        beyond :data:`~pendulum.studies.MAX_STUDY_RUNS`.
+
+    Examples
+    --------
+    >>> ds = robustness(2, vary=("M", "l"), spread=0.2, t_final=20.0, progress=False)
+    >>> ds.success.dims, ds.attrs["admissible_rate"], ds.attrs["success_rate"]
+    (('M', 'l'), 1.0, 1.0)
+    """
+    vary = _check_vary(vary)
+    spread = _check_spread(spread)
+    shape = _shape(shape, len(vary))
+    start = _x0(x0)
+    settings = RunSettings(
+        t_final=t_final, params=params, controller=controller, tolerance=tolerance, rtol=rtol, atol=atol,
+        output_dt=output_dt, u_max=u_max, x_max=x_max, chunk_size=chunk_size,
+    )  # fmt: skip
+    nominal = settings.params
+    axes = {
+        name: getattr(nominal, name) * np.linspace(1 - spread, 1 + spread, n)
+        for name, n in zip(vary, shape, strict=True)
+    }
+    mesh = np.meshgrid(*axes.values(), indexing="ij")
+    varied = {name: grid.ravel() for name, grid in zip(vary, mesh, strict=True)}
+    plants = _plant_rows(nominal, varied, rod_inertia)
+    group = Group(settings, np.tile(start, (plants.shape[0], 1)), plants, admissible=admissible_plants)
+    values = run_groups([group], executor=executor, progress=progress, desc="robustness")
+    return grid_dataset(
+        "robustness", settings, axes, values,
+        **_disagreements(values, varied), **_common_attrs(vary, spread, start, rod_inertia, settings),
+        grid=json.dumps(list(shape)), seed="none",
+    )  # fmt: skip
+
+
+def _common_attrs(vary, spread, start, rod_inertia, settings) -> dict:
+    controller = settings.controller
+    return {
+        "vary": json.dumps(list(vary)),
+        "spread": spread,
+        "x0": np.asarray(start, dtype=float),
+        "rod_inertia": int(rod_inertia),
+        "admissible_method": "pendulum.is_admissible (Routh-Hurwitz on the emitted coefficients)"
+        if controller.emitted is not None
+        else "eigenvalues of the linearisation (upright all Re < 0, hanging some Re > 0)",
+    }
+
+
+def robustness_monte_carlo(
+    n: int,
+    *,
+    spread: float = 0.5,
+    vary: Sequence[str] = ("M", "m", "l"),
+    seed: int = 0,
+    x0: Sequence[float] = PAPER_START,
+    rod_inertia: bool = True,
+    t_final: float = 30.0,
+    params: Params = Params(),
+    controller: Controller = Unified(),
+    tolerance: Tolerance = Tolerance(),
+    u_max: float | None = None,
+    x_max: float | None = None,
+    rtol: float = DEFAULT_RTOL,
+    atol: float = DEFAULT_ATOL,
+    output_dt: float = 0.02,
+    chunk_size: int = 1024,
+    executor: Executor | None = None,
+    progress: bool = True,
+):
+    """:func:`robustness` on ``n`` plants drawn uniformly from the box of ``spread`` around the nominal plant.
+
+    Parameters
+    ----------
+    n : int
+        Number of plants (>= 1).
+    seed : int
+        Seed of ``numpy.random.default_rng``.
+    spread, vary, x0, rod_inertia, t_final, params, controller, tolerance, u_max, x_max, rtol, atol, output_dt,
+    chunk_size, executor, progress
+        As for :func:`robustness`.
+
+    Returns
+    -------
+    xarray.Dataset
+        Dimension ``sample`` with the varied parameters as coordinates along
+        it; variables and attrs as for :func:`robustness` (with the 95 %
+        Wilson interval of the success rate), ``study = "robustness_monte_carlo"``.
+
+    Raises
+    ------
+    TypeError, ValueError
+        As for :func:`robustness`, and ValueError for ``n < 1``.
+
+    Examples
+    --------
+    >>> ds = robustness_monte_carlo(4, spread=0.1, seed=3, t_final=20.0, progress=False)
+    >>> ds.sizes["sample"], ds.attrs["admissible_rate"]
+    (4, 1.0)
+    """
+    n = count("n", n)
+    check_runs(n, "n")
+    seed = count("seed", seed, minimum=0)
+    vary = _check_vary(vary)
+    spread = _check_spread(spread)
+    start = _x0(x0)
+    settings = RunSettings(
+        t_final=t_final, params=params, controller=controller, tolerance=tolerance, rtol=rtol, atol=atol,
+        output_dt=output_dt, u_max=u_max, x_max=x_max, chunk_size=chunk_size,
+    )  # fmt: skip
+    rng = np.random.default_rng(seed)
+    factors = rng.uniform(1 - spread, 1 + spread, size=(n, len(vary)))
+    varied = {name: getattr(settings.params, name) * factors[:, k] for k, name in enumerate(vary)}
+    plants = _plant_rows(settings.params, varied, rod_inertia)
+    group = Group(settings, np.tile(start, (n, 1)), plants, admissible=admissible_plants)
+    values = run_groups([group], executor=executor, progress=progress, desc="robustness (Monte Carlo)")
+    return sample_dataset(
+        "robustness_monte_carlo", settings, varied, values,
+        **_disagreements(values, varied), **_common_attrs(vary, spread, start, rod_inertia, settings),
+        grid=json.dumps([n]), seed=seed,
+    )  # fmt: skip

@@ -1,0 +1,499 @@
+"""The machinery every study shares: settings, chunked runs on any executor, per-run metrics, the Dataset.
+
+A study is a list of *runs* (initial state, plant, force limit, track limit).
+They are split into chunks of at most ``chunk_size`` runs that share a force
+and a track limit; each chunk goes to :func:`run_chunk`, a top-level (hence
+picklable) function that simulates it with :func:`pendulum.simulate_batch`
+(adaptive DOPRI5, stopped early on runaway), computes the per-run variables of
+:data:`RUN_VARIABLES` on a coarse output grid and drops the trajectories.  The
+chunks run in this process, or on any :class:`concurrent.futures.Executor`
+(``dask.distributed.Client(...).get_executor()`` included); they are gathered
+in submission order, and each run is integrated with its own steps, so the
+result does not depend on the executor or the chunking.
+
+Per-run variables (``RUN_VARIABLES``):
+
+``status``
+    :data:`pendulum.STATUSES` of :func:`pendulum.simulate_batch`, with
+    ``"off-track"`` wherever ``max |x| > x_max`` (on the output grid, or as
+    the simulator reports it where it takes ``x_max``).
+``success``
+    ``status == "converged"``: at ``t_final`` within the :class:`~pendulum.Tolerance`
+    of the upright equilibrium at ``x_ref``, and never off the track.
+``swing_up_time``
+    The first output time after which ``|wrap(theta)| < pi/2`` for the rest
+    of the run (:mod:`pendulum.simulation._metrics`), s; NaN for runs stopped
+    before ``t_final`` and for runs that end outside the upper half plane.
+``settling_time``
+    The later of the 2 % settling times of ``x - x_ref`` and ``wrap(theta)``, s,
+    for successful runs; NaN otherwise.
+``peak_force``, ``peak_x``
+    ``max |u|`` (N, the saturated force) and ``max |x|`` (m) over the output
+    samples that were reached (a run stopped early: up to its stop).
+``final_error``
+    ``max(|x - x_ref|, |wrap(theta)|, |xdot|, |thetadot|)`` at ``t_final``
+    (mixed units, max norm: the distance from upright at ``x_ref``); NaN for
+    runs stopped before ``t_final``.
+``t_stop``
+    Where the integration stopped, s (``t_final`` unless it ran away).
+"""
+
+from __future__ import annotations
+
+import inspect
+import json
+import math
+import sys
+from collections.abc import Callable, Sequence
+from concurrent.futures import Executor, as_completed
+from dataclasses import asdict, dataclass, fields, replace
+
+import numpy as np
+
+from pendulum.model import (
+    FUNCTION_NAMES,
+    PARAM_NAMES,
+    STATE_NAMES,
+    Controller,
+    Params,
+    Unified,
+    check_controller,
+    check_params,
+    evaluate_function,
+    numpy_expressions,
+)
+from pendulum.simulation import MAX_OUTPUT_VALUES, STATUSES, Tolerance, metric_arrays, simulate_batch
+
+__all__ = [
+    "DEFAULT_ATOL",
+    "DEFAULT_RTOL",
+    "MAX_STUDY_RUNS",
+    "RUN_VARIABLES",
+    "RunSettings",
+    "run_chunk",
+    "wilson_interval",
+]
+
+#: Local tolerances of the adaptive DOPRI5 every study uses by default (see :class:`RunSettings`).
+DEFAULT_RTOL = 1e-7
+DEFAULT_ATOL = 1e-8
+
+#: Most runs of one study (a 2000 x 2000 grid): the Dataset stays below ~250 MB.
+MAX_STUDY_RUNS = 4_000_000
+
+#: Per-run variables of every study Dataset, and their units (definitions in this module's docstring).
+RUN_VARIABLES = {
+    "status": "",
+    "success": "",
+    "swing_up_time": "s",
+    "settling_time": "s",
+    "peak_force": "N",
+    "peak_x": "m",
+    "final_error": "mixed (m, rad, m/s, rad/s), max norm",
+    "t_stop": "s",
+}
+
+#: Fixed width of the status strings (so that they round-trip through netCDF and zarr unchanged).
+STATUS_DTYPE = "<U10"
+
+# simulate_batch(..., x_max=) is being added; pass it only where the installed simulator takes it.
+_SIMULATOR_TAKES_X_MAX = "x_max" in inspect.signature(simulate_batch).parameters
+
+
+@dataclass(frozen=True)
+class RunSettings:
+    """How every run of a study is simulated and judged.
+
+    Parameters
+    ----------
+    t_final : float
+        Horizon, s.
+    params : Params
+        The plant (unless a study gives one per run).
+    controller : Controller
+        The law and its (fixed) gains.
+    tolerance : Tolerance
+        Thresholds of the final status.
+    rtol, atol : float
+        Local tolerances of DOPRI5.  The defaults 1e-7 / 1e-8 keep the state
+        error far below the :class:`~pendulum.Tolerance` thresholds (0.05 rad,
+        0.5 m) over 30 s while taking ~1300 steps per run; near a basin
+        boundary no tolerance decides the outcome robustly, and the tests
+        exclude such cells.
+    output_dt : float
+        Spacing of the output grid on which the metrics are computed, s.
+    u_max, x_max : float or None
+        Force limit (N) and track half-length (m); None: none.
+    chunk_size : int
+        Most runs per chunk (one call of :func:`pendulum.simulate_batch`).
+    method : str
+        The adaptive method of :func:`pendulum.simulate_batch`.
+
+    Examples
+    --------
+    >>> RunSettings().n_points
+    1501
+    """
+
+    t_final: float = 30.0
+    params: Params = Params()
+    controller: Controller = Unified()
+    tolerance: Tolerance = Tolerance()
+    rtol: float = DEFAULT_RTOL
+    atol: float = DEFAULT_ATOL
+    output_dt: float = 0.02
+    u_max: float | None = None
+    x_max: float | None = None
+    chunk_size: int = 1024
+    method: str = "dopri5"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "params", check_params(self.params))
+        object.__setattr__(self, "controller", check_controller(self.controller))
+        if not isinstance(self.tolerance, Tolerance):
+            raise TypeError(f"tolerance must be a pendulum.Tolerance, got {type(self.tolerance).__name__}")
+        object.__setattr__(self, "t_final", positive("t_final", self.t_final, "s"))
+        object.__setattr__(self, "output_dt", positive("output_dt", self.output_dt, "s"))
+        if self.output_dt > self.t_final:
+            raise ValueError(f"output_dt ({self.output_dt:g} s) must not exceed t_final ({self.t_final:g} s)")
+        for name in ("rtol", "atol"):
+            object.__setattr__(self, name, positive(name, getattr(self, name)))
+        object.__setattr__(self, "u_max", limit("u_max", self.u_max, "N"))
+        object.__setattr__(self, "x_max", limit("x_max", self.x_max, "m"))
+        object.__setattr__(self, "chunk_size", count("chunk_size", self.chunk_size))
+        values = self.chunk_size * self.n_points * 4
+        if values > MAX_OUTPUT_VALUES:  # the trajectories of one chunk, held while its metrics are computed
+            raise ValueError(
+                f"chunk_size: {self.chunk_size} runs x {self.n_points} output times x 4 states is {values:.3g} "
+                f"numbers, more than the limit of {MAX_OUTPUT_VALUES:.3g}; use a smaller chunk_size or output_dt"
+            )
+
+    @property
+    def n_points(self) -> int:
+        """Output times per run, ``t_final / output_dt + 1`` rounded up."""
+        return math.ceil(self.t_final / self.output_dt - 1e-9) + 1
+
+
+def positive(name: str, value, unit: str = "") -> float:
+    """``value`` as a positive finite float, else ValueError naming ``name``."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise TypeError(f"{name} must be a number, got {type(value).__name__}")
+    value = float(value)
+    if not (math.isfinite(value) and value > 0):
+        raise ValueError(f"{name} must be a positive finite number{' of ' + unit if unit else ''}, got {value!r}")
+    return value
+
+
+def limit(name: str, value, unit: str) -> float | None:
+    """A force or track limit: None or inf (no limit), else a positive finite number; ValueError otherwise."""
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise TypeError(f"{name} must be a number in {unit} or None, got {type(value).__name__}")
+    value = float(value)
+    if value == math.inf:
+        return None
+    if not (math.isfinite(value) and value > 0):
+        raise ValueError(f"{name} must be a positive limit in {unit}, inf or None, got {value!r}")
+    return value
+
+
+def count(name: str, value, minimum: int = 1) -> int:
+    """``value`` as an int >= ``minimum``, else ValueError (TypeError for a non-integer) naming ``name``."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise TypeError(f"{name} must be an integer, got {type(value).__name__}")
+    if value < minimum:
+        raise ValueError(f"{name} must be at least {minimum}, got {value}")
+    return int(value)
+
+
+def check_runs(runs: int, what: str) -> None:
+    """ValueError naming ``what`` if a study of ``runs`` runs exceeds :data:`MAX_STUDY_RUNS`."""
+    if runs > MAX_STUDY_RUNS:
+        raise ValueError(
+            f"{what}: {runs} runs is more than the limit of {MAX_STUDY_RUNS:,} per study; ask for a smaller grid"
+        )
+
+
+def _force(controller: Controller, states: np.ndarray, gains: np.ndarray, plants: np.ndarray, u_max) -> np.ndarray:
+    """The (saturated) force (B, N) along trajectories (B, N, 4); numpy expressions where emitted."""
+    law = controller.law()
+    if law.name() in FUNCTION_NAMES:  # the generated numpy expressions broadcast over (B, N) at numpy speed
+        expressions = numpy_expressions(law.name())
+        state_rows = np.moveaxis(states, -1, 0)  # (4, B, N)
+        (u,) = expressions(state_rows, gains.T[:, :, None], plants.T[:, :, None])[0]
+        u = np.broadcast_to(u, states.shape[:2]).astype(float)
+    else:
+        batch, n = states.shape[:2]
+        (u,) = evaluate_function(law, states.reshape(-1, 4), np.repeat(gains, n, axis=0), np.repeat(plants, n, axis=0))
+        u = u.reshape(batch, n)
+    return u if u_max is None else np.clip(u, -u_max, u_max)
+
+
+def run_chunk(
+    settings: RunSettings, x0: np.ndarray, plants: np.ndarray | None = None, threads: int | None = None
+) -> dict[str, np.ndarray]:
+    """Simulate one chunk of runs and return its per-run variables (:data:`RUN_VARIABLES`), trajectories dropped.
+
+    Top-level and free of shared state, so that it can be sent to any executor.
+
+    Parameters
+    ----------
+    settings : RunSettings
+        Horizon, controller, plant, tolerances, limits.
+    x0 : numpy.ndarray, shape (B, 4)
+        Initial states.
+    plants : numpy.ndarray, shape (B, 6), optional
+        Per-run plants ``[M, m, l, g, beta, J]`` (default: ``settings.params``).
+    threads : int, optional
+        Threads of the adaptive driver (the result does not depend on it).
+
+    Returns
+    -------
+    dict of str to numpy.ndarray
+        One (B,) array per name of :data:`RUN_VARIABLES`.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> out = run_chunk(RunSettings(t_final=10.0), np.array([[0.01, np.pi, 0, 0], [0.0, 0.5, 0, 0]]))
+    >>> out["status"].tolist(), out["success"].tolist()
+    (['converged', 'converged'], [True, True])
+    """
+    x0 = np.asarray(x0, dtype=float)
+    kwargs = {
+        "controller": settings.controller,
+        "method": settings.method,
+        "rtol": settings.rtol,
+        "atol": settings.atol,
+        "tolerance": settings.tolerance,
+        "n_points": settings.n_points,
+        "u_max": settings.u_max,
+        "threads": threads,
+    }
+    if plants is None:
+        kwargs["params"] = settings.params
+    else:
+        kwargs["plants"] = plants
+    if settings.x_max is not None and _SIMULATOR_TAKES_X_MAX:
+        kwargs["x_max"] = settings.x_max
+    result = simulate_batch(x0, settings.t_final, **kwargs)
+    states, t, x_ref = result.states, result.t, result.x_ref
+    with np.errstate(all="ignore"):
+        u = _force(settings.controller, states, result.gains, result.params, settings.u_max)
+        metrics = metric_arrays(t, states, u, x_ref)
+        # the samples reached, and the final state (for a run stopped at the track's edge: the edge)
+        final = result.final[:, None, :]
+        u_final = _force(settings.controller, final, result.gains, result.params, settings.u_max)
+        samples = np.concatenate([states, final], axis=1)
+        forces = np.concatenate([u, u_final], axis=1)
+        finite = np.isfinite(samples).all(axis=2)
+        peak_x = np.max(np.where(finite, np.abs(samples[:, :, 0]), 0.0), axis=1)
+        peak_force = np.max(np.where(finite & np.isfinite(forces), np.abs(forces), 0.0), axis=1)
+        t_stop = np.asarray(result.info.get("t_reached", np.full(len(result), settings.t_final)), dtype=float)
+        reached = (t_stop >= settings.t_final) & np.isfinite(result.final).all(axis=1)
+        status = result.status.astype(STATUS_DTYPE)
+        if settings.x_max is not None:
+            status[peak_x > settings.x_max] = "off-track"
+        success = status == "converged"
+        settling = np.maximum(metrics["settling_time_x"], metrics["settling_time_theta"])
+    return {
+        "status": status,
+        "success": success,
+        "swing_up_time": np.where(reached, metrics["swing_up_time"], np.nan),
+        "settling_time": np.where(success, settling, np.nan),
+        "peak_force": peak_force,
+        "peak_x": peak_x,
+        "final_error": np.where(reached, metrics["final_error"], np.nan),
+        "t_stop": t_stop,
+    }
+
+
+@dataclass(frozen=True)
+class Group:
+    """Runs that share their settings (force and track limit): a study is a list of groups."""
+
+    settings: RunSettings
+    x0: np.ndarray
+    plants: np.ndarray | None = None
+    admissible: Callable | None = None  # (plants) -> (B,) bool, evaluated in the chunk
+
+    def __len__(self) -> int:
+        return self.x0.shape[0]
+
+
+def _chunk_task(group: Group, start: int, stop: int, threads: int | None) -> dict[str, np.ndarray]:
+    plants = None if group.plants is None else group.plants[start:stop]
+    out = run_chunk(group.settings, group.x0[start:stop], plants, threads)
+    if group.admissible is not None:
+        out["admissible"] = group.admissible(group.settings, plants)
+    return out
+
+
+def run_groups(
+    groups: Sequence[Group], *, executor: Executor | None = None, progress: bool = True, desc: str = "runs"
+) -> dict[str, np.ndarray]:
+    """Every run of ``groups`` in order, chunked, locally or on ``executor``; the per-run variables concatenated.
+
+    Parameters
+    ----------
+    groups : sequence of Group
+        The runs.
+    executor : concurrent.futures.Executor, optional
+        Where to run the chunks (default: in this process, on all cores).
+    progress : bool
+        Show a progress bar on stderr (only if stderr is a terminal; it
+        appears after 1 s).
+    desc : str
+        Label of the progress bar.
+
+    Returns
+    -------
+    dict of str to numpy.ndarray
+        One (total,) array per variable.
+    """
+    if executor is not None and not isinstance(executor, Executor):
+        raise TypeError(f"executor must be a concurrent.futures.Executor, got {type(executor).__name__}")
+    tasks = [
+        (group, start, min(len(group), start + group.settings.chunk_size))
+        for group in groups
+        for start in range(0, len(group), group.settings.chunk_size)
+    ]
+    total = sum(len(g) for g in groups)
+    bar = _progress_bar(total, progress, desc)
+    try:
+        if executor is None:
+            parts = []
+            for group, start, stop in tasks:
+                parts.append(_chunk_task(group, start, stop, None))
+                bar.update(stop - start)
+        else:
+            futures = [executor.submit(_chunk_task, group, start, stop, 1) for group, start, stop in tasks]
+            sizes = {future: stop - start for future, (_, start, stop) in zip(futures, tasks, strict=True)}
+            for future in as_completed(futures):
+                future.result()  # raise the first failure at once
+                bar.update(sizes[future])
+            parts = [future.result() for future in futures]
+    finally:
+        bar.close()
+    return {key: np.concatenate([part[key] for part in parts]) for key in parts[0]}
+
+
+def _progress_bar(total: int, progress: bool, desc: str):
+    from tqdm import tqdm
+
+    enabled = bool(progress) and sys.stderr is not None and sys.stderr.isatty()
+    return tqdm(total=total, desc=desc, unit="run", file=sys.stderr, disable=not enabled, delay=1.0, leave=False)
+
+
+def wilson_interval(k: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
+    """The Wilson score interval of a binomial proportion ``k / n``.
+
+    Parameters
+    ----------
+    k : int
+        Successes, ``0 <= k <= n``.
+    n : int
+        Trials, ``n >= 1``.
+    confidence : float
+        Coverage, in (0, 1) (default 0.95, z = 1.96).
+
+    Returns
+    -------
+    (float, float)
+        Lower and upper bounds, within [0, 1].
+
+    Raises
+    ------
+    ValueError
+        If ``n < 1``, ``k`` is outside ``[0, n]`` or ``confidence`` outside (0, 1).
+
+    Examples
+    --------
+    >>> [round(v, 4) for v in wilson_interval(81, 100)]
+    [0.7222, 0.8749]
+    >>> round(wilson_interval(0, 10)[1], 4)
+    0.2775
+    """
+    from statistics import NormalDist
+
+    n = count("n", n)
+    k = count("k", k, minimum=0)
+    if k > n:
+        raise ValueError(f"k (successes) must not exceed n (trials): got k={k}, n={n}")
+    if not 0 < confidence < 1:
+        raise ValueError(f"confidence must be in (0, 1), got {confidence!r}")
+    z = NormalDist().inv_cdf(0.5 + confidence / 2)
+    p = k / n
+    denominator = 1 + z * z / n
+    centre = (p + z * z / (2 * n)) / denominator
+    half = z / denominator * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n))
+    if k == 0:
+        return 0.0, min(1.0, centre + half)
+    if k == n:
+        return max(0.0, centre - half), 1.0
+    return max(0.0, centre - half), min(1.0, centre + half)
+
+
+def settings_attrs(settings: RunSettings, **extra) -> dict:
+    """netCDF-safe attrs (str, int, float) describing how a study was run, plus ``extra``."""
+    from pendulum import __version__
+
+    controller = settings.controller
+    gains = dict(zip(controller.gain_names, map(float, np.asarray(controller.vector(), dtype=float)), strict=True))
+    attrs = {
+        "controller": controller.name,
+        "gains": json.dumps(gains),
+        "plant": json.dumps(asdict(settings.params)),
+        "t_final": settings.t_final,
+        "integrator": settings.method,
+        "rtol": settings.rtol,
+        "atol": settings.atol,
+        "output_dt": settings.output_dt,
+        "tolerance": json.dumps(asdict(settings.tolerance)),
+        "u_max": math.inf if settings.u_max is None else settings.u_max,
+        "x_max": math.inf if settings.x_max is None else settings.x_max,
+        "x_max_applied_by": "simulate_batch" if _SIMULATOR_TAKES_X_MAX else "output grid",
+        "success_definition": "final status 'converged' (within tolerance of upright at x_ref at t_final) "
+        "and max |x| <= x_max",
+        "final_error_definition": "max(|x - x_ref|, |wrap(theta)|, |xdot|, |thetadot|) at t_final; NaN if stopped",
+        "package_version": __version__,
+        "statuses": json.dumps([*STATUSES, *(["off-track"] if "off-track" not in STATUSES else [])]),
+    }
+    attrs.update(extra)
+    return attrs
+
+
+def add_run_variables(dataset, values: dict[str, np.ndarray], dims: tuple[str, ...], shape: tuple[int, ...]) -> None:
+    """Put the per-run arrays on ``dataset`` with dims ``dims`` (reshaped to ``shape``) and their units."""
+    for name, array in values.items():
+        dataset[name] = (dims, np.asarray(array).reshape(shape))
+        unit = RUN_VARIABLES.get(name)
+        if unit:
+            dataset[name].attrs["units"] = unit
+
+
+def state_rows(base: Sequence[float], columns: dict[str, np.ndarray]) -> np.ndarray:
+    """(B, 4) initial states: ``base`` with the named columns (``x0``, ``theta0``, ...) replaced."""
+    size = len(next(iter(columns.values())))
+    rows = np.tile(np.asarray(base, dtype=float), (size, 1))
+    for name, values in columns.items():
+        rows[:, STATE_COORDS.index(name)] = values
+    return rows
+
+
+#: Names of the initial-state coordinates, in state order.
+STATE_COORDS: tuple[str, ...] = tuple(f"{name}0" for name in STATE_NAMES)
+
+#: Names of the plant coordinates, in parameter order.
+PLANT_COORDS: tuple[str, ...] = PARAM_NAMES
+
+
+def with_limits(settings: RunSettings, u_max, x_max) -> RunSettings:
+    """``settings`` with another force and track limit (validated)."""
+    return replace(settings, u_max=u_max, x_max=x_max)
+
+
+def settings_fields() -> tuple[str, ...]:
+    """Names of the :class:`RunSettings` fields (the keyword arguments every study forwards)."""
+    return tuple(f.name for f in fields(RunSettings))

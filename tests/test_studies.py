@@ -1,0 +1,277 @@
+"""pendulum.studies: every study checked against facts it did not compute itself.
+
+The references: CVODES at 1e-10 (pendulum.simulate), SciPy's DOP853 on a
+right-hand side written here from eqs. (1)-(2) and law (9) (cross-checked
+against tests/reference_model.py), closed-form quartic Routh-Hurwitz on the
+characteristic polynomial of a finite-difference Jacobian of that right-hand
+side, and published values of the Wilson interval.
+"""
+
+import math
+
+import numpy as np
+import pytest
+import xarray as xr
+from scipy.integrate import solve_ivp
+
+import pendulum
+from pendulum import Params, Tolerance, Unified
+from pendulum.studies import (
+    basin,
+    basin_monte_carlo,
+    limits,
+    load,
+    robustness,
+    robustness_monte_carlo,
+    save,
+    wilson_interval,
+)
+from tests import reference_model
+
+TOL = Tolerance()
+OUTPUT_DT = 0.02  # the studies' default output grid: swing-up times are resolved to it
+HANGING = [0.01, math.pi, 0.0, 0.0]
+
+
+def rhs(params, gains, u_max=None):
+    """Scalar closed loop f(x, u(x)) of eqs. (1)-(2) with law (9), the force clipped to u_max if given."""
+    M, m, l, g, beta, J = params
+    k1, k2, k3, k4, c, x_ref = gains
+
+    def f(_t, s):
+        x, th, xd, thd = s
+        u = k1 * (x - x_ref) + k2 * math.sin(th) + (k3 - c * thd * thd) * xd + k4 * thd
+        if u_max is not None:
+            u = min(max(u, -u_max), u_max)
+        # D qddot = r with D = [[M + m, m l cos], [m l cos, J + m l^2]]
+        d11, d12, d22 = M + m, m * l * math.cos(th), J + m * l * l
+        r1 = u - beta * xd + m * l * math.sin(th) * thd * thd
+        r2 = m * g * l * math.sin(th)
+        det = d11 * d22 - d12 * d12
+        return [xd, thd, (d22 * r1 - d12 * r2) / det, (d11 * r2 - d12 * r1) / det]
+
+    return f
+
+
+def test_the_test_rhs_equals_the_reference_model(rng):
+    p, k = reference_model.random_params(rng, 20), reference_model.random_gains(rng, 20)
+    s = reference_model.random_states(rng, 20)
+    expected = reference_model.closed_loop(s, k, p)
+    got = np.array([rhs(p[i], k[i])(0.0, s[i]) for i in range(20)])
+    np.testing.assert_allclose(got, expected, rtol=1e-12, atol=1e-12)
+
+
+def scipy_run(x0, t_final, u_max=None, tol=1e-10):
+    """DOP853 to t_final (stopped on runaway) -> (success, swing-up time, distance of the end from the thresholds)."""
+    gains = Unified().vector()
+    f = rhs(Params().vector(), gains, u_max)
+
+    def runaway(_t, s):
+        return TOL.runaway - max(abs(s[0] - gains[5]), abs(s[2]))
+
+    runaway.terminal = True
+    t_eval = np.linspace(0.0, t_final, round(t_final / 0.001) + 1)
+    sol = solve_ivp(f, (0.0, t_final), x0, method="DOP853", rtol=tol, atol=tol, t_eval=t_eval, events=runaway)
+    if sol.status == 1:  # ran away
+        return False, math.nan, math.inf
+    x, th, xd, thd = sol.y[:, -1]
+    phi = (th + math.pi) % (2 * math.pi) - math.pi
+    ratio = max(abs(x - gains[5]) / TOL.x, abs(phi) / TOL.theta, abs(xd) / TOL.xdot, abs(thd) / TOL.thetadot)
+    wrapped = (sol.y[1] + np.pi) % (2 * np.pi) - np.pi
+    outside = np.flatnonzero(np.abs(wrapped) >= np.pi / 2)
+    swing = 0.0 if outside.size == 0 else sol.t[outside[-1] + 1] if outside[-1] + 1 < sol.t.size else math.nan
+    return ratio <= 1.0, swing, ratio
+
+
+def test_basin_at_the_paper_start_agrees_with_cvodes_at_1e_10():
+    ds = basin((3, 3), base_state=(0.01, 0.0, 0.0, 0.0), t_final=30.0, progress=False)
+    cell = ds.sel(theta0=math.pi, thetadot0=0.0)
+    ref = pendulum.simulate(HANGING, 30.0, method="cvodes", rtol=1e-10, atol=1e-10, n_points=30001)
+    end = ref.states[-1]
+    phi = pendulum.wrap_angle(end[1])
+    converged = (
+        abs(end[0]) <= TOL.x and abs(phi) <= TOL.theta and abs(end[2]) <= TOL.xdot and abs(end[3]) <= TOL.thetadot
+    )
+    assert bool(cell.success) and bool(converged)
+    # swing-up time on the 0.02 s grid vs on the 1 ms grid: at most one output step later, never earlier
+    swing = ref.metrics().swing_up_time
+    assert swing - 1e-3 <= float(cell.swing_up_time) <= swing + OUTPUT_DT + 1e-9
+    assert float(cell.peak_x) == pytest.approx(np.abs(ref.x).max(), rel=0.02)
+
+
+def test_basin_cells_agree_success_for_success_with_an_independent_scipy_integration(rng):
+    t_final = 20.0
+    ds = basin((9, 9), t_final=t_final, progress=False)
+    ok = ds.success.values
+    # cells next to a cell of the other verdict lie within a grid step of a basin boundary: excluded
+    padded = np.pad(ok, 1, mode="edge")
+    same = np.ones_like(ok)
+    for di in (-1, 0, 1):
+        for dj in (-1, 0, 1):
+            same &= padded[1 + di : 10 + di, 1 + dj : 10 + dj] == ok
+    interior = np.argwhere(same)
+    picks = interior[rng.choice(len(interior), size=min(30, len(interior)), replace=False)]
+    compared = 0
+    for i, j in picks:
+        theta0, thetadot0 = float(ds.theta0[i]), float(ds.thetadot0[j])
+        success, swing, ratio = scipy_run([0.0, theta0, 0.0, thetadot0], t_final)
+        if 0.5 <= ratio <= 2.0:  # the end state near a threshold: no integrator decides it robustly
+            continue
+        compared += 1
+        assert bool(ok[i, j]) == success, (theta0, thetadot0, ratio)
+        if success:
+            assert swing - 1e-3 <= float(ds.swing_up_time[i, j]) <= swing + OUTPUT_DT + 1e-6
+    assert compared >= 20
+    assert 0 < ok.mean() < 1 or ok.all()
+
+
+def hurwitz_quartic(a):
+    """s^4 + a1 s^3 + a2 s^2 + a3 s + a4 has all roots in Re < 0 (Routh-Hurwitz, closed form)."""
+    _, a1, a2, a3, a4 = a
+    return bool(min(a1, a2, a3, a4) > 0 and a1 * a2 > a3 and a1 * a2 * a3 > a3 * a3 + a1 * a1 * a4)
+
+
+def fd_jacobian(f, state, h=1e-6):
+    state = np.asarray(state, dtype=float)
+    return np.column_stack(
+        [(np.array(f(0, state + h * e)) - np.array(f(0, state - h * e))) / (2 * h) for e in np.eye(4)]
+    )
+
+
+def test_robustness_admissible_equals_routh_hurwitz_of_the_fd_jacobian_at_random_plants():
+    controller = Unified(k2=45.0)  # near the k2 bound (40.1 at the nominal plant): plants fall on both sides
+    ds = robustness_monte_carlo(40, spread=0.6, seed=7, controller=controller, t_final=1.0, progress=False)
+    verdicts = []
+    for k in range(ds.sizes["sample"]):
+        M, m, l = float(ds.M[k]), float(ds.m[k]), float(ds.l[k])
+        plant = Params(M=M, m=m, l=l, J=m * l * l / 3)
+        f = rhs(plant.vector(), controller.vector())
+        a = np.real(np.poly(np.linalg.eigvals(fd_jacobian(f, [0.0, 0.0, 0.0, 0.0]))))
+        down_unstable = np.linalg.eigvals(fd_jacobian(f, [0.0, math.pi, 0.0, 0.0])).real.max() > 0
+        expected = hurwitz_quartic(a) and down_unstable
+        assert bool(ds.admissible[k]) == expected, (M, m, l, a)
+        verdicts.append(expected)
+    assert any(verdicts) and not all(verdicts)
+
+
+def test_robustness_reports_rates_and_disagreements_consistently():
+    ds = robustness(2, vary=("M", "l"), spread=0.5, controller=Unified(k2=45.0), t_final=20.0, progress=False)
+    adm, ok = ds.admissible.values, ds.success.values
+    assert ds.attrs["admissible_rate"] == adm.mean() and ds.attrs["success_rate"] == ok.mean()
+    assert ds.attrs["admissible_but_fails"] == np.count_nonzero(adm & ~ok)
+    assert ds.attrs["succeeds_not_admissible"] == np.count_nonzero(ok & ~adm)
+
+
+def test_a_force_limit_of_1e6_newton_equals_the_unsaturated_basin():
+    free = basin(3, t_final=10.0, progress=False)
+    clipped = basin(3, t_final=10.0, u_max=1e6, progress=False)
+    assert (free.status.values == clipped.status.values).all()
+    for name in ("swing_up_time", "peak_force", "peak_x", "final_error"):
+        np.testing.assert_allclose(clipped[name], free[name], rtol=1e-6, atol=1e-9)
+
+
+def test_a_force_limit_of_1_newton_fails_the_swing_up_from_hanging():
+    ds = limits([1.0], [math.inf], shape=1, t_final=20.0, progress=False)
+    assert not bool(ds.hanging_success.item())
+    assert float(ds.hanging_peak_force.item()) <= 1.0
+
+
+def test_limits_at_one_force_limit_agree_with_scipy_on_the_clipped_rhs():
+    u_max = 60.0
+    ds = limits([u_max], [math.inf], shape=1, t_final=30.0, progress=False)
+    success, swing, ratio = scipy_run(HANGING, 30.0, u_max=u_max)
+    assert not 0.5 <= ratio <= 2.0
+    assert bool(ds.hanging_success.item()) == success
+    if success:
+        assert swing - 1e-3 <= float(ds.hanging_swing_up_time.item()) <= swing + OUTPUT_DT + 1e-6
+    assert float(ds.hanging_peak_force.item()) == pytest.approx(u_max)
+
+
+def test_a_track_limit_makes_runs_that_leave_it_off_track_and_failed():
+    ds = basin(3, t_final=10.0, x_max=0.05, progress=False)
+    far = ds.peak_x.values >= 0.05 - 1e-9
+    assert far.any() and (ds.peak_x.values <= 0.05 + 1e-9).all()
+    assert (ds.status.values[far] == "off-track").all() and not ds.success.values[far].any()
+
+
+@pytest.mark.slow
+def test_a_dask_local_cluster_gives_the_identical_dataset():
+    distributed = pytest.importorskip("dask.distributed")
+    local = basin((4, 3), t_final=5.0, progress=False)
+    with (
+        distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster,
+        distributed.Client(cluster) as client,
+    ):
+        remote = basin((4, 3), t_final=5.0, chunk_size=5, executor=client.get_executor(), progress=False)
+    xr.testing.assert_identical(local, remote)
+
+
+def test_chunking_does_not_change_the_result():
+    xr.testing.assert_identical(
+        basin((3, 4), t_final=5.0, progress=False), basin((3, 4), t_final=5.0, chunk_size=5, progress=False)
+    )
+
+
+@pytest.mark.parametrize("suffix", [".nc", ".zarr"])
+def test_a_saved_study_reloads_identical(tmp_path, suffix):
+    for ds in (
+        basin(3, t_final=5.0, x_max=1.0, progress=False),
+        limits([20.0, math.inf], [1.0, math.inf], shape=2, t_final=5.0, progress=False),
+        robustness_monte_carlo(3, t_final=5.0, progress=False),
+    ):
+        path = save(ds, tmp_path / f"{ds.attrs['study']}{suffix}")
+        back = load(path)
+        xr.testing.assert_identical(back, ds)
+        assert back.status.dtype == ds.status.dtype
+
+
+def test_progress_false_prints_nothing_on_stderr(capfd):
+    basin(2, t_final=2.0, progress=False)
+    assert capfd.readouterr().err == ""
+
+
+def test_monte_carlo_reports_the_wilson_interval_of_its_success_rate():
+    ds = basin_monte_carlo(12, seed=5, t_final=20.0, progress=False)
+    k = int(ds.success.sum())
+    assert ds.attrs["success_rate"] == k / 12
+    assert (ds.attrs["success_ci_low"], ds.attrs["success_ci_high"]) == wilson_interval(k, 12)
+    same = basin_monte_carlo(12, seed=5, t_final=20.0, progress=False)
+    xr.testing.assert_identical(ds, same)
+
+
+def test_wilson_interval_matches_published_values():
+    # Newcombe (1998), Stat. Med. 17:857, Table I: 81/263 -> 0.2553-0.3662; 0/10 -> 0-0.2775; 15/148 -> 0.0624-0.1605
+    for (k, n), (low, high) in {
+        (81, 263): (0.2553, 0.3662),
+        (0, 10): (0.0, 0.2775),
+        (15, 148): (0.0624, 0.1605),
+    }.items():
+        got = wilson_interval(k, n)
+        assert got == pytest.approx((low, high), abs=6e-5)
+
+
+@pytest.mark.parametrize(
+    ("call", "error", "words"),
+    [
+        (lambda: basin((3000, 3000)), ValueError, "limit"),
+        (lambda: basin((0, 3)), ValueError, "shape[0] must be at least 1"),
+        (lambda: basin_monte_carlo(-5), ValueError, "n must be at least 1"),
+        (lambda: robustness_monte_carlo(0), ValueError, "n must be at least 1"),
+        (lambda: basin(3, plane=("theta", "thetadot0")), ValueError, "unknown coordinate 'theta'"),
+        (lambda: basin(3, plane=("x0", "x0")), ValueError, "two different"),
+        (lambda: basin(3, ranges={"theta0": (1.0, -1.0)}), ValueError, "swapped"),
+        (lambda: basin(3, params=Unified()), TypeError, "params must be a pendulum.Params"),
+        (lambda: basin(3, controller=Params()), TypeError, "controller must be a controller"),
+        (lambda: basin(Params()), ValueError, "shape must be an integer"),
+        (lambda: basin(3, u_max=-1.0), ValueError, "u_max must be a positive limit"),
+        (lambda: basin(3, x_max=0.0), ValueError, "x_max must be a positive limit"),
+        (lambda: robustness(3, vary=("M", "q")), ValueError, "unknown parameter 'q'"),
+        (lambda: robustness(3, spread=1.5), ValueError, "spread must be a fraction"),
+        (lambda: limits([10.0, 10.0]), ValueError, "given twice"),
+        (lambda: wilson_interval(5, 3), ValueError, "must not exceed n"),
+    ],
+)
+def test_bad_arguments_give_one_line_errors_naming_the_problem(call, error, words):
+    with pytest.raises(error) as info:
+        call()
+    assert words in str(info.value) and "\n" not in str(info.value)
