@@ -18,6 +18,7 @@ START, END = "<!-- benchmarks -->", "<!-- /benchmarks -->"
 
 NAMES = {
     "pendulum_adaptive": "pendulum.simulate, adaptive (ours)",
+    "pendulum_auto": "pendulum.simulate, auto: DOP853 / Rodas4 (ours)",
     "pendulum_dopri5": "pendulum.simulate, DOPRI5 (ours)",
     "pendulum_dop853": "pendulum.simulate, DOP853 (ours)",
     "pendulum_cvodes": "pendulum.simulate, CVODES (ours)",
@@ -104,6 +105,15 @@ def render(results: dict) -> str:
         lines.append("")
     lines.append(END)
     return "\n".join(lines)
+
+
+def render_headline(results: dict) -> str:
+    """The short form, for a README that leaves the full tables to the docs: the floors' ratios only."""
+    full = render(results)
+    lines = full.splitlines()
+    start = next((i for i, line in enumerate(lines) if line.startswith("**Floors**")), None)
+    body = lines[start:-1] if start is not None else [""]
+    return "\n".join([START, "", *body, END])
 
 
 def current_section(text: str) -> str:

@@ -25,6 +25,7 @@ The diagram is written to ``bench/work_precision.png``.
 
 from __future__ import annotations
 
+import itertools
 import math
 import os
 import platform
@@ -110,6 +111,14 @@ def methods() -> list[Method]:
     scipy_missing, nbl_missing = scipy_peers.available(), numbalsoda_peer.available()
     numba_missing, diffrax_missing = numba_peer.available(), diffrax_peer.available()
     return [
+        Method(
+            "pendulum_auto",
+            "pendulum.simulate, auto: DOP853 / Rodas4 (ours)",
+            True,
+            "rtol=atol",
+            TOLERANCES,
+            _ours_adaptive("auto"),
+        ),
         Method(
             "pendulum_dop853",
             "pendulum.simulate, DOP853 (ours)",
@@ -291,7 +300,7 @@ def figure(data: dict, *, title: str, target: float = TARGET):
 
     fig = Figure(figsize=(9, 7.5), layout="constrained")
     ax = fig.add_subplot()
-    markers = iter("os^vD<>ph*")
+    markers = itertools.cycle("os^vD<>ph*XP")
     for entry in data.values():
         # error 0 is DOP853 at the reference's own setting: not a measurement, so not drawn
         runs = [r for r in entry["runs"] if "error" in r and 0 < r["error"] < math.inf]

@@ -418,3 +418,81 @@ def test_the_driver_ships_in_the_wheel(tmp_path):
         shipped = archive.read("pendulum/simulation/adaptive.c").decode()
     assert shipped == (ROOT / "pendulum" / "simulation" / "adaptive.c").read_text()
     assert shipped in adaptive.adaptive_source(closed_loop_of(pendulum.Unified()))
+
+
+# --- method "auto": DOP853 that switches to Rodas4 where the problem is stiff --------------------------------
+
+
+def test_auto_is_dop853_exactly_until_the_run_turns_stiff():
+    # Over the first second of case 1 the swing-up is not stiff: no Rodas4 step, the very same DOP853 steps.
+    loop, gains, x0 = closed_loop_of(pendulum.Unified()), pendulum.Unified().vector(), [0.01, math.pi, 0.0, 0.0]
+    t = np.linspace(0.01, 1.0, 100)
+    auto = adaptive.integrate_adaptive(loop, x0, gains, PLANT.vector(), t, compiler=find_compiler(), method="auto")
+    dop = adaptive.integrate_adaptive(loop, x0, gains, PLANT.vector(), t, compiler=find_compiler(), method="dop853")
+    assert auto.jacobians[0] == 0 and dop.jacobians[0] == 0
+    np.testing.assert_array_equal(auto.states, dop.states)
+
+
+@pytest.mark.parametrize("number", [1, 2])
+@pytest.mark.parametrize("tol", [1e-8, 1e-10])
+def test_auto_switches_once_the_pendulum_is_up_and_matches_scipy(paper_references, number, tol):
+    t, references = paper_references
+    case = pendulum.paper_case(number)
+    loop = closed_loop_of(case.controller)
+    runs = {
+        method: adaptive.integrate_adaptive(
+            loop,
+            case.initial_state(),
+            case.controller.vector(),
+            case.params.vector(),
+            t[1:],
+            compiler=find_compiler(),
+            method=method,
+            rtol=tol,
+            atol=tol,
+        )
+        for method in ("auto", "dop853")
+    }
+    auto, dop = runs["auto"], runs["dop853"]
+    # the upright mode of -113 1/s: Rodas4 takes over and needs far fewer evaluations than DOP853 alone
+    assert auto.jacobians[0] > 50 and auto.evaluations[0] < 0.75 * dop.evaluations[0]
+    error = np.abs(auto.states[0] - references[number][1:]).max()
+    # no worse than DOP853 itself at the same tolerance (its error comes from the swing-up, which both share)
+    assert error <= 1.5 * np.abs(dop.states[0] - references[number][1:]).max() + 10 * tol
+
+
+def test_auto_locates_a_track_edge_reached_during_rodas4_steps():
+    # Case 1's cart reaches its largest |x|, 2.083 m, at t = 5.07 s, well after the switch to Rodas4.
+    x0, x_max = [0.01, math.pi, 0.0, 0.0], 2.05
+    gains = pendulum.Unified().vector()
+
+    def edge(_t, s):
+        return s[0] ** 2 - x_max**2
+
+    edge.terminal = True
+    expected = reference(x0, np.linspace(0.0, 8.0, 801), gains, events=edge)
+    t_event = float(expected.t_events[0][0])
+    assert 4.0 < t_event < 5.07
+    loop = closed_loop_of(pendulum.Unified())
+    runs = adaptive.integrate_adaptive(
+        loop, x0, gains, PLANT.vector(), np.linspace(0.01, 8.0, 800), compiler=find_compiler(), method="auto",
+        rtol=1e-10, atol=1e-10, x_max=x_max,
+    )  # fmt: skip
+    assert runs.status[0] == "off-track" and runs.jacobians[0] > 0  # (at 1e-11 it would not switch before)
+    assert abs(runs.t_reached[0] - t_event) < 1e-7
+    np.testing.assert_allclose(runs.final[0], expected.y_events[0][0], rtol=0, atol=1e-7)
+
+
+def test_auto_batches_equal_single_runs_whatever_the_threads():
+    loop, gains = closed_loop_of(pendulum.Unified()), pendulum.Unified().vector()
+    rng = np.random.default_rng(4)
+    x0 = np.column_stack([rng.uniform(-0.5, 0.5, 12), rng.uniform(-math.pi, math.pi, 12), np.zeros((12, 2))])
+    t = np.linspace(0.5, 10.0, 20)
+    kwargs = {"compiler": find_compiler(), "method": "auto", "rtol": 1e-8, "atol": 1e-8, "runaway": 100.0}
+    one = adaptive.integrate_adaptive(loop, x0, gains, PLANT.vector(), t, threads=1, **kwargs)
+    two = adaptive.integrate_adaptive(loop, x0, gains, PLANT.vector(), t, threads=2, **kwargs)
+    np.testing.assert_array_equal(one.states, two.states)
+    for i in (0, 5, 11):
+        single = adaptive.integrate_adaptive(loop, x0[i], gains, PLANT.vector(), t, **kwargs)
+        np.testing.assert_array_equal(single.states[0], one.states[i])
+        assert single.status[0] == one.status[i]

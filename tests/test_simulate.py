@@ -182,9 +182,9 @@ def test_simulation_path_never_imports_sympy():
     assert result.stdout.strip() == "False"
 
 
-def test_the_default_method_is_dop853_with_a_compiler_and_cvodes_without(monkeypatch):
+def test_the_default_method_is_auto_with_a_compiler_and_cvodes_without(monkeypatch):
     from pendulum.simulation import _adaptive
 
-    assert pendulum.simulate([0.0, 0.3, 0.0, 0.0], 0.5, n_points=6).method == "dop853"
+    assert pendulum.simulate([0.0, 0.3, 0.0, 0.0], 0.5, n_points=6).method == "auto"
     monkeypatch.setattr(_adaptive, "find_compiler", lambda: None)
     assert pendulum.simulate([0.0, 0.3, 0.0, 0.0], 0.5, n_points=6).method == "cvodes"

@@ -56,6 +56,7 @@ def peak_x():
 
 
 @pytest.mark.parametrize(("method", "t_tol", "s_tol"), [("dop853", 1e-8, 1e-7), ("dopri5", 1e-8, 1e-7),
+                                                        ("auto", 1e-8, 1e-7),
                                                         ("rk4", RK4_TIME, RK4_STATE)])  # fmt: skip
 def test_simulate_is_off_track_exactly_when_abs_x_first_exceeds_x_max(method, t_tol, s_tol, event):
     options = {"dt": 1e-3} if method == "rk4" else {"rtol": 1e-12, "atol": 1e-12}
@@ -71,7 +72,7 @@ def test_simulate_is_off_track_exactly_when_abs_x_first_exceeds_x_max(method, t_
 
 
 @pytest.mark.parametrize(("method", "t_tol", "s_tol"), [("dop853", 1e-8, 1e-7), ("dopri5", 1e-8, 1e-7),
-                                                        ("compiled", RK4_TIME, RK4_STATE),
+                                                        ("auto", 1e-8, 1e-7), ("compiled", RK4_TIME, RK4_STATE),
                                                         ("numpy", RK4_TIME, RK4_STATE)])  # fmt: skip
 def test_simulate_batch_is_off_track_exactly_when_abs_x_first_exceeds_x_max(method, t_tol, s_tol, event):
     options = {} if method in ("compiled", "numpy") else {"rtol": 1e-12, "atol": 1e-12}
@@ -151,7 +152,7 @@ def test_a_bad_x_max_is_a_one_line_error_naming_it(function, value, name):
 
 
 def test_cvodes_refuses_x_max_and_a_start_off_the_track_is_refused_by_simulate():
-    with pytest.raises(ValueError, match="x_max needs method 'dop853', 'dopri5' or 'rk4'"):
+    with pytest.raises(ValueError, match="x_max needs method 'auto', 'dop853', 'dopri5' or 'rk4'"):
         pendulum.simulate(CASE_1, 0.1, method="cvodes", x_max=X_MAX)
     with pytest.raises(ValueError, match="starts off the track"):
         pendulum.simulate([0.6, 0.0, 0.0, 0.0], 0.1, x_max=X_MAX)

@@ -71,9 +71,10 @@ def register(subparsers) -> None:
     parser.add_argument("--params", default="", help="plant, e.g. M=1,m=1,l=0.3 (default: the paper's)")
     parser.add_argument(
         "--method",
-        choices=("dop853", "dopri5", "cvodes", "rk4"),
+        choices=("auto", "dop853", "dopri5", "cvodes", "rk4"),
         default=None,
-        help="integrator (default: dop853 where a C compiler is found, else cvodes)",
+        help="integrator (default: auto, DOP853 switching to Rodas4 where stiff, if a C compiler is found; "
+        "else cvodes)",
     )
     parser.add_argument("--rtol", type=float, help="relative tolerance (default 1e-10; not rk4)")
     parser.add_argument("--atol", type=float, help="absolute tolerance (default 1e-10; not rk4)")

@@ -1,4 +1,4 @@
-"""Adaptive explicit Runge-Kutta integration of any closed loop in compiled C: DOPRI5 and DOP853.
+"""Adaptive integration of any closed loop in compiled C: DOPRI5, DOP853, and DOP853 switching to Rodas4.
 
 The right-hand side is the composed closed loop ``f(x, u(x))``
 (:func:`pendulum.model.closed_loop_of`), turned into C by CasADi's code
@@ -10,14 +10,22 @@ One library serves every plant, gain vector, tolerance and output grid of a
 law: they are arguments, not constants.
 
 The driver (see the comment at the top of ``adaptive.c``) holds the two
-methods as Butcher tableaux with one stepping loop and a separate step-size
-controller:
+explicit methods as Butcher tableaux with one stepping loop and a separate
+step-size controller:
 
 - ``"dopri5"``: Dormand-Prince 5(4) with FSAL and its 4th-order continuous
   extension (Hairer, Norsett and Wanner; SciPy's ``RK45``), PI step control
   with beta = 0.04 as in Hairer's ``dopri5.f``;
 - ``"dop853"``: Dormand-Prince 8(5,3) with FSAL and its 7th-order dense
-  output (Hairer's ``dop853.f``; SciPy's ``DOP853``), beta = 0.
+  output (Hairer's ``dop853.f``; SciPy's ``DOP853``), beta = 0;
+- ``"auto"``: DOP853 while the run is not stiff, and the L-stable Rosenbrock
+  method Rodas4 (Hairer and Wanner, with the exact Jacobian CasADi emits)
+  where it is: DOP853 detects stiffness from its own stages as ``dop853.f``
+  does, Rodas4 hands back when ``h ||J||`` is small (LSODA's idea, with a
+  Runge-Kutta pair instead of Adams).  Once the pendulum is up, the closed
+  loop's fast upright mode (-113 1/s with the paper's gains) limits explicit
+  steps by stability, not accuracy; there Rodas4 needs about half the
+  evaluations.  Until it first switches, ``"auto"`` takes exactly DOP853's steps.
 
 ``rtol`` and ``atol`` mean what they mean in ``scipy.integrate.solve_ivp``
 (the error norm is the RMS of ``err / (atol + rtol max(|y|, |y_new|))``), and
@@ -66,8 +74,9 @@ __all__ = [
     "track_limit",
 ]
 
-#: The adaptive methods: Dormand-Prince 5(4) and 8(5,3), both with dense output.
-ADAPTIVE_METHODS = ("dopri5", "dop853")
+#: The adaptive methods: Dormand-Prince 5(4) and 8(5,3), both with dense output, and "auto": DOP853 that
+#: switches to the L-stable Rosenbrock method Rodas4 where the problem is stiff, and back (see adaptive.c).
+ADAPTIVE_METHODS = ("dopri5", "dop853", "auto")
 
 #: Outcome of a run of :func:`integrate_adaptive`, indexed by the driver's status code.
 RUN_STATUSES = ("ok", "non-finite", "runaway", "max_steps", "step_too_small", "off-track")
@@ -123,6 +132,8 @@ class AdaptiveRuns:
     accepted, rejected, evaluations : numpy.ndarray of int, shape (B,)
         Accepted and rejected steps, and evaluations of the right-hand side
         (the initial-step choice and the dense outputs included).
+    jacobians : numpy.ndarray of int, shape (B,)
+        Evaluations of the Jacobian (``"auto"``'s Rodas4 steps; 0 otherwise).
     trace : numpy.ndarray, shape (steps, 5), or None
         ``(t, state)`` after each accepted step of a single run, if asked for.
 
@@ -145,6 +156,7 @@ class AdaptiveRuns:
     accepted: np.ndarray
     rejected: np.ndarray
     evaluations: np.ndarray
+    jacobians: np.ndarray
     trace: np.ndarray | None = None
 
 
@@ -158,10 +170,12 @@ def _source(loop: ClosedLoop) -> str:
     params = ca.SX.sym("params", _NP)
     rhs = ca.Function("pendulum_rhs", [state, gains, params], [loop.rhs(state, gains, params)])
     force = ca.Function("pendulum_force", [state, gains, params], [loop.force(state, gains, params)])
+    # the Jacobian of the closed loop, dense and column-major, for the Rodas4 steps of method "auto"
+    jacobian = ca.Function("pendulum_jac", [state, gains, params], [ca.densify(loop.jacobian(state, gains, params))])
     generator = ca.CodeGenerator("pendulum_rhs.c", {"with_header": False, "casadi_real": "double"})
-    generator.add(rhs)
-    generator.add(force)
-    functions = (rhs, force)
+    functions = (rhs, force, jacobian)
+    for function in functions:
+        generator.add(function)
     sizes = {
         "PENDULUM_NX": rhs.nnz_in(0),
         "PENDULUM_SZ_ARG": max(f.sz_arg() for f in functions),
@@ -172,7 +186,7 @@ def _source(loop: ClosedLoop) -> str:
         "PENDULUM_IXDOT": STATE_NAMES.index("xdot"),
     }
     header = "".join(f"#define {name} {value}\n" for name, value in sizes.items())
-    return f"{generator.dump()}\n/* sizes of pendulum_rhs and pendulum_force */\n{header}\n{_driver()}"
+    return f"{generator.dump()}\n/* sizes of pendulum_rhs, pendulum_force and pendulum_jac */\n{header}\n{_driver()}"
 
 
 def adaptive_source(loop: ClosedLoop) -> str:
@@ -383,8 +397,8 @@ def integrate_adaptive(
         Output times, s: increasing, all after 0; the last is the end time.
     compiler : str
         Path of the C compiler (see :func:`pendulum.simulation.find_compiler`).
-    method : {"dopri5", "dop853"}
-        The embedded pair.
+    method : {"dopri5", "dop853", "auto"}
+        The embedded pair, or ``"auto"``: DOP853 switching to Rodas4 where the run is stiff.
     rtol, atol : float
         Relative and absolute tolerances, as in ``scipy.integrate.solve_ivp``
         (``rtol`` at least 100 machine epsilons).
@@ -533,7 +547,7 @@ def _run(
     """The call into the driver (validated inputs; ``beta``, ``lanes`` and the trace are for tests)."""
     out = np.empty((batch, times.size, _NX))
     status = np.empty(batch, dtype=np.intc)
-    stats = np.empty((batch, 3), dtype=np.int64)
+    stats = np.empty((batch, 4), dtype=np.int64)
     t_reached = np.empty(batch)
     final = np.empty((batch, _NX))
     trace = np.zeros((trace_capacity, 1 + _NX)) if trace_capacity else None
@@ -564,5 +578,6 @@ def _run(
         accepted=stats[:, 0].copy(),
         rejected=stats[:, 1].copy(),
         evaluations=stats[:, 2].copy(),
+        jacobians=stats[:, 3].copy(),
         trace=trace,
     )

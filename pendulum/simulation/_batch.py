@@ -139,7 +139,7 @@ class BatchResult:
     t_final, dt : float
         End time and the RK4 step actually used, s (``dt`` is NaN for the adaptive methods).
     method : str
-        ``"compiled"``, ``"numpy"``, ``"dopri5"`` or ``"dop853"``.
+        ``"compiled"``, ``"numpy"``, ``"dopri5"``, ``"dop853"`` or ``"auto"``.
     t : numpy.ndarray, shape (N,) or None
         Output times when trajectories were requested.
     states : numpy.ndarray, shape (B, N, 4) or None
@@ -361,7 +361,11 @@ def _only_for(method: str, **given) -> None:
     ignored = [name for name, value in given.items() if value is not None]
     if ignored:
         adaptive = method in ADAPTIVE_METHODS
-        which = "the RK4 methods 'compiled' and 'numpy'" if adaptive else "the adaptive methods 'dopri5' and 'dop853'"
+        which = (
+            "the RK4 methods 'compiled' and 'numpy'"
+            if adaptive
+            else "the adaptive methods 'dopri5', 'dop853' and 'auto'"
+        )
         raise ValueError(
             f"{', '.join(ignored)} {'applies' if len(ignored) == 1 else 'apply'} to {which} only; "
             f"method='{method}' would ignore {'it' if len(ignored) == 1 else 'them'}"
@@ -422,12 +426,13 @@ def simulate_batch(
     n_points : int, optional
         Keep the trajectories on ``n_points`` evenly spaced times over
         [0, t_final] (memory: B * n_points * 32 bytes); default: final states only.
-    method : {"compiled", "numpy", "dopri5", "dop853"}
+    method : {"compiled", "numpy", "dopri5", "dop853", "auto"}
         ``"compiled"`` (default) uses CasADi-generated C compiled with the
         system C compiler, cached on disk; if no compiler is found, or it
         fails, it warns once per call and uses ``"numpy"``, the
-        numpy-vectorised RK4.  ``"dopri5"`` and ``"dop853"`` are the adaptive
-        pairs of :func:`pendulum.simulation.integrate_adaptive` in compiled C
+        numpy-vectorised RK4.  ``"dopri5"``, ``"dop853"`` and ``"auto"`` (DOP853
+        switching to Rodas4 where a run is stiff) are the adaptive methods of
+        :func:`pendulum.simulation.integrate_adaptive` in compiled C
         (each run its own steps, error control ``rtol``/``atol``); they stop
         a run as soon as it is non-finite or beyond ``tolerance.runaway``, and
         raise :class:`~pendulum.simulation.CompilerError` where no compiler is found.
@@ -438,12 +443,12 @@ def simulate_batch(
         Thresholds of the per-run status.
     rtol, atol : float, optional
         Tolerances of the adaptive methods, with SciPy's meaning (> 0;
-        default 1e-8 each; ``rtol`` at least 2.2e-14).  Only for ``"dopri5"``
-        and ``"dop853"``.
+        default 1e-8 each; ``rtol`` at least 2.2e-14).  Only for the adaptive
+        methods.
     max_steps : int, optional
         Most steps of one adaptive run, accepted and rejected (default
-        100000); a run that needs more is "failed".  Only for ``"dopri5"``
-        and ``"dop853"``.
+        100000); a run that needs more is "failed".  Only for the adaptive
+        methods.
     u_max : float, optional
         Force limit, N (> 0), applied in the composed closed loop of every
         run (see :func:`pendulum.simulate`).
@@ -452,7 +457,7 @@ def simulate_batch(
         ``math.inf``: no track).  A run whose cart first reaches ``|x| >
         x_max`` stops there with status "off-track"; its ``final`` state is
         the state on the edge and ``info["t_off_track"]`` the time.
-        ``"dopri5"``/``"dop853"`` locate the event in the step by dense
+        ``"dopri5"``/``"dop853"``/``"auto"`` locate the event in the step by dense
         output (:func:`pendulum.simulation.integrate_adaptive`); the RK4
         methods check after each step and locate the crossing within it by
         cubic Hermite interpolation (:func:`pendulum.simulation.track_events`).
@@ -475,7 +480,7 @@ def simulate_batch(
         option the method would ignore, a bad tolerance, ``max_steps`` or
         ``x_max``, or a size beyond a limit of :mod:`pendulum.simulation`.
     CompilerError
-        With ``"dopri5"``/``"dop853"``, if no C compiler is found or it fails.
+        With ``"dopri5"``/``"dop853"``/``"auto"``, if no C compiler is found or it fails.
 
     Examples
     --------

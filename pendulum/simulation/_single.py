@@ -2,12 +2,13 @@
 
 The right-hand side is the composed closed loop ``f(x, u(x))`` of the
 controller (:func:`pendulum.model.closed_loop_of`); nothing here re-derives
-the model.  The default integrator is CVODES (BDF with Newton iterations and
-the exact Jacobian from CasADi's algorithmic differentiation);
-``method="rk4"`` is the fixed-step classical Runge-Kutta scheme also used by
-:func:`pendulum.simulate_batch`; ``method="dopri5"`` and ``"dop853"`` are the
-adaptive explicit Runge-Kutta pairs of :mod:`pendulum.simulation._adaptive`
-in compiled C.
+the model.  The default integrator is ``"auto"`` where a C compiler is found
+(DOP853, switching to the Rosenbrock method Rodas4 where the run is stiff),
+else CVODES (BDF with Newton iterations and the exact Jacobian from CasADi's
+algorithmic differentiation); ``method="rk4"`` is the fixed-step classical
+Runge-Kutta scheme also used by :func:`pendulum.simulate_batch`;
+``method="dopri5"``, ``"dop853"`` and ``"auto"`` are the adaptive methods of
+:mod:`pendulum.simulation._adaptive` in compiled C.
 """
 
 from __future__ import annotations
@@ -114,7 +115,7 @@ class Trajectory:
     controller : Controller
         The law and its gains.
     method : str
-        ``"cvodes"``, ``"rk4"``, ``"dopri5"`` or ``"dop853"``.
+        ``"cvodes"``, ``"rk4"``, ``"dopri5"``, ``"dop853"`` or ``"auto"``.
     u_max : float or None
         The force limit the run was simulated under, N (None: none).
     status : str
@@ -349,7 +350,7 @@ def _only_for(method: str, **given) -> None:
     """Reject options that the chosen method would silently ignore."""
     ignored = [name for name, value in given.items() if value is not None]
     if ignored:
-        other = "method='rk4' only" if method != "rk4" else "method='cvodes' only (or 'dopri5', 'dop853')"
+        other = "method='rk4' only" if method != "rk4" else "method='cvodes' only (or 'auto', 'dopri5', 'dop853')"
         raise ValueError(
             f"{', '.join(ignored)} {'applies' if len(ignored) == 1 else 'apply'} to {other}; "
             f"method='{method}' would ignore {'it' if len(ignored) == 1 else 'them'}"
@@ -384,10 +385,14 @@ def simulate(
         The plant (default: the paper's).
     controller : Controller
         Any controller (default: law (9) with the paper's gains, x_ref = 0).
-    method : {None, "dop853", "dopri5", "cvodes", "rk4"}
-        None (the default): ``"dop853"`` where a C compiler is found (at equal
+    method : {None, "auto", "dop853", "dopri5", "cvodes", "rk4"}
+        None (the default): ``"auto"`` where a C compiler is found (at equal
         accuracy the fastest here, see the README's benchmarks), else
         ``"cvodes"``; the method used is ``Trajectory.method``.
+        ``"auto"``: DOP853 while the run is not stiff, the L-stable Rosenbrock
+        method Rodas4 (exact Jacobian) where it is, as DOP853's own stages
+        detect it (``info["njevals"]`` counts the Jacobians); until it first
+        switches it takes exactly DOP853's steps.
         ``"cvodes"``: variable-step BDF with error control ``rtol``/``atol``,
         for stiff cases.
         ``"rk4"``: fixed-step classical Runge-Kutta with step ``dt`` (or
@@ -398,7 +403,7 @@ def simulate(
         :func:`pendulum.simulation.integrate_adaptive`); they need a C compiler.
     rtol, atol : float, optional
         Relative and absolute tolerances (> 0; default 1e-8 each), with
-        SciPy's meaning for ``"dopri5"``/``"dop853"`` (``rtol`` at least
+        SciPy's meaning for ``"dopri5"``/``"dop853"``/``"auto"`` (``rtol`` at least
         2.2e-14).  Not for ``"rk4"``.
     n_points : int
         Number of output times, evenly spaced over [0, t_final] (>= 2).
@@ -406,7 +411,7 @@ def simulate(
         RK4 step, s (> 0; default 1e-3).  Only for ``"rk4"``.
     max_steps : int
         Step limit: for ``"cvodes"`` between two output times, for
-        ``"dopri5"``/``"dop853"`` over the whole run (accepted and rejected
+        ``"dopri5"``/``"dop853"``/``"auto"`` over the whole run (accepted and rejected
         steps).  Not used by ``"rk4"``.
     u_max : float, optional
         Force limit, N (> 0): the controller's force is clipped to
@@ -417,7 +422,7 @@ def simulate(
         ``math.inf``: no track).  A run whose cart first reaches ``|x| >
         x_max`` does not raise: it ends there, with ``Trajectory.status ==
         "off-track"``, its output times before the event and then the event
-        time, and its last state on the edge.  ``"dopri5"``/``"dop853"``
+        time, and its last state on the edge.  ``"dopri5"``/``"dop853"``/``"auto"``
         locate the event in the step by dense output (see
         :func:`pendulum.simulation.integrate_adaptive`); ``"rk4"`` checks
         after each step and locates the crossing within the step by cubic
@@ -442,11 +447,11 @@ def simulate(
         limit (:data:`pendulum.simulation.MAX_OUTPUT_VALUES`,
         :data:`pendulum.simulation.MAX_RK4_STEPS`).
     SimulationError
-        If the integration fails (for ``"dopri5"``/``"dop853"`` also when it
+        If the integration fails (for ``"dopri5"``/``"dop853"``/``"auto"`` also when it
         needs more than ``max_steps`` steps) or a state becomes non-finite;
         the message and ``error.t_reached`` give the last time reached.
     CompilerError
-        For ``"dopri5"``/``"dop853"``, if no C compiler is found or it fails.
+        For ``"dopri5"``/``"dop853"``/``"auto"``, if no C compiler is found or it fails.
 
     Warns
     -----
@@ -478,7 +483,7 @@ def simulate(
     ('off-track', 0.2574, 0.5)
     """
     if method is None:
-        method = "dop853" if _available_compiler() is not None else "cvodes"
+        method = "auto" if _available_compiler() is not None else "cvodes"
     if method not in METHODS:
         raise ValueError(f"unknown method {method!r}; expected one of {', '.join(METHODS)}")
     params, controller = check_params(params), check_controller(controller)
@@ -489,7 +494,7 @@ def simulate(
     x_max = check_track_limit(x_max)
     if x_max is not None and method == "cvodes":
         raise ValueError(
-            "x_max needs method 'dop853', 'dopri5' or 'rk4' (they locate where the cart leaves the track); "
+            "x_max needs method 'auto', 'dop853', 'dopri5' or 'rk4' (they locate where the cart leaves the track); "
             "CVODES here has no event location"
         )
     if x_max is not None and abs(state0[0]) > x_max:
@@ -520,6 +525,8 @@ def simulate(
             raise _failure(reason, float(runs.t_reached[0]), t_final, method.upper())
         states[1:] = runs.states[0]
         info = {"nsteps": int(runs.accepted[0]), "nfevals": int(runs.evaluations[0]), "netfails": int(runs.rejected[0])}
+        if method == "auto":
+            info["njevals"] = int(runs.jacobians[0])
     elif method == "cvodes":
         integrator = _cvodes(loop, t_final, n_points, rtol, atol, int(max_steps))
         # Evaluate through a CasADi buffer: CVODES writes the (4, N-1) column-major output straight
@@ -555,9 +562,8 @@ def simulate(
         info = {"h": h, "steps": steps * (n_points - 1)}
     if event is not None:
         t, states = _until_event(t, states, *event)
-    finite = np.isfinite(states).all(axis=1)
-    if not finite.all():
-        first_bad = int(np.argmin(finite))
+    if not np.isfinite(states).all():  # (the row-wise test only when needed: it costs ~40 us on 2001 rows)
+        first_bad = int(np.argmin(np.isfinite(states).all(axis=1)))
         raise _failure("the state became non-finite", float(t[first_bad - 1]), t_final, method.upper())
     if method in ADAPTIVE_METHODS:  # the force by the same compiled library
         u = _force(loop, compiler, states, gains, plant)

@@ -7,8 +7,9 @@
  *      pendulum.model.closed_loop_of and for its control force, as the functions
  *          pendulum_rhs:(state[NX], gains[NG], params[NP]) -> (state_dot[NX]),
  *          pendulum_force:(state[NX], gains[NG], params[NP]) -> (u),
+ *          pendulum_jac:(state[NX], gains[NG], params[NP]) -> (J[NX x NX], dense, column-major),
  *   2. their sizes as the macros PENDULUM_NX, PENDULUM_SZ_ARG, PENDULUM_SZ_RES, PENDULUM_SZ_IW and
- *      PENDULUM_SZ_W (the largest of the two Functions), and the indices PENDULUM_IX and
+ *      PENDULUM_SZ_W (the largest of the three Functions), and the indices PENDULUM_IX and
  *      PENDULUM_IXDOT of the cart position and velocity in the state,
  *   3. this file,
  *
@@ -24,6 +25,9 @@
  *           dopri5.f; the same interpolant as SciPy's RK45).
  *   DOP853  Dormand-Prince 8(5,3), 12 stages + FSAL, and its dense output of order 7 from 3 extra
  *           stages (Hairer's dop853.f; coefficients as transcribed in SciPy's dop853_coefficients.py).
+ *   AUTO    DOP853 while the problem is not stiff, the Rosenbrock method Rodas4 where it is (see "AUTO"
+ *           below): the closed loop's upright mode of -113 1/s limits explicit steps by stability once
+ *           the pendulum is up.
  *
  * Both dense outputs are evaluated in Hairer's form
  *   y(t + theta h) = y + theta (F0 + (1 - theta) (F1 + theta (F2 + (1 - theta) (F3 + ...)))),
@@ -94,7 +98,7 @@ enum {
     STATUS_OFF_TRACK = 5
 };
 
-enum { METHOD_DOPRI5 = 0, METHOD_DOP853 = 1 };
+enum { METHOD_DOPRI5 = 0, METHOD_DOP853 = 1, METHOD_AUTO = 2 };
 
 /* An explicit embedded pair with FSAL and dense output.  Stage j is K[j]: K[0] = f(y), K[1..s-1] the
  * stages with nodes c[j] and rows a[j], K[s] = f(y_new) (the first stage of the next step), and
@@ -263,6 +267,148 @@ static __attribute__((noinline, flatten, nonnull)) void rhs(const double *x, con
     pendulum_rhs(arg, res, iw, w, 0);
 }
 
+/* ---- Rodas4, for the stiff stretches of method AUTO ----
+ * Hairer & Wanner's RODAS (Solving Ordinary Differential Equations II, 2nd ed., Sec. IV.7; rodas.f), an
+ * L-stable, stiffly accurate Rosenbrock method of order 4 with an embedded order-3 estimate and a continuous
+ * extension of order 3, in the W-transformed form of OrdinaryDiffEq.jl's Rodas4 (coefficients as tabulated
+ * there).  With W = I / (h gamma) - J (J the exact Jacobian at y):
+ *   k_i = W^-1 (f(u_i) + sum_{j<i} C[i][j] k_j / h),  u_1 = y, u_i = y + sum_{j<i} a[i][j] k_j (i = 2..5),
+ *   u_6 = u_5 + k_5,  y_new = u_6 + k_6,  error estimate k_6,
+ *   y(t + theta h) = (1 - theta) y + theta (y_new + (1 - theta) (d0 + theta d1)),  d_r = sum_j H[r][j] k_j,
+ * which is Hairer's dense form y + theta (F0 + (1 - theta) (F1 + theta F2)) with F0 = y_new - y, F1 = d0,
+ * F2 = d1.  Five evaluations of f and one of J per step (f(y) is the last evaluation of the step before). */
+typedef struct {
+    double gamma;
+    double a[5][4]; /* rows 1..4: the stage inputs u_2..u_5 */
+    double C[6][5]; /* rows 1..5 */
+    double H[2][5];
+} rosenbrock;
+
+static const rosenbrock RODAS4 = {
+    .gamma = 0.25,
+    .a = {[1] = {1.544},
+          [2] = {0.9466785280815826, 0.2557011698983284},
+          [3] = {3.314825187068521, 2.896124015972201, 0.9986419139977817},
+          [4] = {1.221224509226641, 6.019134481288629, 12.53708332932087, -0.6878860361058950}},
+    .C = {[1] = {-5.6688},
+          [2] = {-2.430093356833875, -0.2063599157091915},
+          [3] = {-0.1073529058151375, -9.594562251023355, -20.47028614809616},
+          [4] = {7.496443313967647, -10.24680431464352, -33.99990352819905, 11.70890893206160},
+          [5] = {8.083246795921522, -7.981132988064893, -31.52159432874371, 16.31930543123136, -6.058818238834054}},
+    .H = {{10.12623508344586, -7.487995877610167, -34.80091861555747, -7.992771707568823, 1.025137723295662},
+          {-0.6762803392801253, 6.087714651680015, 16.43084320892478, 24.76722511418386, -6.594389125716872}},
+};
+
+/* What the shared stepping code (conclude, crossing, dense_eval) needs to know of a Rodas4 step: K[1] is
+ * f(y_new), the dense output has the three terms F0, F1, F2, and the error estimate has order 3. */
+static const tableau RODAS4_STEP = {.stages = 1, .dense_stages = 0, .dense_rows = 0, .error_order = 3};
+
+/* The Jacobian of the closed loop (CasADi's pendulum_jac, dense and column-major). */
+static __attribute__((noinline, flatten, nonnull)) void jacobian(const double *x, const double *gains,
+                                                                 const double *params, double *J) {
+    const casadi_real *arg[PENDULUM_SZ_ARG];
+    casadi_real *res[PENDULUM_SZ_RES];
+    casadi_int iw[PENDULUM_SZ_IW + 1];
+    casadi_real w[PENDULUM_SZ_W + 1];
+    arg[0] = x;
+    arg[1] = gains;
+    arg[2] = params;
+    res[0] = J;
+    pendulum_jac(arg, res, iw, w, 0);
+}
+
+/* The inverse of the NX x NX matrix A (destroyed) by LU with partial pivoting; 0 if it is singular or not
+ * finite.  (NX = 4: the explicit inverse makes each of the six stage solves one matrix-vector product.) */
+static inline int invert(double A[NX][NX], double inverse[NX][NX]) {
+    int piv[NX];
+    for (int k = 0; k < NX; ++k) {
+        int p = k;
+        for (int i = k + 1; i < NX; ++i)
+            if (fabs(A[i][k]) > fabs(A[p][k])) p = i;
+        piv[k] = p;
+        if (!(fabs(A[p][k]) > 0.0 && fabs(A[p][k]) < INFINITY)) return 0;
+        if (p != k)
+            for (int j = 0; j < NX; ++j) {
+                const double swap = A[k][j];
+                A[k][j] = A[p][j];
+                A[p][j] = swap;
+            }
+        for (int i = k + 1; i < NX; ++i) {
+            A[i][k] /= A[k][k];
+            for (int j = k + 1; j < NX; ++j) A[i][j] -= A[i][k] * A[k][j];
+        }
+    }
+    for (int c = 0; c < NX; ++c) { /* column c of the inverse: solve L U x = P e_c */
+        double x[NX] = {0.0};
+        x[c] = 1.0;
+        for (int k = 0; k < NX; ++k) /* all the row interchanges first (the rows of L were swapped too) */
+            if (piv[k] != k) {
+                const double swap = x[k];
+                x[k] = x[piv[k]];
+                x[piv[k]] = swap;
+            }
+        for (int k = 0; k < NX; ++k)
+            for (int i = k + 1; i < NX; ++i) x[i] -= A[i][k] * x[k];
+        for (int k = NX - 1; k >= 0; --k) {
+            for (int j = k + 1; j < NX; ++j) x[k] -= A[k][j] * x[j];
+            x[k] /= A[k][k];
+        }
+        for (int i = 0; i < NX; ++i) inverse[i][c] = x[i];
+    }
+    return 1;
+}
+
+/* A Rodas4 step of size h from y (K[0] = f(y), J the Jacobian at y): y_new, the error estimate err and the
+ * dense terms F.  Returns 0 if W is singular or not finite (the step is then rejected). */
+static inline int rodas_step(const rosenbrock *M, const double *gains, const double *params, const double *y,
+                             const double *f0, const double *J, double h, double *y_new, double *err,
+                             double F[][NX]) {
+    double W[NX][NX], inverse[NX][NX], k[6][NX], u[NX], v[NX];
+    const double diagonal = 1.0 / (h * M->gamma), inv_h = 1.0 / h;
+    for (int i = 0; i < NX; ++i)
+        for (int j = 0; j < NX; ++j) W[i][j] = (i == j ? diagonal : 0.0) - J[j * NX + i];
+    if (!invert(W, inverse)) return 0;
+    for (int s = 0; s < 6; ++s) {
+        if (s == 0) {
+            for (int i = 0; i < NX; ++i) v[i] = f0[i];
+        } else {
+            for (int i = 0; i < NX; ++i) {
+                if (s < 5) {
+                    double sum = 0.0;
+                    for (int j = 0; j < s; ++j) sum += M->a[s][j] * k[j][i];
+                    u[i] = y[i] + sum;
+                } else {
+                    u[i] += k[4][i]; /* u_6 = u_5 + k_5 */
+                }
+            }
+            rhs(u, gains, params, v);
+            for (int i = 0; i < NX; ++i) {
+                double sum = 0.0;
+                for (int j = 0; j < s; ++j) sum += M->C[s][j] * k[j][i];
+                v[i] += sum * inv_h;
+            }
+        }
+        for (int i = 0; i < NX; ++i) {
+            double sum = 0.0;
+            for (int j = 0; j < NX; ++j) sum += inverse[i][j] * v[j];
+            k[s][i] = sum;
+        }
+    }
+    for (int i = 0; i < NX; ++i) {
+        double d0 = 0.0, d1 = 0.0;
+        for (int j = 0; j < 5; ++j) {
+            d0 += M->H[0][j] * k[j][i];
+            d1 += M->H[1][j] * k[j][i];
+        }
+        y_new[i] = u[i] + k[5][i];
+        err[i] = k[5][i];
+        F[0][i] = y_new[i] - y[i];
+        F[1][i] = d0;
+        F[2][i] = d1;
+    }
+    return 1;
+}
+
 static inline int all_finite(const double *v) {
     int ok = 1;
     for (int i = 0; i < NX; ++i) ok &= isfinite(v[i]) != 0;
@@ -423,10 +569,12 @@ typedef struct {
     double *trace; /* (trace_capacity, 1 + NX) or NULL */
     int64_t trace_capacity;
     double t, h, t_new, step, log_err_old;
-    int64_t accepted, rejected, evaluations, next;
+    int64_t accepted, rejected, evaluations, jacobians, next;
     int after_rejection, trial_nonfinite, status;
+    int have_jacobian; /* AUTO: J holds the Jacobian at y (kept through rejected Rodas4 steps) */
     double y[NX], y_new[NX];
     double K[MAX_STAGES][NX];
+    double J[NX * NX]; /* column-major, as CasADi writes it */
 } run_state;
 
 /* x(t + theta h) alone, by the dense output (the same arithmetic as dense_eval's for that component). */
@@ -487,7 +635,8 @@ static __attribute__((noinline)) double crossing(const tableau *T, const problem
 /* Start run R at y0: K[0] and the first step.  Returns 1 if the run is already over. */
 static inline int start(const tableau *T, const problem *P, run_state *R, const double *y0) {
     R->t = P->t0;
-    R->accepted = R->rejected = R->next = 0;
+    R->accepted = R->rejected = R->next = R->jacobians = 0;
+    R->have_jacobian = 0;
     R->evaluations = 1;
     R->after_rejection = R->trial_nonfinite = 0;
     R->log_err_old = LOG_MIN_ERR_OLD;
@@ -557,29 +706,33 @@ static inline __attribute__((always_inline)) void attempt(const tableau *T, cons
  * step covers (by dense output; one that falls on t_new takes y_new), and the checks of the new state.
  * Returns 1 if the run is over (its status says how). */
 static inline __attribute__((always_inline)) int conclude(const tableau *T, const problem *P, run_state *R,
-                                                          double err2) {
+                                                          double err2, const controller *ctl, double alpha,
+                                                          double (*given)[NX]) {
     const double log_err = 0.5 * log(err2);
     R->evaluations += T->stages;
     if (!(err2 < 1.0)) { /* rejected, also when the error is NaN */
         ++R->rejected;
         R->trial_nonfinite = !(err2 < INFINITY);
-        R->h = R->step * step_factor(&P->ctl, P->alpha, 0, log_err, R->log_err_old, R->after_rejection);
+        R->h = R->step * step_factor(ctl, alpha, 0, log_err, R->log_err_old, R->after_rejection);
         R->after_rejection = 1;
         return 0;
     }
     ++R->accepted;
     R->trial_nonfinite = 0;
-    R->h = R->step * step_factor(&P->ctl, P->alpha, 1, log_err, R->log_err_old, R->after_rejection);
+    R->h = R->step * step_factor(ctl, alpha, 1, log_err, R->log_err_old, R->after_rejection);
     R->log_err_old = MAX(log_err, LOG_MIN_ERR_OLD);
     R->after_rejection = 0;
     const double *t_out = P->t_out;
-    double F[MAX_DENSE_TERMS][NX];
-    int have_dense = 0;
+    double own[MAX_DENSE_TERMS][NX];
+    double (*F)[NX] = given != NULL ? given : own; /* Rodas4 steps bring their dense output */
+    int have_dense = given != NULL;
     double theta_event = 0.0; /* > 0: the cart leaves the track at t + theta_event step */
     if (P->x_max < INFINITY && may_leave(T, P, R) && all_finite(R->y_new) && all_finite(R->K[T->stages])) {
-        dense_terms(T, R->gains, R->params, R->y, R->y_new, R->step, R->K, F);
-        R->evaluations += T->dense_stages;
-        have_dense = 1;
+        if (!have_dense) {
+            dense_terms(T, R->gains, R->params, R->y, R->y_new, R->step, R->K, F);
+            R->evaluations += T->dense_stages;
+            have_dense = 1;
+        }
         theta_event = crossing(T, P, R, F);
     }
     if (theta_event > 0.0) { /* outputs up to the event, the event state, and the end of the run */
@@ -653,9 +806,10 @@ static inline void finish(const problem *P, const batch *B, int64_t run, const r
     for (int64_t j = R->next; j < P->n_out; ++j)
         for (int i = 0; i < NX; ++i) R->out[j * NX + i] = NAN;
     B->status[run] = R->status;
-    B->stats[3 * run] = R->accepted;
-    B->stats[3 * run + 1] = R->rejected;
-    B->stats[3 * run + 2] = R->evaluations;
+    B->stats[4 * run] = R->accepted;
+    B->stats[4 * run + 1] = R->rejected;
+    B->stats[4 * run + 2] = R->evaluations;
+    B->stats[4 * run + 3] = R->jacobians;
     B->t_reached[run] = R->t;
     for (int i = 0; i < NX; ++i) B->final[run * NX + i] = R->y[i];
 }
@@ -714,7 +868,7 @@ static inline __attribute__((always_inline)) void integrate_runs(const tableau *
         if (n == 0) continue;
         attempt(T, P, active, n, err2);
         for (int l = 0, m = n; l < m; ++l) {
-            if (conclude(T, P, active[l], err2[l])) {
+            if (conclude(T, P, active[l], err2[l], &P->ctl, P->alpha, NULL)) {
                 const int slot = (int)(active[l] - slots);
                 finish(P, B, run_of[slot], active[l]);
                 free_slots[n_free++] = slot;
@@ -737,6 +891,129 @@ static void runs_dop853(const problem *P, const batch *B, int lanes, int64_t *co
     integrate_runs(&DOP853, P, B, lanes, counter, chunk);
 }
 
+/* ---- AUTO: DOP853, switching to Rodas4 where the problem is stiff (the idea of LSODA) ----
+ * DOP853 watches its own steps as dop853.f does: after an accepted step, h |lambda| is estimated by
+ * h ||f(y_new) - f(y_12)|| / ||y_new - y_12|| (y_12 the input of the 12th stage, which sits at t + h).  When it
+ * stays above STIFF_BOUND (about half of DOP853's stability interval, 6.1: the step is then limited by
+ * stability, not accuracy) for STIFF_STEPS accepted steps, the run goes on with Rodas4, which is L-stable.
+ * Rodas4 goes back to DOP853 when h ||J||_inf (an upper bound of h |lambda|) stays below NONSTIFF_BOUND for
+ * NONSTIFF_STEPS accepted steps: DOP853 is then stable at that step, and needs no Jacobian.  Both keep the
+ * step-size controller of the problem (Rodas4: alpha = 1/4, beta = 0), the dense output on the output times,
+ * the track and runaway checks.  Runs are integrated one per thread (no lanes). */
+#define STIFF_BOUND 3.0
+#define STIFF_STEPS 15
+#define NONSTIFF_BOUND 1.5
+#define NONSTIFF_STEPS 6
+
+/* h |lambda| of DOP853's accepted step of run R, estimated as dop853.f does (0 if not measurable). */
+static inline double stiffness_estimate(const tableau *T, run_state *R) {
+    double stage[NX], num = 0.0, den = 0.0;
+    stage_input(T, T->stages - 1, R->y, R->step, R->K, stage);
+    for (int i = 0; i < NX; ++i) {
+        const double df = R->K[T->stages][i] - R->K[T->stages - 1][i], dy = R->y_new[i] - stage[i];
+        num += df * df;
+        den += dy * dy;
+    }
+    return den > 0.0 ? R->step * sqrt(num / den) : 0.0;
+}
+
+/* ||J||_inf of a column-major NX x NX matrix. */
+static inline double norm_inf(const double *J) {
+    double largest = 0.0;
+    for (int i = 0; i < NX; ++i) {
+        double row = 0.0;
+        for (int j = 0; j < NX; ++j) row += fabs(J[j * NX + i]);
+        largest = MAX(largest, row);
+    }
+    return largest;
+}
+
+/* One Rodas4 attempt of run R: y_new, the dense terms F, and the squared error norm (inf if W is singular). */
+static inline double rodas_attempt(const problem *P, run_state *R, double F[][NX]) {
+    double t_new = R->t + R->h;
+    if (t_new > P->t_end) t_new = P->t_end;
+    R->t_new = t_new;
+    R->step = t_new - R->t;
+    if (!R->have_jacobian) {
+        jacobian(R->y, R->gains, R->params, R->J);
+        ++R->jacobians;
+        R->have_jacobian = 1;
+    }
+    double err[NX];
+    if (!rodas_step(&RODAS4, R->gains, R->params, R->y, R->K[0], R->J, R->step, R->y_new, err, F)) return INFINITY;
+    double norm = 0.0;
+    for (int i = 0; i < NX; ++i) {
+        const double scaled = err[i] / (P->atol + P->rtol * MAX(fabs(R->y[i]), fabs(R->y_new[i])));
+        norm += scaled * scaled;
+    }
+    return norm / NX; /* NaN if not finite: rejected */
+}
+
+/* Run R from its start to its end under AUTO.  Returns when the run is over (its status says how). */
+static void integrate_auto(const problem *P, run_state *R) {
+    const controller rodas_ctl = {P->ctl.safety, P->ctl.min_factor, P->ctl.max_factor, 0.0};
+    const double rodas_alpha = 1.0 / (RODAS4_STEP.error_order + 1);
+    int stiff = 0, count = 0; /* count: consecutive accepted steps that call for the other method */
+    while (!must_stop(P, R)) {
+        if (!stiff) {
+            double err2;
+            run_state *lane[1] = {R};
+            attempt(&DOP853, P, lane, 1, &err2);
+            const int accepted = err2 < 1.0;
+            const double h_lambda = accepted ? stiffness_estimate(&DOP853, R) : 0.0;
+            if (conclude(&DOP853, P, R, err2, &P->ctl, P->alpha, NULL)) return;
+            if (accepted) count = h_lambda > STIFF_BOUND ? count + 1 : 0;
+            if (count >= STIFF_STEPS) {
+                stiff = 1, count = 0;
+                R->have_jacobian = 0;
+                R->log_err_old = LOG_MIN_ERR_OLD;
+            }
+        } else {
+            double F[3][NX];
+            const double err2 = rodas_attempt(P, R, F);
+            const int accepted = err2 < 1.0;
+            const double h_rho = R->step * norm_inf(R->J);
+            if (accepted) rhs(R->y_new, R->gains, R->params, R->K[1]); /* f(y_new): K[0] of the next step */
+            R->evaluations += accepted ? 5 : 4;                          /* conclude adds the sixth */
+            if (conclude(&RODAS4_STEP, P, R, err2, &rodas_ctl, rodas_alpha, F)) return;
+            if (accepted) {
+                R->have_jacobian = 0;
+                count = h_rho < NONSTIFF_BOUND ? count + 1 : 0;
+            }
+            if (count >= NONSTIFF_STEPS) {
+                stiff = 0, count = 0;
+                R->log_err_old = LOG_MIN_ERR_OLD;
+            }
+        }
+    }
+}
+
+/* The runs this thread takes under AUTO, chunk by chunk from the shared counter, one at a time. */
+static void runs_auto(const problem *P, const batch *B, int64_t *counter, int64_t chunk) {
+    run_state R;
+    for (;;) {
+        int64_t first;
+#ifdef _OPENMP
+#pragma omp atomic capture
+#endif
+        {
+            first = *counter;
+            *counter += chunk;
+        }
+        if (first >= B->n_runs) return;
+        for (int64_t r = first; r < MIN(first + chunk, B->n_runs); ++r) {
+            R.gains = B->gains + r * B->gains_stride;
+            R.params = B->params + r * B->params_stride;
+            R.x_ref = B->x_ref[r * B->x_ref_stride];
+            R.out = B->out + r * P->n_out * NX;
+            R.trace = B->n_runs == 1 ? B->trace : NULL;
+            R.trace_capacity = B->trace_capacity;
+            if (!start(&DOP853, P, &R, B->x0 + r * B->x0_stride)) integrate_auto(P, &R);
+            finish(P, B, r, &R);
+        }
+    }
+}
+
 /* 1 if compiled with OpenMP, else 0 (then runs are integrated one after the other). */
 EXPORT int pendulum_adaptive_openmp(void) {
 #ifdef _OPENMP
@@ -748,12 +1025,12 @@ EXPORT int pendulum_adaptive_openmp(void) {
 
 /* The default PI coefficient beta of a method (-1 for an unknown method). */
 EXPORT double pendulum_adaptive_beta(int method) {
-    return method == METHOD_DOPRI5 ? DOPRI5.beta : method == METHOD_DOP853 ? DOP853.beta : -1.0;
+    return method == METHOD_DOPRI5 ? DOPRI5.beta : method == METHOD_DOP853 || method == METHOD_AUTO ? DOP853.beta : -1.0;
 }
 
 /* Integrate n_runs runs from t0 through the output times t_out[0..n_out-1].  Row r of x0, gains, params
  * and x_ref is at r times its stride (0: one row shared by all runs); x_max is the track's half-length
- * (INFINITY: no track).  Writes out (n_runs, n_out, NX), status (n_runs), stats (n_runs, 3: accepted steps,
+ * (INFINITY: no track).  Writes out (n_runs, n_out, NX), status (n_runs), stats (n_runs, 4: accepted steps,
  * rejected steps, evaluations of f), t_reached (n_runs) and final (n_runs, NX: the state at t_reached); trace (trace_capacity, 1 + NX) or NULL receives (t, y) after each accepted step of a single
  * run.  Returns 0, -1 for an unknown method, -2 for a bad argument. */
 EXPORT int pendulum_adaptive_run(int method, int64_t n_runs, const double *x0, int64_t x0_stride, const double *gains,
@@ -763,7 +1040,7 @@ EXPORT int pendulum_adaptive_run(int method, int64_t n_runs, const double *x0, i
                                  double safety, double min_factor, double max_factor, double beta, int threads,
                                  int lanes, int64_t chunk, double *out, int *status, int64_t *stats,
                                  double *t_reached, double *final, double *trace, int64_t trace_capacity) {
-    if (method != METHOD_DOPRI5 && method != METHOD_DOP853) return -1;
+    if (method != METHOD_DOPRI5 && method != METHOD_DOP853 && method != METHOD_AUTO) return -1;
     if (n_runs < 0 || n_out < 1 || lanes < 1 || lanes > PENDULUM_MAX_LANES || chunk < 1) return -2;
     if (!(x_max > 0.0)) return -2;
     const tableau *T = method == METHOD_DOPRI5 ? &DOPRI5 : &DOP853;
@@ -780,8 +1057,10 @@ EXPORT int pendulum_adaptive_run(int method, int64_t n_runs, const double *x0, i
     {
         if (method == METHOD_DOPRI5)
             runs_dopri5(&P, &B, lanes, &counter, chunk);
-        else
+        else if (method == METHOD_DOP853)
             runs_dop853(&P, &B, lanes, &counter, chunk);
+        else
+            runs_auto(&P, &B, &counter, chunk);
     }
     return 0;
 }
