@@ -5,8 +5,9 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed-dev
 BENCH_STAMP := $(VENV)/.installed-bench
+DOCS_STAMP  := $(VENV)/.installed-docs
 
-.PHONY: install derive test lint format check demo bench figures clean
+.PHONY: install derive test lint format check demo bench figures docs docs-install clean
 
 $(PY):
 	$(PYTHON) -m venv $(VENV)
@@ -24,6 +25,14 @@ $(BENCH_STAMP): pyproject.toml $(STAMP)
 	$(PY) -m pip install --quiet -e ".[dev,bench]" || \
 	  { echo "make: some benchmark peers did not install; bench runs the others"; \
 	    $(PY) -m pip install --quiet numba jax diffrax || true; }
+	touch $@
+
+# The docs extra; and Chromium, with which tests/test_docs.py looks at the built pages (apt-get where we can).
+$(DOCS_STAMP): pyproject.toml $(STAMP)
+	@command -v chromium >/dev/null || { [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null && \
+	  (apt-get update -qq && apt-get install -y -qq --no-install-recommends chromium >/dev/null); } || \
+	  echo "make: no chromium; tests/test_docs.py skips its browser checks"
+	$(PY) -m pip install --quiet -e ".[dev,docs]"
 	touch $@
 
 install:  ## create .venv and install the package with dev extras (editable)
@@ -58,6 +67,12 @@ figures: $(STAMP)  ## the paper's Figures 2 and 3
 	mkdir -p figures
 	$(VENV)/bin/pendulum simulate --case 1 --plot figures/fig2.png > /dev/null
 	$(VENV)/bin/pendulum simulate --case 2 --plot figures/fig3.png > /dev/null
+
+docs-install: $(DOCS_STAMP)  ## the docs extra and Chromium, so that the suite builds and looks at the docs
+
+docs: $(DOCS_STAMP)  ## the documentation site, offline, into docs/_build/html (warnings are errors)
+	$(PY) -m sphinx -b html -W --keep-going -q docs docs/_build/html
+	@echo "docs: open docs/_build/html/index.html"
 
 clean:
 	rm -rf build dist *.egg-info .pytest_cache .ruff_cache

@@ -1,8 +1,9 @@
-"""The README's benchmark section, rendered from bench/results.json (so no speed claim drifts from a run).
+"""The benchmark tables, rendered from bench/results.json (so no speed claim drifts from a run).
 
-``python -m bench.report`` rewrites the part of README.md between ``<!-- benchmarks -->`` and
-``<!-- /benchmarks -->``; ``python -m bench`` calls it after every run, and
-tests/test_readme.py checks that the README holds exactly the rendering of the committed results.
+:func:`render` is the full form (the docs' Benchmarks page); :func:`render_headline` the floors
+only, which ``python -m bench.report`` writes into README.md between ``<!-- benchmarks -->`` and
+``<!-- /benchmarks -->``.  ``python -m bench`` calls it after every run, and tests/test_readme.py
+checks that the README holds exactly the rendering of the committed results.
 """
 
 from __future__ import annotations
@@ -128,7 +129,7 @@ def main() -> int:
     if START not in text or END not in text:
         print(f"error: README.md has no {START} ... {END} section", file=sys.stderr)
         return 1
-    README.write_text(text.replace(current_section(text), render(results)))
+    README.write_text(text.replace(current_section(text), render_headline(results)))
     print(f"wrote the benchmark section of {README}")
     return 0
 

@@ -4,8 +4,7 @@ Each case is run twice, with law (9) at the paper's gains and with
 ``pendulum.EnergyLQR()`` at its defaults (same plant, start and command), by
 CVODES at rtol = atol = 1e-10 on a 1 ms output grid; the metrics of each run
 are printed side by side (``--json`` for scripts), and ``-o FILE`` overlays the
-runs in one 4-panel figure.  There is no ``--u-max``: the public simulators
-have no force limit to apply it with.
+runs in one 4-panel figure.  ``--u-max`` clips both controllers' force.
 """
 
 from __future__ import annotations
