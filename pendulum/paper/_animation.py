@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from pendulum._figure import agg_figure
 from pendulum.simulation import Trajectory
 
 if TYPE_CHECKING:  # matplotlib is imported when a figure is drawn, not with the package
@@ -83,8 +84,6 @@ def _check_runs(runs) -> list[tuple[str, Trajectory]]:
 
 def _scene(runs: list[tuple[str, Trajectory]], dpi: float) -> tuple[Figure, Callable[[int], None]]:
     """The figure (one row per run) and ``draw(i)``, which puts every run at output index ``i``."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
     from matplotlib.patches import Rectangle
 
     pole = [2.0 * traj.params.l for _, traj in runs]
@@ -94,8 +93,7 @@ def _scene(runs: list[tuple[str, Trajectory]], dpi: float) -> tuple[Figure, Call
     high = max(float(np.max(traj.x)) for _, traj in runs) + reach + max(width)
     h_max = 0.5 * max(width)
     row = 7.4 * (2.3 * reach + h_max) / (high - low) + 0.8  # inches: the axes keep equal scales, plus labels
-    fig = Figure(figsize=(8.0, min(0.2 + row * len(runs), 12.0)), dpi=dpi, layout="constrained")
-    FigureCanvasAgg(fig)
+    fig = agg_figure((8.0, min(0.2 + row * len(runs), 12.0)), dpi=dpi)
     axes = np.atleast_1d(fig.subplots(len(runs), 1, squeeze=False)[:, 0])
     artists = []
     for ax, (label, traj), length, w in zip(axes, runs, pole, width, strict=True):

@@ -6,6 +6,7 @@ import math
 from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
+from pendulum._figure import agg_figure
 from pendulum.simulation import Trajectory
 
 if TYPE_CHECKING:  # matplotlib is imported when a figure is drawn, not with the package
@@ -41,11 +42,7 @@ def response_figure(traj: Trajectory, title: str | None = None) -> Figure:
     >>> [ax.get_ylabel() for ax in fig.axes]
     ['cart position x (m)', 'pendulum angle θ (rad)', 'cart velocity ẋ (m/s)', 'angular velocity θ̇ (rad/s)']
     """
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(10, 7), layout="constrained")
-    FigureCanvasAgg(fig)
+    fig = agg_figure((10, 7))
     axes = fig.subplots(2, 2, sharex=True)
     c = traj.controller
     panels = [
@@ -107,14 +104,10 @@ def comparison_figure(runs: Sequence[tuple[str, Trajectory]], title: str | None 
     >>> [line.get_label() for line in fig.axes[0].get_lines()[:2]]
     ['unified', 'energy_lqr']
     """
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
     runs = list(runs)
     if not runs:
         raise ValueError("runs must hold at least one (label, Trajectory) pair")
-    fig = Figure(figsize=(11, 7), layout="constrained")
-    FigureCanvasAgg(fig)
+    fig = agg_figure((11, 7))
     axes = fig.subplots(2, 2, sharex=True)
     panels = [
         (axes[0, 0], 0, "cart position x (m)", "(a) carrier's position"),

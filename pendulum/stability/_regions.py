@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from pendulum._figure import agg_figure
 from pendulum.model import Controller, Params, Unified, check_controller, check_params
 from pendulum.stability._admissible import admissible_intervals
 from pendulum.stability._hurwitz import quartic_determinants
@@ -126,16 +127,6 @@ def _verdict_by_eigenvalues(gains: np.ndarray, params: Params, controller: Contr
     return ((up < 0) & (down > 0)).reshape(gains.shape[:-1])
 
 
-def _agg_figure(figsize: tuple[float, float]) -> Figure:
-    """A constrained-layout Figure on an Agg canvas (matplotlib imported here, not with the package)."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=figsize, layout="constrained")
-    FigureCanvasAgg(fig)
-    return fig
-
-
 def _label(name: str) -> str:
     return f"{name} ({GAIN_UNITS[name]})"
 
@@ -196,7 +187,7 @@ def region_figure(
     from matplotlib.colors import ListedColormap
     from matplotlib.lines import Line2D
 
-    fig = _agg_figure(figsize=(7.5, 6))
+    fig = agg_figure((7.5, 6))
     ax = fig.subplots()
     ax.imshow(
         verdict.astype(float),
@@ -300,7 +291,7 @@ def rootlocus_figure(
     gains = np.tile(controller.vector(), (values.size, 1))
     gains[:, column] = values
     eig = eigenvalues("up", params=params, controller=controller, gains=gains)
-    fig = _agg_figure(figsize=(12, 5))
+    fig = agg_figure((12, 5))
     locus, abscissa = fig.subplots(1, 2, width_ratios=(1.3, 1))
     points = locus.scatter(eig.real.ravel(), eig.imag.ravel(), c=np.repeat(values, 4), s=4, cmap="viridis")
     fig.colorbar(points, ax=locus, label=_label(gain))

@@ -8,6 +8,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from pendulum._figure import agg_figure
+
 if TYPE_CHECKING:  # matplotlib is imported when a figure is drawn
     from matplotlib.figure import Figure
 
@@ -37,15 +39,6 @@ LABELS = {
     "u_max": "force limit u_max (N)",
     "x_max": "track half-length x_max (m)",
 }
-
-
-def _figure(size):
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=size, layout="constrained")
-    FigureCanvasAgg(fig)
-    return fig
 
 
 def _require(dataset, studies: tuple[str, ...]) -> str:
@@ -112,7 +105,7 @@ def basin_figure(dataset) -> Figure:
     ['initial angle θ₀ (rad)', 'initial angle θ₀ (rad)']
     """
     study = _require(dataset, ("basin", "basin_monte_carlo"))
-    fig = _figure((12, 5))
+    fig = agg_figure((12, 5))
     left, right = fig.subplots(1, 2)
     if study == "basin":
         xname, yname = json.loads(dataset.attrs["plane"])
@@ -192,7 +185,7 @@ def robustness_figure(dataset, slices: int = 3) -> Figure:
         Line2D([], [], marker="o", mfc="none", color="blue", ls="none", label="swing-up succeeds, not admissible"),
     ]
     if study == "robustness_monte_carlo" or len(vary) == 1:
-        fig = _figure((7, 5))
+        fig = agg_figure((7, 5))
         ax = fig.subplots()
         xname = vary[0]
         yname = vary[1] if len(vary) > 1 else None
@@ -219,7 +212,7 @@ def robustness_figure(dataset, slices: int = 3) -> Figure:
         else:
             n = base.sizes[middle]
             picks = sorted({round(k) for k in np.linspace(0, n - 1, min(slices, n))})
-        fig = _figure((4.5 * len(picks) + 1, 4.5))
+        fig = agg_figure((4.5 * len(picks) + 1, 4.5))
         axes = list(np.atleast_1d(fig.subplots(1, len(picks), sharey=True)))
         cmap = ListedColormap(["#d62728", "#2ca02c"])
         for ax, pick in zip(axes, picks, strict=True):
@@ -273,7 +266,7 @@ def limits_figure(dataset) -> Figure:
     'force limit u_max (N)'
     """
     _require(dataset, ("limits",))
-    fig = _figure((14, 4.5))
+    fig = agg_figure((14, 4.5))
     a, b, c = fig.subplots(1, 3, sharex=True)
     u = dataset.u_max.values
     for x_max in dataset.x_max.values:
