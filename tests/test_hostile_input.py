@@ -32,7 +32,6 @@ from pendulum.cli import main
         (["simulate", "--x0", "0,,3.14,0,0"], "--x0: expected 4 comma-separated numbers"),
         (["simulate", "--u-max=-1"], "--u-max must be a positive force in N"),
         (["simulate", "--x-max=-1"], "--x-max must be a positive track half-length in m"),
-        (["simulate", "--x-max", "0.5", "--method", "cvodes"], "x_max needs method 'auto', 'dop853', 'dopri5'"),
         (["simulate", "--x0=0,1e17,0,0", "--t-final", "1"], "wrap it into"),
         (["simulate", "--plot", "/tmp/figure.xyz"], "--plot: cannot write '/tmp/figure.xyz': the extension"),
         (["simulate", "--plot", "/"], "--plot: '/' is a directory"),

@@ -56,7 +56,7 @@ def peak_x():
 
 
 @pytest.mark.parametrize(("method", "t_tol", "s_tol"), [("dop853", 1e-8, 1e-7), ("dopri5", 1e-8, 1e-7),
-                                                        ("auto", 1e-8, 1e-7),
+                                                        ("auto", 1e-8, 1e-7), ("cvodes", 1e-8, 1e-7),
                                                         ("rk4", RK4_TIME, RK4_STATE)])  # fmt: skip
 def test_simulate_is_off_track_exactly_when_abs_x_first_exceeds_x_max(method, t_tol, s_tol, event):
     options = {"dt": 1e-3} if method == "rk4" else {"rtol": 1e-12, "atol": 1e-12}
@@ -88,7 +88,7 @@ def test_simulate_batch_is_off_track_exactly_when_abs_x_first_exceeds_x_max(meth
     assert traj.status == "off-track" and traj.t[-1] == result.info["t_off_track"][0]
 
 
-@pytest.mark.parametrize("method", ["dop853", "dopri5", "rk4"])
+@pytest.mark.parametrize("method", ["dop853", "dopri5", "auto", "cvodes", "rk4"])
 def test_simulate_on_a_track_wider_than_the_run_equals_the_run_without_a_track(method, peak_x):
     options = {"dt": 1e-3} if method == "rk4" else {}
     free = pendulum.simulate(CASE_1, T_FINAL, method=method, n_points=301, **options)
@@ -151,9 +151,7 @@ def test_a_bad_x_max_is_a_one_line_error_naming_it(function, value, name):
     assert "\n" not in str(error.value)
 
 
-def test_cvodes_refuses_x_max_and_a_start_off_the_track_is_refused_by_simulate():
-    with pytest.raises(ValueError, match="x_max needs method 'auto', 'dop853', 'dopri5' or 'rk4'"):
-        pendulum.simulate(CASE_1, 0.1, method="cvodes", x_max=X_MAX)
+def test_a_start_off_the_track_is_refused_by_simulate():
     with pytest.raises(ValueError, match="starts off the track"):
         pendulum.simulate([0.6, 0.0, 0.0, 0.0], 0.1, x_max=X_MAX)
 
@@ -178,3 +176,16 @@ def test_cli_reports_the_status_and_the_event_time(capsys, event, json_output):
         assert report["t_off_track"] == pytest.approx(event[0], abs=1e-8)
     else:
         assert "off-track" in out and f"{event[0]:.6g}" in out
+
+
+def test_cvodes_on_a_coarse_output_grid_finds_the_first_crossing_inside_an_interval():
+    # Outputs 1.5 s apart: the cart reaches +0.7 m at about 0.28 s and is far on the other side (x < -0.7 m)
+    # by 1.5 s; the crossing to find is the first one, inside the first interval, not a later one.
+    x_max = 0.7
+    expected = reference(CASE_1, T_FINAL, x_max)
+    t_event = float(expected.t_events[0][0])
+    assert 0.0 < t_event < 1.5 and expected.y_events[0][0][0] > 0
+    traj = pendulum.simulate(CASE_1, T_FINAL, method="cvodes", rtol=1e-12, atol=1e-12, n_points=3, x_max=x_max)
+    assert traj.status == "off-track" and traj.t.tolist()[:1] == [0.0] and len(traj.t) == 2
+    assert abs(traj.t[-1] - t_event) < 1e-8
+    np.testing.assert_allclose(traj.states[-1], expected.y_events[0][0], rtol=0, atol=1e-7)

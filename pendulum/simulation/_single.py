@@ -294,6 +294,92 @@ def _cvodes(loop: ClosedLoop, t_final: float, n_points: int, rtol: float, atol: 
     )
 
 
+@lru_cache(maxsize=128)
+def _cvodes_span(loop: ClosedLoop, rtol: float, atol: float, max_steps: int) -> ca.Function:
+    """CVODES over one span of any length T: the ODE in s = t / T on [0, 1], T the last parameter.
+
+    So that the track event of a CVODES run can be located inside an output interval by root finding
+    over T, with one integrator (a CasADi integrator has its output times built in)."""
+    k = loop.n_gains
+    x, p = ca.SX.sym("x", _N), ca.SX.sym("p", k + loop.rhs.nnz_in(2) + 1)  # p = [gains, params, T]
+    options = {
+        "reltol": rtol,
+        "abstol": atol,
+        "max_num_steps": max_steps,
+        "disable_internal_warnings": True,
+        "show_eval_warnings": False,
+    }
+    ode = p[-1] * loop.rhs(x, p[:k], p[k:-1])
+    return ca.integrator("pendulum_cvodes_span", "cvodes", {"x": x, "p": p, "ode": ode}, 0.0, 1.0, options)
+
+
+# Points at which a CVODES output interval that may hold a track crossing is sampled (as the adaptive
+# driver samples its steps), and the Illinois iterations of the crossing's time.
+_TRACK_SAMPLES, _TRACK_ITERATIONS = 8, 60
+
+
+def _cvodes_track_event(
+    loop: ClosedLoop, t: np.ndarray, states: np.ndarray, gains: np.ndarray, plant: np.ndarray, x_max: float,
+    rtol: float, atol: float, max_steps: int,
+) -> tuple[float, np.ndarray] | None:  # fmt: skip
+    """Where a CVODES run first leaves the track ``|x| <= x_max``, or None.
+
+    An output interval is searched when its end is off the track or when the cubic Hermite bound
+    ``max(|x0|, |x1|) + 4/27 h (|xdot0| + |xdot1|)`` of x over it, with a safety factor of 3, reaches
+    ``x_max`` (the adaptive driver's rule); the first such interval with a sampled point off the track
+    brackets the crossing, which the Illinois method locates by integrating from the interval's start for
+    a trial duration (:func:`_cvodes_span`), to 1e-14 s or 60 iterations."""
+    x, xdot = np.abs(states[:, 0]), np.abs(states[:, 2])
+    h = np.diff(t)
+    bound = np.maximum(x[:-1], x[1:]) + 3.0 * 4.0 / 27.0 * h * (xdot[:-1] + xdot[1:])
+    suspects = np.flatnonzero((x[1:] > x_max) | (bound >= x_max))
+    if suspects.size == 0:
+        return None
+    span = _cvodes_span(loop, rtol, atol, max_steps)
+    base = np.concatenate([gains, plant])
+
+    def state_after(i: int, duration: float) -> np.ndarray:
+        if duration == 0.0:
+            return states[i]
+        return np.asarray(span(x0=states[i], p=np.append(base, duration))["xf"]).ravel()
+
+    for i in suspects:
+        lo, x_lo = 0.0, states[i]
+        hi = x_hi = None
+        for k in range(1, _TRACK_SAMPLES + 1):
+            trial = h[i] * k / _TRACK_SAMPLES
+            point = states[i + 1] if k == _TRACK_SAMPLES else state_after(i, trial)
+            if not abs(point[0]) <= x_max:
+                hi, x_hi = trial, point
+                break
+            lo, x_lo = trial, point
+        if hi is None:
+            continue
+        side = 1.0 if x_hi[0] > 0 else -1.0
+        g_lo, g_hi = side * x_lo[0] - x_max, side * x_hi[0] - x_max  # g_lo <= 0 < g_hi
+        kept = 0
+        for _ in range(_TRACK_ITERATIONS):
+            if hi - lo <= 1e-14:
+                break
+            trial = hi - g_hi * (hi - lo) / (g_hi - g_lo)
+            if not lo < trial < hi:
+                trial = 0.5 * (lo + hi)
+            point = state_after(i, trial)
+            g = side * point[0] - x_max
+            if g <= 0.0:
+                lo, x_lo, g_lo = trial, point, g
+                g_hi = 0.5 * g_hi if kept == 1 else g_hi
+                kept = 1
+            else:
+                hi, x_hi, g_hi = trial, point, g
+                g_lo = 0.5 * g_lo if kept == -1 else g_lo
+                kept = -1
+        if -g_lo < g_hi and lo > 0.0:
+            return float(t[i] + lo), x_lo
+        return float(t[i] + hi), x_hi
+    return None
+
+
 def check_force_limit(u_max) -> float | None:
     """``u_max`` as a positive finite float, or None; else ValueError naming it."""
     if u_max is None:
@@ -427,8 +513,11 @@ def simulate(
         :func:`pendulum.simulation.integrate_adaptive`); ``"rk4"`` checks
         after each step and locates the crossing within the step by cubic
         Hermite interpolation (:func:`pendulum.simulation.track_events`), so
-        an excursion shorter than one step is not seen; ``"cvodes"`` does not
-        take ``x_max`` (ValueError).
+        an excursion shorter than one step is not seen; ``"cvodes"`` searches
+        each output interval whose end is off the track or whose cubic
+        Hermite bound of x reaches it, and locates the crossing by root
+        finding over the length of a CVODES integration from the interval's
+        start (the same sampling rule as the adaptive methods).
 
     Returns
     -------
@@ -443,7 +532,7 @@ def simulate(
         If ``x0`` is not 4 finite numbers, ``t_final``, ``dt``, ``rtol`` or
         ``atol`` is not positive, ``n_points < 2``, the method is unknown, an
         option is given that the method ignores, ``x_max`` is not positive,
-        is given with ``"cvodes"`` or is below ``|x0[0]|``, or the run exceeds a size
+        is below ``|x0[0]|``, or the run exceeds a size
         limit (:data:`pendulum.simulation.MAX_OUTPUT_VALUES`,
         :data:`pendulum.simulation.MAX_RK4_STEPS`).
     SimulationError
@@ -492,11 +581,6 @@ def simulate(
     n_points = _n_points(n_points)
     u_max = check_force_limit(u_max)
     x_max = check_track_limit(x_max)
-    if x_max is not None and method == "cvodes":
-        raise ValueError(
-            "x_max needs method 'auto', 'dop853', 'dopri5' or 'rk4' (they locate where the cart leaves the track); "
-            "CVODES here has no event location"
-        )
     if x_max is not None and abs(state0[0]) > x_max:
         raise ValueError(f"x0: the cart starts off the track, |x| = {abs(state0[0]):g} m > x_max = {x_max:g} m")
     loop = closed_loop_of(controller, u_max=u_max)
@@ -545,6 +629,8 @@ def simulate(
             raise _failure(reason, t_reached, t_final, "CVODES") from None
         stats = buffer.stats()
         info = {key: stats[key] for key in ("nsteps", "nfevals", "netfails")}
+        if x_max is not None and np.isfinite(states).all():
+            event = _cvodes_track_event(loop, t, states, gains, plant, x_max, rtol, atol, int(max_steps))
     else:
         _only_for(method, rtol=rtol, atol=atol)
         dt = 1e-3 if dt is None else _positive("dt", dt)
