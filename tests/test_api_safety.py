@@ -14,7 +14,14 @@ import pytest
 
 import pendulum
 
-SUBPACKAGES = ("pendulum", "pendulum.model", "pendulum.simulation", "pendulum.stability", "pendulum.paper")
+SUBPACKAGES = (
+    "pendulum",
+    "pendulum.model",
+    "pendulum.simulation",
+    "pendulum.stability",
+    "pendulum.paper",
+    "pendulum.studies",
+)
 
 # Valid values of the other arguments, by name (small, so that every call is fast).
 VALID = {
@@ -27,10 +34,11 @@ VALID = {
     "x": "k2",
     "y": "k4",
     "rows": [[2.0, 140.0, 6.0, 60.0, 3.0, 0.0]],
+    "n": 4,
 }
 # Functions whose subject is the controller or plant itself: positional by nature.
 SUBJECT_FIRST = {"gain_rows", "x_refs", "closed_loop_of", "check_controller", "check_params"}
-SIZE_OPTIONS = {"resolution": 3, "n": 20, "n_points": 3, "values": [100.0, 200.0]}
+SIZE_OPTIONS = {"resolution": 3, "n": 20, "n_points": 3, "values": [100.0, 200.0], "shape": 2}
 
 
 def functions_with(argument: str):
