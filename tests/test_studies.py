@@ -275,3 +275,23 @@ def test_bad_arguments_give_one_line_errors_naming_the_problem(call, error, word
     with pytest.raises(error) as info:
         call()
     assert words in str(info.value) and "\n" not in str(info.value)
+
+
+def test_a_study_runs_the_energy_lqr_baseline_as_single_cvodes_runs_do():
+    # Any controller: the baseline's basin cells, success for success, against single CVODES runs at 1e-10.
+    controller, tol = pendulum.EnergyLQR(), Tolerance()
+    ds = basin((3, 3), t_final=10.0, controller=controller, progress=False)
+    assert ds.attrs["controller"] == controller.name
+    for i in range(3):
+        for j in range(3):
+            x0 = [0.0, float(ds.theta0[i]), 0.0, float(ds.thetadot0[j])]
+            if abs(x0[1]) == math.pi and x0[3] == 0.0:
+                continue  # exactly hanging at rest: an equilibrium, which rounding alone decides to leave or not
+            run = pendulum.simulate(x0, 10.0, controller=controller, method="cvodes", rtol=1e-10, atol=1e-10)
+            x, theta, xdot, thetadot = run.states[-1]
+            phi = (theta + math.pi) % (2 * math.pi) - math.pi
+            converged = (
+                abs(x - controller.x_ref) <= tol.x and abs(phi) <= tol.theta
+                and abs(xdot) <= tol.xdot and abs(thetadot) <= tol.thetadot
+            )  # fmt: skip
+            assert bool(ds.success[i, j]) == converged, (x0, run.states[-1])
