@@ -9,7 +9,6 @@ import pytest
 from scipy.integrate import solve_ivp
 
 import pendulum
-from pendulum.simulation import _single as simulation_module
 
 PAPER = dict(M=1.0, m=1.0, l=0.3, g=9.81, beta=1e-4, J=1.0 * 0.3**2 / 3)  # Section IV, J = m l^2 / 3
 
@@ -160,14 +159,17 @@ def test_failed_integration_raises_simulation_error_naming_the_time_reached(meth
 
 
 def test_cvodes_integrator_is_built_once_per_configuration():
-    simulation_module._cvodes.cache_clear()
+    # the cache of the module pendulum.simulate runs in (the doctest collection of _single.py can import a
+    # second copy of that module under --import-mode=importlib, with a cache of its own)
+    cvodes = pendulum.simulate.__globals__["_cvodes"]
+    cvodes.cache_clear()
     for x_ref in (0.0, 1.0, 2.0):  # gains and states are parameters, not part of the configuration
         pendulum.simulate(
             [0.01, math.pi, 0, 0], 1.0, controller=pendulum.Unified(x_ref=x_ref), n_points=11, method="cvodes"
         )
-    assert simulation_module._cvodes.cache_info().misses == 1
+    assert cvodes.cache_info().misses == 1
     pendulum.simulate([0.01, math.pi, 0, 0], 1.0, n_points=12, method="cvodes")
-    assert simulation_module._cvodes.cache_info().misses == 2
+    assert cvodes.cache_info().misses == 2
 
 
 def test_rk4_step_divides_the_output_interval_and_never_exceeds_dt():
