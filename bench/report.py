@@ -90,31 +90,33 @@ def render(results: dict) -> str:
             f"`numpy.linalg.eigvals` on the upright Jacobians alone {_ms(stability['eigvals_up_s'])}.",
             "",
         ]
-    checks = [c for module in results.values() if isinstance(module, dict) for c in module.get("floor_checks", [])]
-    if checks:
-        lines += [
-            "**Floors** (`make bench` exits non-zero, naming the comparison, when one fails):",
-            "",
-            "| comparison | ratio | floor | target | passed |",
-            "|---|---|---|---|---|",
-        ]
-        for c in checks:
-            status = "skipped" if c["passed"] is None else ("yes" if c["passed"] else "**no**")
-            floor = f"{c['floor']:g}x" + (" (placeholder)" if c.get("placeholder") else "")
-            target = "" if c.get("target") is None else f"{c['target']:g}x"
-            lines.append(f"| {c['name']} | {_ratio(c['ratio'])} | {floor} | {target} | {status} |")
-        lines.append("")
+    lines += _floor_lines(results)
     lines.append(END)
     return "\n".join(lines)
 
 
+def _floor_lines(results: dict) -> list[str]:
+    """The table of every benchmark's floor checks (empty if there are none)."""
+    checks = [c for module in results.values() if isinstance(module, dict) for c in module.get("floor_checks", [])]
+    if not checks:
+        return []
+    lines = [
+        "**Floors** (`make bench` exits non-zero, naming the comparison, when one fails):",
+        "",
+        "| comparison | ratio | floor | target | passed |",
+        "|---|---|---|---|---|",
+    ]
+    for c in checks:
+        status = "skipped" if c["passed"] is None else ("yes" if c["passed"] else "**no**")
+        floor = f"{c['floor']:g}x" + (" (placeholder)" if c.get("placeholder") else "")
+        target = "" if c.get("target") is None else f"{c['target']:g}x"
+        lines.append(f"| {c['name']} | {_ratio(c['ratio'])} | {floor} | {target} | {status} |")
+    return [*lines, ""]
+
+
 def render_headline(results: dict) -> str:
     """The short form, for a README that leaves the full tables to the docs: the floors' ratios only."""
-    full = render(results)
-    lines = full.splitlines()
-    start = next((i for i, line in enumerate(lines) if line.startswith("**Floors**")), None)
-    body = lines[start:-1] if start is not None else [""]
-    return "\n".join([START, "", *body, END])
+    return "\n".join([START, "", *(_floor_lines(results) or [""]), END])
 
 
 def current_section(text: str) -> str:
