@@ -814,6 +814,29 @@ static inline void finish(const problem *P, const batch *B, int64_t run, const r
     for (int i = 0; i < NX; ++i) B->final[run * NX + i] = R->y[i];
 }
 
+/* The first run of the next chunk of runs from the shared counter (n_runs or more: none left). */
+static inline int64_t claim_chunk(int64_t *counter, int64_t chunk) {
+    int64_t first;
+#ifdef _OPENMP
+#pragma omp atomic capture
+#endif
+    {
+        first = *counter;
+        *counter += chunk;
+    }
+    return first;
+}
+
+/* Point run state R at the inputs and outputs of run r. */
+static inline void bind_run(const problem *P, const batch *B, int64_t r, run_state *R) {
+    R->gains = B->gains + r * B->gains_stride;
+    R->params = B->params + r * B->params_stride;
+    R->x_ref = B->x_ref[r * B->x_ref_stride];
+    R->out = B->out + r * P->n_out * NX;
+    R->trace = B->n_runs == 1 ? B->trace : NULL;
+    R->trace_capacity = B->trace_capacity;
+}
+
 /* The runs this thread takes, chunk by chunk from the shared counter, `lanes` of them in lockstep. */
 static inline __attribute__((always_inline)) void integrate_runs(const tableau *T, const problem *P, const batch *B,
                                                                  int lanes, int64_t *counter, int64_t chunk) {
@@ -827,14 +850,7 @@ static inline __attribute__((always_inline)) void integrate_runs(const tableau *
     for (;;) {
         while (n_free > 0) { /* fill the idle lanes */
             if (next == stop) {
-                int64_t first;
-#ifdef _OPENMP
-#pragma omp atomic capture
-#endif
-                {
-                    first = *counter;
-                    *counter += chunk;
-                }
+                const int64_t first = claim_chunk(counter, chunk);
                 if (first >= B->n_runs) break;
                 next = first;
                 stop = MIN(first + chunk, B->n_runs);
@@ -842,12 +858,7 @@ static inline __attribute__((always_inline)) void integrate_runs(const tableau *
             const int64_t r = next++;
             const int slot = free_slots[--n_free];
             run_state *R = &slots[slot];
-            R->gains = B->gains + r * B->gains_stride;
-            R->params = B->params + r * B->params_stride;
-            R->x_ref = B->x_ref[r * B->x_ref_stride];
-            R->out = B->out + r * P->n_out * NX;
-            R->trace = B->n_runs == 1 ? B->trace : NULL;
-            R->trace_capacity = B->trace_capacity;
+            bind_run(P, B, r, R);
             if (start(T, P, R, B->x0 + r * B->x0_stride)) {
                 finish(P, B, r, R);
                 free_slots[n_free++] = slot;
@@ -992,22 +1003,10 @@ static void integrate_auto(const problem *P, run_state *R) {
 static void runs_auto(const problem *P, const batch *B, int64_t *counter, int64_t chunk) {
     run_state R;
     for (;;) {
-        int64_t first;
-#ifdef _OPENMP
-#pragma omp atomic capture
-#endif
-        {
-            first = *counter;
-            *counter += chunk;
-        }
+        const int64_t first = claim_chunk(counter, chunk);
         if (first >= B->n_runs) return;
         for (int64_t r = first; r < MIN(first + chunk, B->n_runs); ++r) {
-            R.gains = B->gains + r * B->gains_stride;
-            R.params = B->params + r * B->params_stride;
-            R.x_ref = B->x_ref[r * B->x_ref_stride];
-            R.out = B->out + r * P->n_out * NX;
-            R.trace = B->n_runs == 1 ? B->trace : NULL;
-            R.trace_capacity = B->trace_capacity;
+            bind_run(P, B, r, &R);
             if (!start(&DOP853, P, &R, B->x0 + r * B->x0_stride)) integrate_auto(P, &R);
             finish(P, B, r, &R);
         }
