@@ -282,16 +282,21 @@ def _cvodes(loop: ClosedLoop, t_final: float, n_points: int, rtol: float, atol: 
     k = loop.n_gains
     x, p = ca.SX.sym("x", _N), ca.SX.sym("p", k + loop.rhs.nnz_in(2))  # p = [gains (k), params]
     grid = np.linspace(0.0, t_final, n_points)[1:]
-    options = {
+    return ca.integrator(
+        "pendulum_cvodes", "cvodes", {"x": x, "p": p, "ode": loop.rhs(x, p[:k], p[k:])}, 0.0, list(grid),
+        _cvodes_options(rtol, atol, max_steps),
+    )  # fmt: skip
+
+
+def _cvodes_options(rtol: float, atol: float, max_steps: int) -> dict:
+    """The options of every CVODES integrator here."""
+    return {
         "reltol": rtol,
         "abstol": atol,
         "max_num_steps": max_steps,
         "disable_internal_warnings": True,
         "show_eval_warnings": False,  # a non-finite state is reported once, as a SimulationError
     }
-    return ca.integrator(
-        "pendulum_cvodes", "cvodes", {"x": x, "p": p, "ode": loop.rhs(x, p[:k], p[k:])}, 0.0, list(grid), options
-    )
 
 
 @lru_cache(maxsize=128)
@@ -302,14 +307,8 @@ def _cvodes_span(loop: ClosedLoop, rtol: float, atol: float, max_steps: int) -> 
     over T, with one integrator (a CasADi integrator has its output times built in)."""
     k = loop.n_gains
     x, p = ca.SX.sym("x", _N), ca.SX.sym("p", k + loop.rhs.nnz_in(2) + 1)  # p = [gains, params, T]
-    options = {
-        "reltol": rtol,
-        "abstol": atol,
-        "max_num_steps": max_steps,
-        "disable_internal_warnings": True,
-        "show_eval_warnings": False,
-    }
     ode = p[-1] * loop.rhs(x, p[:k], p[k:-1])
+    options = _cvodes_options(rtol, atol, max_steps)
     return ca.integrator("pendulum_cvodes_span", "cvodes", {"x": x, "p": p, "ode": ode}, 0.0, 1.0, options)
 
 
