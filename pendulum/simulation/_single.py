@@ -96,7 +96,31 @@ def wrap_angle(theta):
     return np.mod(np.asarray(theta, dtype=float) + np.pi, 2 * np.pi) - np.pi
 
 
-@dataclass(frozen=True, eq=False)  # holds arrays: compare fields explicitly
+class _ComputedOnce:
+    """A dataclass field given either as an array or as a zero-argument callable that computes it.
+
+    The callable is called on the first access, and its result kept (the
+    force of a run costs about as much to evaluate at 2001 outputs as 10 % of
+    the run: a caller that reads only the states does not pay for it).
+    """
+
+    def __set_name__(self, owner: type, name: str) -> None:
+        self._slot = "_" + name
+
+    def __get__(self, instance, owner=None):
+        if instance is None:  # class access: no default, the field is required
+            raise AttributeError(self._slot[1:])
+        value = instance.__dict__[self._slot]
+        if callable(value):
+            value = np.asarray(value())
+            instance.__dict__[self._slot] = value
+        return value
+
+    def __set__(self, instance, value) -> None:
+        instance.__dict__[self._slot] = value
+
+
+@dataclass(frozen=True, eq=False, kw_only=True)  # holds arrays: compare fields explicitly
 class Trajectory:
     """One simulated run of the closed loop.
 
@@ -109,7 +133,9 @@ class Trajectory:
         Columns ``[x, theta, xdot, thetadot]`` in m, rad, m/s, rad/s.
         ``theta`` is continuous (not wrapped): a full turn adds 2 pi.
     u : numpy.ndarray, shape (N,)
-        Control force of the controller at each output time, N.
+        Control force of the controller at each output time, N (evaluated
+        on first access; the constructor takes the array or a zero-argument
+        callable that returns it).
     params : Params
         The plant.
     controller : Controller
@@ -138,7 +164,7 @@ class Trajectory:
 
     t: np.ndarray
     states: np.ndarray
-    u: np.ndarray
+    u: np.ndarray = _ComputedOnce()
     params: Params
     controller: Controller
     method: str
@@ -146,6 +172,11 @@ class Trajectory:
     u_max: float | None = None
     status: str = "ok"
     x_max: float | None = None
+
+    def __getstate__(self) -> dict:
+        state = dict(self.__dict__)
+        state["_u"] = self.u  # pickle the force, not the callable that computes it
+        return state
 
     @property
     def x(self) -> np.ndarray:
@@ -650,8 +681,9 @@ def simulate(
     if not np.isfinite(states).all():  # (the row-wise test only when needed: it costs ~40 us on 2001 rows)
         first_bad = int(np.argmin(np.isfinite(states).all(axis=1)))
         raise _failure("the state became non-finite", float(t[first_bad - 1]), t_final, method.upper())
-    if method in ADAPTIVE_METHODS:  # the force by the same compiled library
-        u = _force(loop, compiler, states, gains, plant)
+    if method in ADAPTIVE_METHODS:  # the force by the same compiled library, when it is first read
+        frozen = states.copy()
+        u = lambda: _force(loop, compiler, frozen, gains, plant)  # noqa: E731
     else:
         (u,) = evaluate_function(loop.force, states, gains, plant)
         u = np.ascontiguousarray(u[:, 0])
