@@ -47,7 +47,7 @@ SUBSET = 200
 REPEATS = 2
 #: Thread counts measured, the first one the headline.
 THREADS = (2, 1)
-#: The adaptive method of the batch (DOP853 switching to Rodas4 where a run is stiff: the upright tails), and
+#: The adaptive method of the batch (DOP853 switching to BDF where a run is stiff: the upright tails), and
 #: the tolerances tried (rtol = atol), loosest first.
 ADAPTIVE = "auto"
 ADAPTIVE_TOLERANCES = (1e-6, 5e-7, 2e-7, 1e-7, 5e-8, 2e-8, 1e-8)

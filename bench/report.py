@@ -19,7 +19,7 @@ START, END = "<!-- benchmarks -->", "<!-- /benchmarks -->"
 
 NAMES = {
     "pendulum_adaptive": "pendulum.simulate, adaptive (ours)",
-    "pendulum_auto": "pendulum.simulate, auto: DOP853 / Rodas4 (ours)",
+    "pendulum_auto": "pendulum.simulate, auto: DOP853 / BDF (ours)",
     "pendulum_dopri5": "pendulum.simulate, DOPRI5 (ours)",
     "pendulum_dop853": "pendulum.simulate, DOP853 (ours)",
     "pendulum_cvodes": "pendulum.simulate, CVODES (ours)",

@@ -113,7 +113,7 @@ def methods() -> list[Method]:
     return [
         Method(
             "pendulum_auto",
-            "pendulum.simulate, auto: DOP853 / Rodas4 (ours)",
+            "pendulum.simulate, auto: DOP853 / BDF (ours)",
             True,
             "rtol=atol",
             TOLERANCES,

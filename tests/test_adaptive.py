@@ -420,11 +420,11 @@ def test_the_driver_ships_in_the_wheel(tmp_path):
     assert shipped in adaptive.adaptive_source(closed_loop_of(pendulum.Unified()))
 
 
-# --- method "auto": DOP853 that switches to Rodas4 where the problem is stiff --------------------------------
+# --- method "auto": DOP853 that switches to BDF where the problem is stiff ------------------------------------
 
 
 def test_auto_is_dop853_exactly_until_the_run_turns_stiff():
-    # Over the first second of case 1 the swing-up is not stiff: no Rodas4 step, the very same DOP853 steps.
+    # Over the first second of case 1 the swing-up is not stiff: no BDF step, the very same DOP853 steps.
     loop, gains, x0 = closed_loop_of(pendulum.Unified()), pendulum.Unified().vector(), [0.01, math.pi, 0.0, 0.0]
     t = np.linspace(0.01, 1.0, 100)
     auto = adaptive.integrate_adaptive(loop, x0, gains, PLANT.vector(), t, compiler=find_compiler(), method="auto")
@@ -454,15 +454,16 @@ def test_auto_switches_once_the_pendulum_is_up_and_matches_scipy(paper_reference
         for method in ("auto", "dop853")
     }
     auto, dop = runs["auto"], runs["dop853"]
-    # the upright mode of -113 1/s: Rodas4 takes over and needs far fewer evaluations than DOP853 alone
-    assert auto.jacobians[0] > 50 and auto.evaluations[0] < 0.75 * dop.evaluations[0]
+    # the upright mode of -113 1/s: BDF takes over and needs far fewer evaluations than DOP853 alone, with a
+    # Jacobian evaluated once or a few times per stretch, not once per step
+    assert 1 <= auto.jacobians[0] <= 10 and auto.evaluations[0] < 0.6 * dop.evaluations[0]
     error = np.abs(auto.states[0] - references[number][1:]).max()
     # no worse than DOP853 itself at the same tolerance (its error comes from the swing-up, which both share)
     assert error <= 1.5 * np.abs(dop.states[0] - references[number][1:]).max() + 10 * tol
 
 
-def test_auto_locates_a_track_edge_reached_during_rodas4_steps():
-    # Case 1's cart reaches its largest |x|, 2.083 m, at t = 5.07 s, well after the switch to Rodas4.
+def test_auto_locates_a_track_edge_reached_during_bdf_steps():
+    # Case 1's cart reaches its largest |x|, 2.083 m, at t = 5.07 s, well after the switch to BDF.
     x0, x_max = [0.01, math.pi, 0.0, 0.0], 2.05
     gains = pendulum.Unified().vector()
 
@@ -481,6 +482,48 @@ def test_auto_locates_a_track_edge_reached_during_rodas4_steps():
     assert runs.status[0] == "off-track" and runs.jacobians[0] > 0  # (at 1e-11 it would not switch before)
     assert abs(runs.t_reached[0] - t_event) < 1e-7
     np.testing.assert_allclose(runs.final[0], expected.y_events[0][0], rtol=0, atol=1e-7)
+
+
+def test_auto_on_a_stiff_law_takes_a_small_fraction_of_dop853s_evaluations_and_converges():
+    # Gains ten times the paper's in k2 and k4: a fast mode near -1100 1/s, which holds DOP853 at h ~ 5 ms
+    # for all 10 s.  BDF takes over, and its error (against SciPy on the test's own model) shrinks with the
+    # tolerance.
+    law = pendulum.Unified(k1=2.0, k2=1400.0, k3=6.0, k4=600.0, c=3.0)
+    x0, t = [0.1, 0.3, 0.0, 0.0], np.linspace(0.0, 10.0, 101)
+    expected = reference(x0, t, law.vector()).y.T[1:]
+    loop, errors = closed_loop_of(law), []
+    for tol in (1e-6, 1e-8, 1e-10):
+        kwargs = {"compiler": find_compiler(), "rtol": tol, "atol": tol}
+        auto = adaptive.integrate_adaptive(loop, x0, law.vector(), PLANT.vector(), t[1:], method="auto", **kwargs)
+        dop = adaptive.integrate_adaptive(loop, x0, law.vector(), PLANT.vector(), t[1:], method="dop853", **kwargs)
+        assert auto.status[0] == "ok" and 1 <= auto.jacobians[0] <= 10
+        assert auto.evaluations[0] < 0.1 * dop.evaluations[0]
+        errors.append(np.abs(auto.states[0] - expected).max())
+    assert errors[0] > errors[1] > errors[2] and errors[2] < 5e-8
+
+
+def test_auto_dense_output_between_bdf_steps_is_as_accurate_as_the_steps():
+    # The BDF stretch of case 1 (t > 6 s, steps of 40-120 ms): the interpolating polynomial at the midpoint of a
+    # step against SciPy started from the run's own state at the step's start, so that the global error of the
+    # run does not enter; and the step's end point the same way.  Both are local errors of the size the
+    # tolerance asks for.
+    loop, gains, x0, tol = closed_loop_of(pendulum.Unified()), pendulum.Unified().vector(), [0.01, math.pi, 0, 0], 1e-10
+    steps = traced_run(loop, "auto", x0, gains, np.array([20.0]), tol).trace
+    tail = steps[steps[:, 0] > 6.0][::10]
+    assert np.diff(steps[steps[:, 0] > 6.0][:, 0]).min() > 0.02  # BDF's steps, longer than DOP853's 10 ms there
+    starts = [np.flatnonzero(steps[:, 0] == t)[0] for t in tail[:-1, 0]]
+    midpoints = np.array([0.5 * (steps[k, 0] + steps[k + 1, 0]) for k in starts])
+    runs = adaptive.integrate_adaptive(
+        loop, x0, gains, PLANT.vector(), midpoints, compiler=find_compiler(), method="auto", rtol=tol, atol=tol
+    )
+    for k, t_mid, dense in zip(starts, midpoints, runs.states[0], strict=True):
+        local = solve_ivp(
+            lambda _t, s: ref.closed_loop(s, gains, PLANT.vector()), (steps[k, 0], steps[k + 1, 0]), steps[k, 1:],
+            method="DOP853", rtol=1e-13, atol=1e-13, t_eval=[t_mid, steps[k + 1, 0]],
+        )  # fmt: skip
+        scale = tol * (1.0 + np.abs(steps[k, 1:]))
+        assert np.all(np.abs(dense - local.y[:, 0]) < 3 * scale)
+        assert np.all(np.abs(steps[k + 1, 1:] - local.y[:, 1]) < 3 * scale)
 
 
 def test_auto_batches_equal_single_runs_whatever_the_threads():

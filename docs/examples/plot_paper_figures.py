@@ -13,7 +13,7 @@ from pendulum.paper import response_figure
 
 # %%
 # Case 1: swing-up and return to the start. The simulation is the default method, "auto" (DOP853,
-# then Rodas4 once the run is stiff), in compiled C at ``rtol = atol = 1e-10``, kept on a 1 ms grid.
+# then BDF once the run is stiff), in compiled C at ``rtol = atol = 1e-10``, kept on a 1 ms grid.
 case = pendulum.paper_case(1)
 traj = pendulum.simulate(
     case.x0, case.t_final, params=case.params, controller=case.controller, rtol=1e-10, atol=1e-10, n_points=30001

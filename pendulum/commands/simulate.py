@@ -73,8 +73,7 @@ def register(subparsers) -> None:
         "--method",
         choices=("auto", "dop853", "dopri5", "cvodes", "rk4"),
         default=None,
-        help="integrator (default: auto, DOP853 switching to Rodas4 where stiff, if a C compiler is found; "
-        "else cvodes)",
+        help="integrator (default: auto, DOP853 switching to BDF where stiff, if a C compiler is found; else cvodes)",
     )
     parser.add_argument("--rtol", type=float, help="relative tolerance (default 1e-10; not rk4)")
     parser.add_argument("--atol", type=float, help="absolute tolerance (default 1e-10; not rk4)")

@@ -1,4 +1,4 @@
-"""Adaptive integration of any closed loop in compiled C: DOPRI5, DOP853, and DOP853 switching to Rodas4.
+"""Adaptive integration of any closed loop in compiled C: DOPRI5, DOP853, and DOP853 switching to BDF.
 
 The right-hand side is the composed closed loop ``f(x, u(x))``
 (:func:`pendulum.model.closed_loop_of`), turned into C by CasADi's code
@@ -18,14 +18,16 @@ step-size controller:
   with beta = 0.04 as in Hairer's ``dopri5.f``;
 - ``"dop853"``: Dormand-Prince 8(5,3) with FSAL and its 7th-order dense
   output (Hairer's ``dop853.f``; SciPy's ``DOP853``), beta = 0;
-- ``"auto"``: DOP853 while the run is not stiff, and the L-stable Rosenbrock
-  method Rodas4 (Hairer and Wanner, with the exact Jacobian CasADi emits)
-  where it is: DOP853 detects stiffness from its own stages as ``dop853.f``
-  does, Rodas4 hands back when ``h ||J||`` is small (LSODA's idea, with a
-  Runge-Kutta pair instead of Adams).  Once the pendulum is up, the closed
-  loop's fast upright mode (-113 1/s with the paper's gains) limits explicit
-  steps by stability, not accuracy; there Rodas4 needs about half the
-  evaluations.  Until it first switches, ``"auto"`` takes exactly DOP853's steps.
+- ``"auto"``: DOP853 while the run is not stiff, and SciPy's variable-order
+  BDF (``scipy.integrate.BDF``, orders 1 to 5, simplified Newton iterations
+  with the exact Jacobian CasADi emits, evaluated again only when they do not
+  converge) where it is: DOP853 detects stiffness from its own stages as
+  ``dop853.f`` does, BDF hands back when ``h ||J||`` is small (LSODA's idea,
+  with a Runge-Kutta pair instead of Adams).  Once the pendulum is up, the
+  closed loop's fast upright mode (-113 1/s with the paper's gains) limits
+  explicit steps by stability, not accuracy; there BDF takes steps of 50-120 ms
+  for about two evaluations each, where DOP853 spends 12 to 15 on 50 ms.
+  Until it first switches, ``"auto"`` takes exactly DOP853's steps.
 
 ``rtol`` and ``atol`` mean what they mean in ``scipy.integrate.solve_ivp``
 (the error norm is the RMS of ``err / (atol + rtol max(|y|, |y_new|))``), and
@@ -75,7 +77,7 @@ __all__ = [
 ]
 
 #: The adaptive methods: Dormand-Prince 5(4) and 8(5,3), both with dense output, and "auto": DOP853 that
-#: switches to the L-stable Rosenbrock method Rodas4 where the problem is stiff, and back (see adaptive.c).
+#: switches to SciPy's variable-order BDF where the problem is stiff, and back (see adaptive.c).
 ADAPTIVE_METHODS = ("dopri5", "dop853", "auto")
 
 #: Outcome of a run of :func:`integrate_adaptive`, indexed by the driver's status code.
@@ -133,7 +135,7 @@ class AdaptiveRuns:
         Accepted and rejected steps, and evaluations of the right-hand side
         (the initial-step choice and the dense outputs included).
     jacobians : numpy.ndarray of int, shape (B,)
-        Evaluations of the Jacobian (``"auto"``'s Rodas4 steps; 0 otherwise).
+        Evaluations of the Jacobian (``"auto"``'s BDF stretches; 0 otherwise).
     trace : numpy.ndarray, shape (steps, 5), or None
         ``(t, state)`` after each accepted step of a single run, if asked for.
 
@@ -170,7 +172,7 @@ def _source(loop: ClosedLoop) -> str:
     params = ca.SX.sym("params", _NP)
     rhs = ca.Function("pendulum_rhs", [state, gains, params], [loop.rhs(state, gains, params)])
     force = ca.Function("pendulum_force", [state, gains, params], [loop.force(state, gains, params)])
-    # the Jacobian of the closed loop, dense and column-major, for the Rodas4 steps of method "auto"
+    # the Jacobian of the closed loop, dense and column-major, for the BDF stretches of method "auto"
     jacobian = ca.Function("pendulum_jac", [state, gains, params], [ca.densify(loop.jacobian(state, gains, params))])
     generator = ca.CodeGenerator("pendulum_rhs.c", {"with_header": False, "casadi_real": "double"})
     functions = (rhs, force, jacobian)
@@ -398,7 +400,7 @@ def integrate_adaptive(
     compiler : str
         Path of the C compiler (see :func:`pendulum.simulation.find_compiler`).
     method : {"dopri5", "dop853", "auto"}
-        The embedded pair, or ``"auto"``: DOP853 switching to Rodas4 where the run is stiff.
+        The embedded pair, or ``"auto"``: DOP853 switching to BDF where the run is stiff.
     rtol, atol : float
         Relative and absolute tolerances, as in ``scipy.integrate.solve_ivp``
         (``rtol`` at least 100 machine epsilons).

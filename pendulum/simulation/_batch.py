@@ -431,7 +431,7 @@ def simulate_batch(
         system C compiler, cached on disk; if no compiler is found, or it
         fails, it warns once per call and uses ``"numpy"``, the
         numpy-vectorised RK4.  ``"dopri5"``, ``"dop853"`` and ``"auto"`` (DOP853
-        switching to Rodas4 where a run is stiff) are the adaptive methods of
+        switching to BDF where a run is stiff) are the adaptive methods of
         :func:`pendulum.simulation.integrate_adaptive` in compiled C
         (each run its own steps, error control ``rtol``/``atol``); they stop
         a run as soon as it is non-finite or beyond ``tolerance.runaway``, and

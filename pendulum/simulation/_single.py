@@ -3,7 +3,7 @@
 The right-hand side is the composed closed loop ``f(x, u(x))`` of the
 controller (:func:`pendulum.model.closed_loop_of`); nothing here re-derives
 the model.  The default integrator is ``"auto"`` where a C compiler is found
-(DOP853, switching to the Rosenbrock method Rodas4 where the run is stiff),
+(DOP853, switching to SciPy's variable-order BDF where the run is stiff),
 else CVODES (BDF with Newton iterations and the exact Jacobian from CasADi's
 algorithmic differentiation); ``method="rk4"`` is the fixed-step classical
 Runge-Kutta scheme also used by :func:`pendulum.simulate_batch`;
@@ -505,10 +505,10 @@ def simulate(
         None (the default): ``"auto"`` where a C compiler is found (at equal
         accuracy the fastest here, see the README's benchmarks), else
         ``"cvodes"``; the method used is ``Trajectory.method``.
-        ``"auto"``: DOP853 while the run is not stiff, the L-stable Rosenbrock
-        method Rodas4 (exact Jacobian) where it is, as DOP853's own stages
-        detect it (``info["njevals"]`` counts the Jacobians); until it first
-        switches it takes exactly DOP853's steps.
+        ``"auto"``: DOP853 while the run is not stiff, SciPy's variable-order
+        BDF (exact Jacobian) where it is, as DOP853's own stages detect it
+        (``info["njevals"]`` counts the Jacobians); until it first switches
+        it takes exactly DOP853's steps.
         ``"cvodes"``: variable-step BDF with error control ``rtol``/``atol``,
         for stiff cases.
         ``"rk4"``: fixed-step classical Runge-Kutta with step ``dt`` (or

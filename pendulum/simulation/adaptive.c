@@ -25,7 +25,7 @@
  *           dopri5.f; the same interpolant as SciPy's RK45).
  *   DOP853  Dormand-Prince 8(5,3), 12 stages + FSAL, and its dense output of order 7 from 3 extra
  *           stages (Hairer's dop853.f; coefficients as transcribed in SciPy's dop853_coefficients.py).
- *   AUTO    DOP853 while the problem is not stiff, the Rosenbrock method Rodas4 where it is (see "AUTO"
+ *   AUTO    DOP853 while the problem is not stiff, SciPy's variable-order BDF where it is (see "BDF" and "AUTO"
  *           below): the closed loop's upright mode of -113 1/s limits explicit steps by stability once
  *           the pendulum is up.
  *
@@ -81,6 +81,7 @@
 #define MAX_STAGES 16
 #define MAX_DENSE_TERMS 7
 #define PENDULUM_MAX_LANES 8
+#define BDF_MAX_ORDER 5
 #define LOG_MIN_ERR_OLD (-9.210340371976184) /* log(1e-4): dopri5.f's floor of the previous error */
 #define EXPORT __attribute__((visibility("default")))
 /* complete unrolling of the loops over stages, so that the tableau's coefficients become constants */
@@ -110,6 +111,7 @@ typedef struct {
     int dense_rows;        /* rows of d: the terms F3.. of the dense output */
     int error_order;       /* q: the order of the error estimate; the local error ~ h^(q + 1) */
     int two_estimates;     /* 1: the error norm combines the estimates e and e3 as dop853.f does */
+    int monomial_dense;    /* 1: the dense output is y + theta (F0 + theta (F1 + theta (F2 + ...))) instead */
     double beta;           /* default beta of the PI step-size controller */
     double beta_weight;    /* w of alpha = 1/(q + 1) - w beta (Hairer's codes: 0.75 in dopri5.f, 0.2 in dop853.f) */
     double c[MAX_STAGES];
@@ -267,42 +269,6 @@ static __attribute__((noinline, flatten, nonnull)) void rhs(const double *x, con
     pendulum_rhs(arg, res, iw, w, 0);
 }
 
-/* ---- Rodas4, for the stiff stretches of method AUTO ----
- * Hairer & Wanner's RODAS (Solving Ordinary Differential Equations II, 2nd ed., Sec. IV.7; rodas.f), an
- * L-stable, stiffly accurate Rosenbrock method of order 4 with an embedded order-3 estimate and a continuous
- * extension of order 3, in the W-transformed form of OrdinaryDiffEq.jl's Rodas4 (coefficients as tabulated
- * there).  With W = I / (h gamma) - J (J the exact Jacobian at y):
- *   k_i = W^-1 (f(u_i) + sum_{j<i} C[i][j] k_j / h),  u_1 = y, u_i = y + sum_{j<i} a[i][j] k_j (i = 2..5),
- *   u_6 = u_5 + k_5,  y_new = u_6 + k_6,  error estimate k_6,
- *   y(t + theta h) = (1 - theta) y + theta (y_new + (1 - theta) (d0 + theta d1)),  d_r = sum_j H[r][j] k_j,
- * which is Hairer's dense form y + theta (F0 + (1 - theta) (F1 + theta F2)) with F0 = y_new - y, F1 = d0,
- * F2 = d1.  Five evaluations of f and one of J per step (f(y) is the last evaluation of the step before). */
-typedef struct {
-    double gamma;
-    double a[5][4]; /* rows 1..4: the stage inputs u_2..u_5 */
-    double C[6][5]; /* rows 1..5 */
-    double H[2][5];
-} rosenbrock;
-
-static const rosenbrock RODAS4 = {
-    .gamma = 0.25,
-    .a = {[1] = {1.544},
-          [2] = {0.9466785280815826, 0.2557011698983284},
-          [3] = {3.314825187068521, 2.896124015972201, 0.9986419139977817},
-          [4] = {1.221224509226641, 6.019134481288629, 12.53708332932087, -0.6878860361058950}},
-    .C = {[1] = {-5.6688},
-          [2] = {-2.430093356833875, -0.2063599157091915},
-          [3] = {-0.1073529058151375, -9.594562251023355, -20.47028614809616},
-          [4] = {7.496443313967647, -10.24680431464352, -33.99990352819905, 11.70890893206160},
-          [5] = {8.083246795921522, -7.981132988064893, -31.52159432874371, 16.31930543123136, -6.058818238834054}},
-    .H = {{10.12623508344586, -7.487995877610167, -34.80091861555747, -7.992771707568823, 1.025137723295662},
-          {-0.6762803392801253, 6.087714651680015, 16.43084320892478, 24.76722511418386, -6.594389125716872}},
-};
-
-/* What the shared stepping code (conclude, crossing, dense_eval) needs to know of a Rodas4 step: K[1] is
- * f(y_new), the dense output has the three terms F0, F1, F2, and the error estimate has order 3. */
-static const tableau RODAS4_STEP = {.stages = 1, .dense_stages = 0, .dense_rows = 0, .error_order = 3};
-
 /* The Jacobian of the closed loop (CasADi's pendulum_jac, dense and column-major). */
 static __attribute__((noinline, flatten, nonnull)) void jacobian(const double *x, const double *gains,
                                                                  const double *params, double *J) {
@@ -354,57 +320,6 @@ static inline int invert(double A[NX][NX], double inverse[NX][NX]) {
             x[k] /= A[k][k];
         }
         for (int i = 0; i < NX; ++i) inverse[i][c] = x[i];
-    }
-    return 1;
-}
-
-/* A Rodas4 step of size h from y (K[0] = f(y), J the Jacobian at y): y_new, the error estimate err and the
- * dense terms F.  Returns 0 if W is singular or not finite (the step is then rejected). */
-static inline int rodas_step(const rosenbrock *M, const double *gains, const double *params, const double *y,
-                             const double *f0, const double *J, double h, double *y_new, double *err,
-                             double F[][NX]) {
-    double W[NX][NX], inverse[NX][NX], k[6][NX], u[NX], v[NX];
-    const double diagonal = 1.0 / (h * M->gamma), inv_h = 1.0 / h;
-    for (int i = 0; i < NX; ++i)
-        for (int j = 0; j < NX; ++j) W[i][j] = (i == j ? diagonal : 0.0) - J[j * NX + i];
-    if (!invert(W, inverse)) return 0;
-    for (int s = 0; s < 6; ++s) {
-        if (s == 0) {
-            for (int i = 0; i < NX; ++i) v[i] = f0[i];
-        } else {
-            for (int i = 0; i < NX; ++i) {
-                if (s < 5) {
-                    double sum = 0.0;
-                    for (int j = 0; j < s; ++j) sum += M->a[s][j] * k[j][i];
-                    u[i] = y[i] + sum;
-                } else {
-                    u[i] += k[4][i]; /* u_6 = u_5 + k_5 */
-                }
-            }
-            rhs(u, gains, params, v);
-            for (int i = 0; i < NX; ++i) {
-                double sum = 0.0;
-                for (int j = 0; j < s; ++j) sum += M->C[s][j] * k[j][i];
-                v[i] += sum * inv_h;
-            }
-        }
-        for (int i = 0; i < NX; ++i) {
-            double sum = 0.0;
-            for (int j = 0; j < NX; ++j) sum += inverse[i][j] * v[j];
-            k[s][i] = sum;
-        }
-    }
-    for (int i = 0; i < NX; ++i) {
-        double d0 = 0.0, d1 = 0.0;
-        for (int j = 0; j < 5; ++j) {
-            d0 += M->H[0][j] * k[j][i];
-            d1 += M->H[1][j] * k[j][i];
-        }
-        y_new[i] = u[i] + k[5][i];
-        err[i] = k[5][i];
-        F[0][i] = y_new[i] - y[i];
-        F[1][i] = d0;
-        F[2][i] = d1;
     }
     return 1;
 }
@@ -493,10 +408,10 @@ static inline __attribute__((always_inline)) void dense_terms(const tableau *T, 
     dense_coefficients(T, y, y_new, h, K, F);
 }
 
-/* y(t + theta h) from the dense-output terms. */
+/* y(t + theta h) from the dense-output terms (Hairer's form, or a polynomial in theta: see monomial_dense). */
 static inline __attribute__((always_inline)) void dense_eval(const tableau *T, double F[][NX], const double *y,
                                                              double theta, double *out) {
-    const double weight[2] = {theta, 1.0 - theta};
+    const double weight[2] = {theta, T->monomial_dense ? theta : 1.0 - theta};
     for (int i = 0; i < NX; ++i) {
         double acc = 0.0;
         UNROLL
@@ -571,16 +486,23 @@ typedef struct {
     double t, h, t_new, step, log_err_old;
     int64_t accepted, rejected, evaluations, jacobians, next;
     int after_rejection, trial_nonfinite, status;
-    int have_jacobian; /* AUTO: J holds the Jacobian at y (kept through rejected Rodas4 steps) */
     double y[NX], y_new[NX];
     double K[MAX_STAGES][NX];
-    double J[NX * NX]; /* column-major, as CasADi writes it */
+    /* AUTO's BDF stretches (see "BDF" below): the backward differences D[j] = nabla^j y at the step R->h,
+     * the order, the accepted steps since h or the order last changed, the Jacobian J (column-major, as CasADi
+     * writes it; have_jacobian: J was evaluated at some state of this stretch, jacobian_current: at the
+     * present step) and the inverse of I - c J (iteration_valid: for the present h and order). */
+    double D[BDF_MAX_ORDER + 3][NX];
+    double J[NX * NX];
+    double iteration[NX][NX];
+    int order, equal_steps, have_jacobian, jacobian_current, iteration_valid;
+    double h_explicit; /* the step DOP853 took last before the stretch */
 } run_state;
 
 /* x(t + theta h) alone, by the dense output (the same arithmetic as dense_eval's for that component). */
 static inline __attribute__((always_inline)) double dense_x(const tableau *T, double F[][NX], const double *y,
                                                             double theta) {
-    const double weight[2] = {theta, 1.0 - theta};
+    const double weight[2] = {theta, T->monomial_dense ? theta : 1.0 - theta};
     double acc = 0.0;
     UNROLL
     for (int k = 3 + T->dense_rows - 1; k >= 0; --k) acc = (F[k][PENDULUM_IX] + acc) * weight[k & 1];
@@ -724,7 +646,7 @@ static inline __attribute__((always_inline)) int conclude(const tableau *T, cons
     R->after_rejection = 0;
     const double *t_out = P->t_out;
     double own[MAX_DENSE_TERMS][NX];
-    double (*F)[NX] = given != NULL ? given : own; /* Rodas4 steps bring their dense output */
+    double (*F)[NX] = given != NULL ? given : own; /* BDF steps (and the switch to BDF) bring theirs */
     int have_dense = given != NULL;
     double theta_event = 0.0; /* > 0: the cart leaves the track at t + theta_event step */
     if (P->x_max < INFINITY && may_leave(T, P, R) && all_finite(R->y_new) && all_finite(R->K[T->stages])) {
@@ -902,16 +824,255 @@ static void runs_dop853(const problem *P, const batch *B, int lanes, int64_t *co
     integrate_runs(&DOP853, P, B, lanes, counter, chunk);
 }
 
-/* ---- AUTO: DOP853, switching to Rodas4 where the problem is stiff (the idea of LSODA) ----
+/* ---- BDF, for the stiff stretches of method AUTO ----
+ * SciPy's BDF (scipy/integrate/_ivp/bdf.py; Shampine & Reichelt, "The MATLAB ODE suite", SIAM J. Sci. Comput.
+ * 18, 1997): the numerical differentiation formulas of orders 1 to 5 (BDF with ode15s's kappa), with variable
+ * order and quasi-constant step size.  The past is held as the backward differences D[j] = nabla^j y_n at the
+ * step h; a change of step or order re-samples them (change_D).  Each step solves its implicit equation by a
+ * simplified Newton iteration with the matrix I - c J (c = h / alpha_k) inverted once and kept while h and the
+ * order stay; J is the exact Jacobian CasADi emits, evaluated again only when the iteration does not converge.
+ * The constants, the Newton test, the error estimate, the order selection and the step control are SciPy's.
+ * Two differences: a stretch starts at order 5 from the history of the last DOP853 step (its dense output at
+ * seven points h apart, h a sixth of that step) instead of order 1, and the dense output on an accepted step is
+ * the interpolating polynomial of the step's own order through its grid (as in SciPy), in powers of theta. */
+#define BDF_NEWTON_MAXITER 4
+#define BDF_MIN_FACTOR 0.2
+#define BDF_MAX_FACTOR 10.0
+
+/* kappa of ode15s; gamma_k = sum_{i <= k} 1/i; alpha_k = (1 - kappa_k) gamma_k; the error constant of order k is
+ * kappa_k gamma_k + 1 / (k + 1). */
+static const double BDF_KAPPA[BDF_MAX_ORDER + 1] = {0.0, -0.1850, -1.0 / 9.0, -0.0823, -0.0415, 0.0};
+static const double BDF_GAMMA[BDF_MAX_ORDER + 1] = {0.0, 1.0, 1.5, 11.0 / 6.0, 25.0 / 12.0, 137.0 / 60.0};
+
+static inline double bdf_alpha(int k) { return (1.0 - BDF_KAPPA[k]) * BDF_GAMMA[k]; }
+
+static inline double bdf_error_constant(int k) { return BDF_KAPPA[k] * BDF_GAMMA[k] + 1.0 / (k + 1); }
+
+/* What the shared stepping code (conclude, crossing, dense_eval) needs to know of a BDF step: K[1] is f at the
+ * last Newton iterate (within the Newton tolerance of y_new), and the dense output has up to five terms in
+ * powers of theta. */
+static const tableau BDF_STEP = {.stages = 1, .dense_rows = 2, .error_order = BDF_MAX_ORDER, .monomial_dense = 1};
+
+/* SciPy's compute_R(k, 1), the same for every order k (its leading (k + 1) x (k + 1) block): the signed binomial
+ * coefficients U[i][j] = (-1)^i C(j, i), which are their own inverse. */
+static const double BDF_BINOMIAL[BDF_MAX_ORDER + 1][BDF_MAX_ORDER + 1] = {
+    {1, 1, 1, 1, 1, 1},  {0, -1, -2, -3, -4, -5}, {0, 0, 1, 3, 6, 10},
+    {0, 0, 0, -1, -4, -10}, {0, 0, 0, 0, 1, 5},   {0, 0, 0, 0, 0, -1},
+};
+
+/* SciPy's compute_R(order, factor): the (order + 1) x (order + 1) matrix that, with BDF_BINOMIAL, re-samples
+ * backward differences at a step `factor` times the present one: R[i][j] = prod_{r = 1..i} (r - 1 - factor j) / r. */
+static void bdf_resampling(int order, double factor, double R[BDF_MAX_ORDER + 1][BDF_MAX_ORDER + 1]) {
+    static const double reciprocal[BDF_MAX_ORDER + 1] = {0.0, 1.0, 1.0 / 2, 1.0 / 3, 1.0 / 4, 1.0 / 5};
+    for (int j = 0; j <= order; ++j) R[0][j] = 1.0;
+    for (int i = 1; i <= order; ++i)
+        for (int j = 0; j <= order; ++j) R[i][j] = R[i - 1][j] * (i - 1 - factor * j) * reciprocal[i];
+}
+
+/* SciPy's change_D: the differences of run R at the step `factor` times the present one (its order kept);
+ * equal steps start again from zero, and the Newton matrix is out of date. */
+static void bdf_change_step(run_state *R, double factor) {
+    const int k = R->order;
+    double Rm[BDF_MAX_ORDER + 1][BDF_MAX_ORDER + 1], RU[BDF_MAX_ORDER + 1][BDF_MAX_ORDER + 1];
+    double D[BDF_MAX_ORDER + 1][NX];
+    bdf_resampling(k, factor, Rm);
+    for (int i = 0; i <= k; ++i)
+        for (int j = 0; j <= k; ++j) {
+            double sum = 0.0;
+            for (int m = 0; m <= j; ++m) sum += Rm[i][m] * BDF_BINOMIAL[m][j]; /* (BDF_BINOMIAL is upper triangular) */
+            RU[i][j] = sum;
+        }
+    for (int j = 0; j <= k; ++j)
+        for (int i = 0; i < NX; ++i) {
+            double sum = 0.0;
+            for (int m = 0; m <= k; ++m) sum += RU[m][j] * R->D[m][i];
+            D[j][i] = sum;
+        }
+    for (int j = 0; j <= k; ++j)
+        for (int i = 0; i < NX; ++i) R->D[j][i] = D[j][i];
+    R->h *= factor;
+    R->equal_steps = 0;
+    R->iteration_valid = 0;
+}
+
+/* Start a BDF stretch of run R at the end of its DOP853 step from y_old (dense-output terms F, step size
+ * `step`): order 5, h = step / 6, and D[0..6] the backward differences of the dense output at t - j h. */
+static void bdf_start(run_state *R, const double *y_old, double F[][NX], double step) {
+    double v[BDF_MAX_ORDER + 2][NX];
+    const int points = BDF_MAX_ORDER + 2;
+    for (int i = 0; i < NX; ++i) v[0][i] = R->y[i];
+    for (int j = 1; j < points; ++j) dense_eval(&DOP853, F, y_old, 1.0 - (double)j / (points - 1), v[j]);
+    for (int k = 1; k < points; ++k) /* v[j] becomes nabla^k y at t - (j - k) h for j >= k */
+        for (int j = points - 1; j >= k; --j)
+            for (int i = 0; i < NX; ++i) v[j][i] = v[j - 1][i] - v[j][i];
+    for (int j = 0; j < points; ++j)
+        for (int i = 0; i < NX; ++i) R->D[j][i] = v[j][i];
+    for (int i = 0; i < NX; ++i) R->D[BDF_MAX_ORDER + 2][i] = 0.0;
+    R->order = BDF_MAX_ORDER;
+    R->h = step / (points - 1);
+    R->h_explicit = step;
+    R->equal_steps = 0;
+    R->have_jacobian = R->jacobian_current = R->iteration_valid = 0;
+}
+
+/* SciPy's solve_bdf_system: the simplified Newton iteration for y = y_predict + d of the step of run R, from
+ * c, psi and the error scale.  Returns 1 if it converged (y, d, and in f_last f at the last iterate before
+ * the final correction); *iterations counts the evaluations of f. */
+static int bdf_newton(const problem *P, run_state *R, const double *y_predict, double c, const double *psi,
+                      const double *scale, double *y, double *d, double *f_last, int *iterations) {
+    const double tolerance = MAX(10.0 * 2.220446049250313e-16 / P->rtol, MIN(0.03, sqrt(P->rtol)));
+    double dy_norm_old = -1.0;
+    for (int i = 0; i < NX; ++i) y[i] = y_predict[i], d[i] = 0.0;
+    for (int k = 0; k < BDF_NEWTON_MAXITER; ++k) {
+        double residual[NX], dy[NX];
+        rhs(y, R->gains, R->params, f_last);
+        *iterations = k + 1;
+        if (!all_finite(f_last)) {
+            R->trial_nonfinite = 1;
+            return 0;
+        }
+        for (int i = 0; i < NX; ++i) residual[i] = c * f_last[i] - psi[i] - d[i];
+        for (int i = 0; i < NX; ++i) {
+            double sum = 0.0;
+            for (int j = 0; j < NX; ++j) sum += R->iteration[i][j] * residual[j];
+            dy[i] = sum;
+        }
+        const double dy_norm = rms_scaled(dy, scale);
+        const double rate = dy_norm_old >= 0.0 ? dy_norm / dy_norm_old : -1.0;
+        double rate_power = 1.0; /* rate^(BDF_NEWTON_MAXITER - k), by multiplication (pow costs more) */
+        for (int m = k; m < BDF_NEWTON_MAXITER; ++m) rate_power *= rate;
+        if (rate >= 0.0 && (rate >= 1.0 || rate_power / (1.0 - rate) * dy_norm > tolerance)) return 0;
+        if (!(dy_norm < INFINITY)) return 0;
+        for (int i = 0; i < NX; ++i) y[i] += dy[i], d[i] += dy[i];
+        if (dy_norm == 0.0 || (rate >= 0.0 && rate / (1.0 - rate) * dy_norm < tolerance)) return 1;
+        dy_norm_old = dy_norm;
+    }
+    return 0;
+}
+
+/* The dense-output terms of the accepted BDF step of run R (its differences updated, its order k and step h
+ * not yet changed): the interpolating polynomial y(t_new + s h) = sum_j D[j] prod_{i < j} (s + i) / (i + 1)
+ * of SciPy's BdfDenseOutput, with s = theta - 1, in powers of theta: F[m - 1] holds the coefficient of
+ * theta^m (the constant term is y, the state at theta = 0).  BDF_BASIS[j][m] is the coefficient of theta^m in
+ * prod_{i < j} (theta - 1 + i) / (i + 1). */
+static const double BDF_BASIS[BDF_MAX_ORDER + 1][BDF_MAX_ORDER + 1] = {
+    {1, 0, 0, 0, 0, 0},
+    {-1, 1, 0, 0, 0, 0},
+    {0, -1.0 / 2, 1.0 / 2, 0, 0, 0},
+    {0, -1.0 / 6, 0, 1.0 / 6, 0, 0},
+    {0, -1.0 / 12, -1.0 / 24, 1.0 / 12, 1.0 / 24, 0},
+    {0, -1.0 / 20, -1.0 / 24, 1.0 / 24, 1.0 / 24, 1.0 / 120},
+};
+
+static void bdf_dense_terms(const run_state *R, double F[][NX]) {
+    for (int m = 1; m <= BDF_MAX_ORDER; ++m)
+        for (int i = 0; i < NX; ++i) {
+            double sum = 0.0;
+            for (int j = m; j <= R->order; ++j) sum += BDF_BASIS[j][m] * R->D[j][i];
+            F[m - 1][i] = sum;
+        }
+}
+
+/* One BDF attempt of run R at its step R->h (the last to t_end).  Accepted: returns 1 with y_new, K[1], the
+ * dense terms F, and R->h, R->order and D made ready for the next step.
+ * Rejected: returns 0 with R->h (and D) reduced. */
+static int bdf_attempt(const problem *P, run_state *R, double F[][NX]) {
+    if (R->t + R->h >= P->t_end) { /* the last step ends at t_end */
+        if (R->t + R->h != P->t_end) bdf_change_step(R, (P->t_end - R->t) / R->h);
+        R->t_new = P->t_end;
+    } else {
+        R->t_new = R->t + R->h;
+    }
+    R->step = R->t_new - R->t;
+    const int k = R->order;
+    double y_predict[NX], psi[NX], scale[NX], y[NX], d[NX];
+    for (int i = 0; i < NX; ++i) {
+        double sum = 0.0, weighted = 0.0;
+        for (int j = 0; j <= k; ++j) sum += R->D[j][i];
+        for (int j = 1; j <= k; ++j) weighted += BDF_GAMMA[j] * R->D[j][i];
+        y_predict[i] = sum;
+        psi[i] = weighted / bdf_alpha(k);
+        scale[i] = P->atol + P->rtol * fabs(sum);
+    }
+    const double c = R->h / bdf_alpha(k);
+    int iterations = 0, converged = 0;
+    for (;;) {
+        if (!R->have_jacobian) {
+            jacobian(y_predict, R->gains, R->params, R->J);
+            ++R->jacobians;
+            R->have_jacobian = R->jacobian_current = 1;
+            R->iteration_valid = 0;
+        }
+        if (!R->iteration_valid) {
+            double W[NX][NX];
+            for (int i = 0; i < NX; ++i)
+                for (int j = 0; j < NX; ++j) W[i][j] = (i == j ? 1.0 : 0.0) - c * R->J[j * NX + i];
+            R->iteration_valid = invert(W, R->iteration);
+        }
+        int used = 0;
+        converged = R->iteration_valid && bdf_newton(P, R, y_predict, c, psi, scale, y, d, R->K[1], &used);
+        iterations += used;
+        if (converged || R->jacobian_current) break;
+        R->have_jacobian = 0; /* a fresh Jacobian at y_predict, and try again */
+    }
+    R->evaluations += iterations;
+    if (!converged) {
+        bdf_change_step(R, 0.5);
+        return 0;
+    }
+    const double safety = 0.9 * (2 * BDF_NEWTON_MAXITER + 1) / (2 * BDF_NEWTON_MAXITER + iterations);
+    double norm = 0.0;
+    for (int i = 0; i < NX; ++i) {
+        scale[i] = P->atol + P->rtol * fabs(y[i]);
+        const double scaled = bdf_error_constant(k) * d[i] / scale[i];
+        norm += scaled * scaled;
+    }
+    norm /= NX;
+    if (!(norm <= 1.0)) { /* rejected, also when the error is NaN (the Newton matrix is kept, as in SciPy) */
+        const double factor = norm < INFINITY ? MAX(BDF_MIN_FACTOR, safety * pow(norm, -0.5 / (k + 1))) : 0.5;
+        const int valid = R->iteration_valid;
+        bdf_change_step(R, factor);
+        R->iteration_valid = valid;
+        return 0;
+    }
+    for (int i = 0; i < NX; ++i) { /* the differences of the new step (SciPy: "this elegant code") */
+        R->y_new[i] = y[i];
+        R->D[k + 2][i] = d[i] - R->D[k + 1][i];
+        R->D[k + 1][i] = d[i];
+        for (int j = k; j >= 0; --j) R->D[j][i] += R->D[j + 1][i];
+    }
+    bdf_dense_terms(R, F);
+    R->jacobian_current = 0;
+    if (++R->equal_steps < k + 1) return 1;
+    /* the order of the next step: the one whose error estimate allows the largest step */
+    double norm_down = INFINITY, norm_up = INFINITY;
+    if (k > 1) norm_down = 0.0;
+    if (k < BDF_MAX_ORDER) norm_up = 0.0;
+    for (int i = 0; i < NX; ++i) {
+        if (k > 1) norm_down += pow(bdf_error_constant(k - 1) * R->D[k][i] / scale[i], 2);
+        if (k < BDF_MAX_ORDER) norm_up += pow(bdf_error_constant(k + 1) * R->D[k + 2][i] / scale[i], 2);
+    }
+    const double factors[3] = {pow(norm_down / NX, -0.5 / k), pow(norm, -0.5 / (k + 1)),
+                               pow(norm_up / NX, -0.5 / (k + 2))};
+    int best = 0;
+    for (int m = 1; m < 3; ++m)
+        if (factors[m] > factors[best]) best = m;
+    R->order = k + best - 1;
+    bdf_change_step(R, MIN(BDF_MAX_FACTOR, safety * factors[best]));
+    return 1;
+}
+
+/* ---- AUTO: DOP853, switching to BDF where the problem is stiff (the idea of LSODA) ----
  * DOP853 watches its own steps as dop853.f does: after an accepted step, h |lambda| is estimated by
  * h ||f(y_new) - f(y_12)|| / ||y_new - y_12|| (y_12 the input of the 12th stage, which sits at t + h).  When it
  * stays above STIFF_BOUND (about half of DOP853's stability interval, 6.1: the step is then limited by
- * stability, not accuracy) for STIFF_STEPS accepted steps, the run goes on with Rodas4, which is L-stable.
- * Rodas4 goes back to DOP853 when h ||J||_inf (an upper bound of h |lambda|) stays below NONSTIFF_BOUND for
- * NONSTIFF_STEPS accepted steps: DOP853 is then stable at that step, and needs no Jacobian.  Both keep the
- * step-size controller of the problem (Rodas4: alpha = 1/4, beta = 0), the dense output on the output times,
- * the track and runaway checks.  Runs are integrated one per thread (no lanes). */
-#define STIFF_BOUND 3.0
+ * stability, not accuracy) for STIFF_STEPS accepted steps, the run goes on with BDF (above).  BDF goes back to
+ * DOP853 when h ||J||_inf (an upper bound of h |lambda|, J the Jacobian of the stretch) stays below
+ * NONSTIFF_BOUND for NONSTIFF_STEPS accepted steps that are at least as long as DOP853's last step before the
+ * stretch (BDF starts with short steps), and a fresh Jacobian confirms it: DOP853 is then stable at that step,
+ * and needs no Jacobian.  Both keep the dense output on the output times, the track and runaway
+ * checks; BDF has its own step control (SciPy's).  Runs are integrated one per thread (no lanes). */
+#define STIFF_BOUND 2.0
 #define STIFF_STEPS 15
 #define NONSTIFF_BOUND 1.5
 #define NONSTIFF_STEPS 6
@@ -939,61 +1100,55 @@ static inline double norm_inf(const double *J) {
     return largest;
 }
 
-/* One Rodas4 attempt of run R: y_new, the dense terms F, and the squared error norm (inf if W is singular). */
-static inline double rodas_attempt(const problem *P, run_state *R, double F[][NX]) {
-    double t_new = R->t + R->h;
-    if (t_new > P->t_end) t_new = P->t_end;
-    R->t_new = t_new;
-    R->step = t_new - R->t;
-    if (!R->have_jacobian) {
-        jacobian(R->y, R->gains, R->params, R->J);
-        ++R->jacobians;
-        R->have_jacobian = 1;
-    }
-    double err[NX];
-    if (!rodas_step(&RODAS4, R->gains, R->params, R->y, R->K[0], R->J, R->step, R->y_new, err, F)) return INFINITY;
-    double norm = 0.0;
-    for (int i = 0; i < NX; ++i) {
-        const double scaled = err[i] / (P->atol + P->rtol * MAX(fabs(R->y[i]), fabs(R->y_new[i])));
-        norm += scaled * scaled;
-    }
-    return norm / NX; /* NaN if not finite: rejected */
-}
-
 /* Run R from its start to its end under AUTO.  Returns when the run is over (its status says how). */
 static void integrate_auto(const problem *P, run_state *R) {
-    const controller rodas_ctl = {P->ctl.safety, P->ctl.min_factor, P->ctl.max_factor, 0.0};
-    const double rodas_alpha = 1.0 / (RODAS4_STEP.error_order + 1);
     int stiff = 0, count = 0; /* count: consecutive accepted steps that call for the other method */
     while (!must_stop(P, R)) {
         if (!stiff) {
-            double err2;
+            double err2, F[MAX_DENSE_TERMS][NX], y_old[NX];
             run_state *lane[1] = {R};
             attempt(&DOP853, P, lane, 1, &err2);
             const int accepted = err2 < 1.0;
             const double h_lambda = accepted ? stiffness_estimate(&DOP853, R) : 0.0;
-            if (conclude(&DOP853, P, R, err2, &P->ctl, P->alpha, NULL)) return;
             if (accepted) count = h_lambda > STIFF_BOUND ? count + 1 : 0;
-            if (count >= STIFF_STEPS) {
+            const int switching = count >= STIFF_STEPS;
+            if (switching) { /* the step's dense output starts the BDF history */
+                dense_terms(&DOP853, R->gains, R->params, R->y, R->y_new, R->step, R->K, F);
+                R->evaluations += DOP853.dense_stages;
+                for (int i = 0; i < NX; ++i) y_old[i] = R->y[i];
+            }
+            const double step = R->step;
+            if (conclude(&DOP853, P, R, err2, &P->ctl, P->alpha, switching ? F : NULL)) return;
+            if (switching) {
                 stiff = 1, count = 0;
-                R->have_jacobian = 0;
-                R->log_err_old = LOG_MIN_ERR_OLD;
+                bdf_start(R, y_old, F, step);
             }
         } else {
-            double F[3][NX];
-            const double err2 = rodas_attempt(P, R, F);
-            const int accepted = err2 < 1.0;
-            const double h_rho = R->step * norm_inf(R->J);
-            if (accepted) rhs(R->y_new, R->gains, R->params, R->K[1]); /* f(y_new): K[0] of the next step */
-            R->evaluations += accepted ? 5 : 4;                          /* conclude adds the sixth */
-            if (conclude(&RODAS4_STEP, P, R, err2, &rodas_ctl, rodas_alpha, F)) return;
-            if (accepted) {
-                R->have_jacobian = 0;
-                count = h_rho < NONSTIFF_BOUND ? count + 1 : 0;
+            double F[MAX_DENSE_TERMS][NX];
+            if (!bdf_attempt(P, R, F)) {
+                ++R->rejected;
+                continue;
             }
+            R->trial_nonfinite = 0;
+            const double h_next = R->h, h_rho = R->step * norm_inf(R->J);
+            R->evaluations -= BDF_STEP.stages; /* conclude counts a stage that bdf_attempt counted already */
+            /* BDF has its own step control: conclude sees an accepted step of error 0 (no log and exp) */
+            if (conclude(&BDF_STEP, P, R, 0.0, &P->ctl, P->alpha, F)) return;
+            R->h = h_next;
+            count = h_rho < NONSTIFF_BOUND && R->step >= R->h_explicit ? count + 1 : 0;
             if (count >= NONSTIFF_STEPS) {
-                stiff = 0, count = 0;
-                R->log_err_old = LOG_MIN_ERR_OLD;
+                jacobian(R->y, R->gains, R->params, R->J);
+                ++R->jacobians;
+                R->have_jacobian = R->jacobian_current = 1;
+                R->iteration_valid = 0;
+                count = 0;
+                if (R->step * norm_inf(R->J) < NONSTIFF_BOUND) { /* confirmed: DOP853 from f(y) on */
+                    stiff = 0;
+                    rhs(R->y, R->gains, R->params, R->K[0]);
+                    ++R->evaluations;
+                    R->log_err_old = LOG_MIN_ERR_OLD;
+                    R->after_rejection = 0;
+                }
             }
         }
     }
