@@ -24,7 +24,7 @@ def finite_array(name: str, value: object, shape_hint: str) -> np.ndarray:
         array = np.asarray(value, dtype=float)
     except (TypeError, ValueError) as error:
         raise ValueError(f"{name} must be an array of real numbers {shape_hint}: {error}") from None
-    if not np.all(np.isfinite(array)):
+    if not np.isfinite(array).all():  # (the method: np.all adds a Python wrapper to every call)
         raise ValueError(f"{name} contains NaN or infinite values")
     return array
 

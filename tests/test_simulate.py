@@ -1,6 +1,8 @@
 """pendulum.simulate: accuracy against an independent SciPy solution, RK4 order, errors, caching."""
 
+import dataclasses
 import math
+import pickle
 import subprocess
 import sys
 
@@ -98,6 +100,20 @@ def test_trajectory_force_is_law_9_at_each_output_time():
     x, th, xd, thd = traj.states.T
     expected = 2 * (x - 0.5) + 140 * np.sin(th) + (6 - 3 * thd**2) * xd + 60 * thd
     np.testing.assert_allclose(traj.u, expected, rtol=1e-12, atol=1e-9)
+
+
+def test_trajectory_force_is_evaluated_once_on_first_read_and_of_the_simulated_states():
+    traj = pendulum.simulate([0.2, 2.0, 0.1, -0.3], 3.0, n_points=301)
+    x, th, xd, thd = traj.states.T
+    expected = 2 * x + 140 * np.sin(th) + (6 - 3 * thd**2) * xd + 60 * thd
+    assert callable(traj.__dict__["_u"])  # not evaluated yet
+    copied = pickle.loads(pickle.dumps(traj))  # pickling evaluates it
+    traj.states[:, 1] += 1.0  # the force is that of the run, whatever is done to the states array afterwards
+    np.testing.assert_allclose(traj.u, expected, rtol=1e-12, atol=1e-9)
+    assert traj.u is traj.u
+    np.testing.assert_array_equal(copied.u, traj.u)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        traj.u = np.zeros(301)
 
 
 def test_theta_is_continuous_and_case_1_ends_one_full_turn_from_the_start():

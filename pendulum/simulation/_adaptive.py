@@ -518,13 +518,16 @@ def _run_one(
     atol: float,
     max_steps: int,
     x_max: float = math.inf,
+    out: np.ndarray | None = None,
 ) -> AdaptiveRuns:
-    """One run for :func:`pendulum.simulate`, which has validated everything but the adaptive tolerances."""
+    """One run for :func:`pendulum.simulate`, which has validated everything but the adaptive tolerances (``out``:
+    where the (n_out, 4) states go, C-contiguous)."""
     rtol, atol = _tolerance("rtol", rtol, _MIN_RTOL), _tolerance("atol", atol, 0.0)
     library = _library(loop, compiler)
     return _run(library, method, 1, np.ascontiguousarray(state0[None, :]), np.ascontiguousarray(gains[None, :]),
                 np.ascontiguousarray(plant[None, :]), np.zeros(1), np.ascontiguousarray(t_out), rtol, atol,
-                max_steps, math.inf, library.beta[method], 1, 1, x_max=x_max)  # fmt: skip
+                max_steps, math.inf, library.beta[method], 1, 1, x_max=x_max,
+                out=None if out is None else out[None])  # fmt: skip
 
 
 def _run(
@@ -545,9 +548,11 @@ def _run(
     lanes: int,
     trace_capacity: int = 0,
     x_max: float = math.inf,
+    out: np.ndarray | None = None,
 ) -> AdaptiveRuns:
-    """The call into the driver (validated inputs; ``beta``, ``lanes`` and the trace are for tests)."""
-    out = np.empty((batch, times.size, _NX))
+    """The call into the driver (validated inputs; ``beta``, ``lanes`` and the trace are for tests; ``out``, a
+    C-contiguous (batch, n_out, 4) array to write the states into)."""
+    out = np.empty((batch, times.size, _NX)) if out is None else out
     status = np.empty(batch, dtype=np.intc)
     stats = np.empty((batch, 4), dtype=np.int64)
     t_reached = np.empty(batch)

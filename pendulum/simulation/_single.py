@@ -616,7 +616,9 @@ def simulate(
     loop = closed_loop_of(controller, u_max=u_max)
     gains, plant = np.asarray(controller.vector(), dtype=float), params.vector()
     event = None  # (t, state) where the cart left the track
-    t = np.linspace(0.0, t_final, n_points)
+    t = np.arange(n_points, dtype=float)  # np.linspace(0, t_final, n_points) to the bit, without its overhead
+    t *= t_final / (n_points - 1)
+    t[-1] = t_final
     states = np.empty((n_points, _N))
     states[0] = state0
     if method != "rk4":
@@ -629,7 +631,7 @@ def simulate(
         compiler = _compiler_for(method)
         runs = _run_one(
             loop, compiler, method, state0, gains, plant, t[1:], rtol, atol, int(max_steps),
-            math.inf if x_max is None else x_max,
+            math.inf if x_max is None else x_max, out=states[1:],
         )  # fmt: skip
         status = str(runs.status[0])
         if status == "off-track":
@@ -637,7 +639,6 @@ def simulate(
         elif status != "ok":
             reason = _ADAPTIVE_FAILURES[status].format(max_steps=max_steps)
             raise _failure(reason, float(runs.t_reached[0]), t_final, method.upper())
-        states[1:] = runs.states[0]
         info = {"nsteps": int(runs.accepted[0]), "nfevals": int(runs.evaluations[0]), "netfails": int(runs.rejected[0])}
         if method == "auto":
             info["njevals"] = int(runs.jacobians[0])
