@@ -1065,15 +1065,20 @@ static int bdf_attempt(const problem *P, run_state *R, double F[][NX]) {
 /* ---- AUTO: DOP853, switching to BDF where the problem is stiff (the idea of LSODA) ----
  * DOP853 watches its own steps as dop853.f does: after an accepted step, h |lambda| is estimated by
  * h ||f(y_new) - f(y_12)|| / ||y_new - y_12|| (y_12 the input of the 12th stage, which sits at t + h).  When it
- * stays above STIFF_BOUND (about half of DOP853's stability interval, 6.1: the step is then limited by
- * stability, not accuracy) for STIFF_STEPS accepted steps, the run goes on with BDF (above).  BDF goes back to
+ * stays above STIFF_BOUND for STIFF_STEPS accepted steps, the run goes on with BDF (above).  The bound is a
+ * quarter of DOP853's stability interval (6.1), not near it: a BDF step costs about two evaluations against
+ * DOP853's 12 to 15, so BDF pays off well before DOP853's step is limited by stability, wherever a fast mode
+ * has decayed and stays decayed; the 30 steps keep the switch out of a swing-up, where h |lambda| passes 1.5
+ * in short bursts and BDF would take many short steps.  (Measured on case 1 over rtol = atol = 1e-6 ... 1e-10:
+ * bounds of 2 and 3 with 15 steps needed up to 12 % more evaluations; 1.5 with 15 steps switched inside the
+ * swing-up at 1e-6 and 1e-8 and was slower there.)  BDF goes back to
  * DOP853 when h ||J||_inf (an upper bound of h |lambda|, J the Jacobian of the stretch) stays below
  * NONSTIFF_BOUND for NONSTIFF_STEPS accepted steps that are at least as long as DOP853's last step before the
  * stretch (BDF starts with short steps), and a fresh Jacobian confirms it: DOP853 is then stable at that step,
  * and needs no Jacobian.  Both keep the dense output on the output times, the track and runaway
  * checks; BDF has its own step control (SciPy's).  Runs are integrated one per thread (no lanes). */
-#define STIFF_BOUND 2.0
-#define STIFF_STEPS 15
+#define STIFF_BOUND 1.5
+#define STIFF_STEPS 30
 #define NONSTIFF_BOUND 1.5
 #define NONSTIFF_STEPS 6
 
