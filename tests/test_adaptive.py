@@ -503,14 +503,15 @@ def test_auto_on_a_stiff_law_takes_a_small_fraction_of_dop853s_evaluations_and_c
 
 
 def test_auto_dense_output_between_bdf_steps_is_as_accurate_as_the_steps():
-    # The BDF stretch of case 1 (t > 6 s, steps of 40-120 ms): the interpolating polynomial at the midpoint of a
+    # The BDF stretch of case 1 (t > 6 s, steps of 25-60 ms): the interpolating polynomial at the midpoint of a
     # step against SciPy started from the run's own state at the step's start, so that the global error of the
     # run does not enter; and the step's end point the same way.  Both are local errors of the size the
     # tolerance asks for.
     loop, gains, x0, tol = closed_loop_of(pendulum.Unified()), pendulum.Unified().vector(), [0.01, math.pi, 0, 0], 1e-10
     steps = traced_run(loop, "auto", x0, gains, np.array([20.0]), tol).trace
     tail = steps[steps[:, 0] > 6.0][::10]
-    assert np.diff(steps[steps[:, 0] > 6.0][:, 0]).min() > 0.02  # BDF's steps, longer than DOP853's 10 ms there
+    # BDF's steps (the last one, cut to end at 20 s, aside), longer than the 10-20 ms DOP853 takes there
+    assert np.diff(steps[steps[:, 0] > 6.0][:-1, 0]).min() > 0.02
     starts = [np.flatnonzero(steps[:, 0] == t)[0] for t in tail[:-1, 0]]
     midpoints = np.array([0.5 * (steps[k, 0] + steps[k + 1, 0]) for k in starts])
     runs = adaptive.integrate_adaptive(

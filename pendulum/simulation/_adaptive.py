@@ -25,8 +25,10 @@ step-size controller:
   ``dop853.f`` does, BDF hands back when ``h ||J||`` is small (LSODA's idea,
   with a Runge-Kutta pair instead of Adams).  Once the pendulum is up, the
   closed loop's fast upright mode (-113 1/s with the paper's gains) limits
-  explicit steps by stability, not accuracy; there BDF takes steps of 50-120 ms
-  for about two evaluations each, where DOP853 spends 12 to 15 on 50 ms.
+  explicit steps by stability, not accuracy; there BDF takes steps of 25 to
+  60 ms (case 1 at rtol = atol = 1e-10) for about two evaluations each, where
+  DOP853 spends 12 to 15 on a step of at most 50 ms.  BDF runs at a twentieth
+  of the tolerances, so that both phases are about as accurate (see adaptive.c).
   Until it first switches, ``"auto"`` takes exactly DOP853's steps.
 
 ``rtol`` and ``atol`` mean what they mean in ``scipy.integrate.solve_ivp``

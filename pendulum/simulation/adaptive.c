@@ -844,6 +844,16 @@ static void runs_dop853(const problem *P, const batch *B, int lanes, int64_t *co
 static const double BDF_KAPPA[BDF_MAX_ORDER + 1] = {0.0, -0.1850, -1.0 / 9.0, -0.0823, -0.0415, 0.0};
 static const double BDF_GAMMA[BDF_MAX_ORDER + 1] = {0.0, 1.0, 1.5, 11.0 / 6.0, 25.0 / 12.0, 137.0 / 60.0};
 
+/* BDF controls the local error of the solution it carries on, where DOP853 (and Rodas) control the error of a
+ * lower-order companion and carry on the higher-order solution: at one tolerance a BDF stretch ends up ten to
+ * twenty times less accurate than a DOP853 stretch (the final states of the batch benchmark's subset, settled
+ * runs: median error 9.5e-7 against 7.8e-8 at rtol = atol = 1e-7).  So that "auto" means one accuracy in both
+ * of its phases, BDF runs at BDF_TOLERANCE times the tolerances (rtol not below SciPy's floor of 100 machine
+ * epsilons). */
+#define BDF_TOLERANCE 0.05
+
+static inline double bdf_rtol(double rtol) { return MAX(BDF_TOLERANCE * rtol, 2.220446049250313e-14); }
+
 static inline double bdf_alpha(int k) { return (1.0 - BDF_KAPPA[k]) * BDF_GAMMA[k]; }
 
 static inline double bdf_error_constant(int k) { return BDF_KAPPA[k] * BDF_GAMMA[k] + 1.0 / (k + 1); }
@@ -920,7 +930,8 @@ static void bdf_start(run_state *R, const double *y_old, double F[][NX], double 
  * the final correction); *iterations counts the evaluations of f. */
 static int bdf_newton(const problem *P, run_state *R, const double *y_predict, double c, const double *psi,
                       const double *scale, double *y, double *d, double *f_last, int *iterations) {
-    const double tolerance = MAX(10.0 * 2.220446049250313e-16 / P->rtol, MIN(0.03, sqrt(P->rtol)));
+    const double rtol = bdf_rtol(P->rtol);
+    const double tolerance = MAX(10.0 * 2.220446049250313e-16 / rtol, MIN(0.03, sqrt(rtol)));
     double dy_norm_old = -1.0;
     for (int i = 0; i < NX; ++i) y[i] = y_predict[i], d[i] = 0.0;
     for (int k = 0; k < BDF_NEWTON_MAXITER; ++k) {
@@ -985,6 +996,7 @@ static int bdf_attempt(const problem *P, run_state *R, double F[][NX]) {
     }
     R->step = R->t_new - R->t;
     const int k = R->order;
+    const double rtol = bdf_rtol(P->rtol), atol = BDF_TOLERANCE * P->atol;
     double y_predict[NX], psi[NX], scale[NX], y[NX], d[NX];
     for (int i = 0; i < NX; ++i) {
         double sum = 0.0, weighted = 0.0;
@@ -992,7 +1004,7 @@ static int bdf_attempt(const problem *P, run_state *R, double F[][NX]) {
         for (int j = 1; j <= k; ++j) weighted += BDF_GAMMA[j] * R->D[j][i];
         y_predict[i] = sum;
         psi[i] = weighted / bdf_alpha(k);
-        scale[i] = P->atol + P->rtol * fabs(sum);
+        scale[i] = atol + rtol * fabs(sum);
     }
     const double c = R->h / bdf_alpha(k);
     int iterations = 0, converged = 0;
@@ -1023,7 +1035,7 @@ static int bdf_attempt(const problem *P, run_state *R, double F[][NX]) {
     const double safety = 0.9 * (2 * BDF_NEWTON_MAXITER + 1) / (2 * BDF_NEWTON_MAXITER + iterations);
     double norm = 0.0;
     for (int i = 0; i < NX; ++i) {
-        scale[i] = P->atol + P->rtol * fabs(y[i]);
+        scale[i] = atol + rtol * fabs(y[i]);
         const double scaled = bdf_error_constant(k) * d[i] / scale[i];
         norm += scaled * scaled;
     }
