@@ -4,8 +4,12 @@ from __future__ import annotations
 
 import math
 from numbers import Real
+from typing import Literal
 
 import numpy as np
+
+#: What a limit in each unit bounds, for the error message of :func:`limit`.
+_LIMIT_KINDS = {"N": "force", "m": "track half-length"}
 
 
 def real_number(owner: str, name: str, value: object) -> float:
@@ -16,6 +20,65 @@ def real_number(owner: str, name: str, value: object) -> float:
     if not math.isfinite(value):
         raise ValueError(f"{owner}.{name} must be finite, got {value!r}")
     return value
+
+
+def limit(owner: str, name: str, value: object, *, unit: Literal["N", "m"], allow_inf: bool) -> float | None:
+    """A force limit ``u_max`` (N) or track half-length ``x_max`` (m): None, or a positive float.
+
+    The one rule for every such argument and command-line option.
+
+    Parameters
+    ----------
+    owner : str
+        The function that takes the value (``"simulate"``), or ``""`` for a
+        command-line option.
+    name : str
+        The argument (``"u_max"``) or option (``"--u-max"``).
+    value : float or None
+        The limit; None means none.
+    unit : {"N", "m"}
+        ``"N"`` for a force limit, ``"m"`` for a track half-length.
+    allow_inf : bool
+        Whether ``math.inf`` (no limit) is accepted; it is returned as it is.
+
+    Returns
+    -------
+    float or None
+        ``value`` as a float (``math.inf`` only if ``allow_inf``), or None for None.
+
+    Raises
+    ------
+    ValueError
+        If ``value`` is not a real number (a bool or a string is not), is NaN,
+        zero or negative, or is inf and ``allow_inf`` is false; the message is
+        ``"<owner>.<name> must be a positive ... in <unit>..., got <value>"``.
+
+    Examples
+    --------
+    >>> [limit("simulate", "x_max", x, unit="m", allow_inf=True) for x in (0.5, math.inf)]
+    [0.5, inf]
+    >>> print(limit("simulate", "u_max", None, unit="N", allow_inf=False))
+    None
+    >>> limit("simulate", "u_max", -1, unit="N", allow_inf=False)
+    Traceback (most recent call last):
+    ...
+    ValueError: simulate.u_max must be a positive finite force in N, got -1.0
+    >>> limit("", "--x-max", "0.5", unit="m", allow_inf=True)
+    Traceback (most recent call last):
+    ...
+    ValueError: --x-max must be a positive track half-length in m or inf (no limit), got '0.5'
+    """
+    if value is None:
+        return None
+    label = f"{owner}.{name}" if owner else name
+    kind = _LIMIT_KINDS[unit]
+    rule = f"a positive {kind} in {unit} or inf (no limit)" if allow_inf else f"a positive finite {kind} in {unit}"
+    if isinstance(value, bool) or not isinstance(value, (Real, np.floating, np.integer)):
+        raise ValueError(f"{label} must be {rule}, got {value!r}")
+    number = float(value)
+    if not number > 0 or (number == math.inf and not allow_inf):  # not > 0: also NaN
+        raise ValueError(f"{label} must be {rule}, got {number!r}")
+    return number
 
 
 def finite_array(name: str, value: object, shape_hint: str) -> np.ndarray:

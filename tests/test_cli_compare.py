@@ -70,7 +70,7 @@ def test_compare_prints_the_table_and_writes_the_overlay(tmp_path, capsys):
 @pytest.mark.parametrize(
     "argv, message",
     [
-        (["compare", "--u-max", "-50"], "--u-max must be a positive force"),
+        (["compare", "--u-max", "-50"], "--u-max must be a positive finite force in N"),
         (["compare", "-o", "/no/such/dir/c.png"], "does not exist"),
         (["compare", "--t-final", "-1"], "--t-final must be a positive number"),
         (["animate", "--case", "1", "-o", "swingup.mp4"], "give a .gif name"),

@@ -208,5 +208,5 @@ def test_a_force_limit_in_simulate_and_simulate_batch_is_the_saturated_law():
     for method in ("compiled", "dopri5"):
         batch = pendulum.simulate_batch([x0, [0.0, 0.2, 0.0, 0.0]], 5.0, n_points=51, u_max=2.0, method=method)
         assert np.abs(batch.u).max() <= 2.0 + 1e-12 and batch.trajectory(0).u_max == 2.0
-    with pytest.raises(ValueError, match="u_max must be a positive force"):
+    with pytest.raises(ValueError, match=r"simulate\.u_max must be a positive finite force in N, got 0\.0"):
         pendulum.simulate(x0, 1.0, u_max=0.0)

@@ -120,10 +120,22 @@ def test_a_search_under_a_force_limit_agrees_with_an_independent_saturated_integ
     [
         ({"u_max": 50.0}, "u_max only act"),
         ({"u_max": 50.0, "rank_by": "decay_rate"}, "u_max only act"),
-        ({"u_max": 0.0, "rank_by": "peak_force"}, "u_max must be positive and finite"),
-        ({"u_max": float("inf"), "rank_by": "peak_force"}, "u_max must be positive and finite"),
-        ({"u_max": "50", "rank_by": "peak_force"}, "u_max must be a positive number"),
-        ({"x_max": -1.0, "rank_by": "peak_force"}, "x_max must be positive"),
+        (
+            {"u_max": 0.0, "rank_by": "peak_force"},
+            r"search_gains\.u_max must be a positive finite force in N, got 0\.0",
+        ),
+        (
+            {"u_max": float("inf"), "rank_by": "peak_force"},
+            r"search_gains\.u_max must be a positive finite force in N, got inf",
+        ),
+        (
+            {"u_max": "50", "rank_by": "peak_force"},
+            r"search_gains\.u_max must be a positive finite force in N, got '50'",
+        ),
+        (
+            {"x_max": -1.0, "rank_by": "peak_force"},
+            r"search_gains\.x_max must be a positive track half-length in m or inf",
+        ),
     ],
 )
 def test_bad_limits_of_a_search_raise_value_error_naming_them(kwargs, match):

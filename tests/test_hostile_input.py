@@ -30,8 +30,8 @@ from pendulum.cli import main
         (["simulate", "--dt", "1e-3"], "--dt applies to --method rk4 only"),
         (["simulate", "--method", "rk4", "--rtol", "1e-6"], "--rtol applies to the adaptive methods only"),
         (["simulate", "--x0", "0,,3.14,0,0"], "--x0: expected 4 comma-separated numbers"),
-        (["simulate", "--u-max=-1"], "--u-max must be a positive force in N"),
-        (["simulate", "--x-max=-1"], "--x-max must be a positive track half-length in m"),
+        (["simulate", "--u-max=-1"], "--u-max must be a positive finite force in N, got -1.0"),
+        (["simulate", "--x-max=-1"], "--x-max must be a positive finite track half-length in m, got -1.0"),
         (["simulate", "--x0=0,1e17,0,0", "--t-final", "1"], "wrap it into"),
         (["simulate", "--plot", "/tmp/figure.xyz"], "--plot: cannot write '/tmp/figure.xyz': the extension"),
         (["simulate", "--plot", "/"], "--plot: '/' is a directory"),
@@ -158,3 +158,51 @@ def test_the_latex_document_compiles_with_pdflatex(tmp_path, capsys):
 def test_overflowing_gains_are_an_error_not_a_verdict():
     with pytest.raises(ValueError, match=r"gains\[1\]: the characteristic polynomial overflows"):
         pendulum.is_admissible([[2.0, 140.0, 6.0, 60.0], [1e308, 1e308, 1e308, 1e308]])
+
+
+_START = [0.0, 0.1, 0.0, 0.0]
+
+
+def _study_limits(**limit):
+    from pendulum.studies import limits
+
+    return limits(**{k: [v] for k, v in limit.items()}, shape=2, progress=False)  # one value of each given limit
+
+
+# Every entry point that takes a force limit u_max and a track half-length x_max: the call (a function
+# of one limit, or the command line before the option), and the limits for which inf means "no limit".
+_LIMIT_ENTRY_POINTS = {
+    "simulate": (lambda **limit: pendulum.simulate(_START, 0.1, **limit), {"x_max"}),
+    "simulate_batch": (lambda **limit: pendulum.simulate_batch(_START, 0.1, **limit), {"x_max"}),
+    "search_gains": (lambda **limit: pendulum.search_gains(n=10, rank_by="peak_force", **limit), {"x_max"}),
+    "studies.limits": (_study_limits, {"u_max", "x_max"}),
+    "pendulum simulate": (["simulate", "--t-final", "0.1"], set()),
+    "pendulum gains search": (["gains", "search", "-n", "10", "--rank-by", "peak_force"], set()),
+    "pendulum study basin": (["study", "basin"], {"u_max", "x_max"}),  # there the word inf means none
+}
+
+
+@pytest.mark.parametrize("name", ["u_max", "x_max"])
+@pytest.mark.parametrize("entry", list(_LIMIT_ENTRY_POINTS))
+def test_every_entry_point_refuses_the_same_bad_limits_with_one_message_naming_the_argument(capsys, entry, name):
+    call, inf_means_none = _LIMIT_ENTRY_POINTS[entry]
+    kind = "force in N" if name == "u_max" else "track half-length in m"
+    for value in [0, -1, math.nan, True, "5", *([] if name in inf_means_none else [math.inf])]:
+        number = not isinstance(value, (bool, str))
+        if isinstance(call, list):  # the command line: exit status 2, one line naming the option
+            option = "--" + name.replace("_", "-")
+            text = "five" if isinstance(value, str) else str(value)  # "5" is a valid number when typed
+            assert main([*call, f"{option}={text}"]) == 2, (entry, value)
+            message = capsys.readouterr().err
+            assert message.count("\n") == 1 and option in message, (value, message)
+            if number:  # the rule of pendulum._validate.limit; text that is no number is refused before it
+                assert f"{option} must be a positive finite {kind}, got {float(value)!r}" in message, message
+            else:
+                assert repr(text) in message, message
+            continue
+        with pytest.raises(ValueError) as error:
+            call(**{name: value})
+        message = str(error.value)
+        assert "\n" not in message and f"{name} must be a positive" in message and kind in message, message
+        assert message.endswith(f", got {float(value)!r}" if number else f", got {value!r}"), message
+        assert ("finite" in message) != (name in inf_means_none), message  # says whether inf is allowed

@@ -5,6 +5,8 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable
 
+from pendulum._validate import limit
+
 
 def parse_number(raw: str, what: str) -> float:
     """``raw`` as a finite float, else ValueError ``"<what> is not a number"`` (or ``"is not finite"``)."""
@@ -88,13 +90,9 @@ def check_dpi(dpi: int, option: str = "--dpi") -> int:
 
 def check_force_limit(u_max: float | None, option: str = "--u-max") -> float | None:
     """``u_max`` if None or a positive finite force (N), else ValueError naming the option."""
-    if u_max is not None and not (math.isfinite(u_max) and u_max > 0):
-        raise ValueError(f"{option} must be a positive force in N, got {u_max!r}")
-    return u_max
+    return limit("", option, u_max, unit="N", allow_inf=False)
 
 
 def check_track_limit(x_max: float | None, option: str = "--x-max") -> float | None:
     """``x_max`` if None or a positive finite track half-length (m), else ValueError naming the option."""
-    if x_max is not None and not (math.isfinite(x_max) and x_max > 0):
-        raise ValueError(f"{option} must be a positive track half-length in m, got {x_max!r}")
-    return x_max
+    return limit("", option, x_max, unit="m", allow_inf=False)

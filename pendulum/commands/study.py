@@ -16,7 +16,8 @@ import math
 import sys
 import time
 
-from pendulum.commands._options import check_dpi, figure_path, parse_number
+from pendulum._validate import limit
+from pendulum.commands._options import check_dpi, figure_path
 from pendulum.commands._runs import CONTROLLERS, check_t_final
 
 #: Largest --workers of a local cluster.
@@ -114,14 +115,14 @@ def parse_grid(text: str | None, dims: int, default: tuple[int, ...], option: st
 
 
 def _limit(text: str | None, option: str, unit: str) -> float | None:
-    if text is None:
+    """The number of a limit option, or None for no limit (not given, ``inf`` or ``none``)."""
+    if text is None or text.strip().lower() in ("inf", "none"):
         return None
-    if text.strip().lower() in ("inf", "none"):
-        return None
-    value = parse_number(text.strip(), option)
-    if value <= 0:
-        raise ValueError(f"{option} must be a positive {'force in N' if unit == 'N' else 'length in m'}, got {text!r}")
-    return value
+    try:
+        value = float(text)
+    except ValueError:
+        raise ValueError(f"{option} is not a number, got {text!r}") from None
+    return limit("", option, value, unit=unit, allow_inf=False)  # no limit is spelled inf or none, not 1e999
 
 
 def _limit_list(text: str, option: str, unit: str) -> list[float]:

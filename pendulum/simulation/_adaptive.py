@@ -64,6 +64,7 @@ from importlib import resources
 import casadi as ca
 import numpy as np
 
+from pendulum._validate import limit
 from pendulum.model import PARAM_NAMES, STATE_NAMES, ClosedLoop
 from pendulum.simulation._cache import CompilerError, compiled_library, find_compiler
 
@@ -335,11 +336,11 @@ def _tolerance(name: str, value, smallest: float) -> float:
 
 
 def track_limit(value) -> float:
-    """``value`` as a track half-length x_max, m: a positive number, ``math.inf`` for no track.
+    """``value`` as a track half-length x_max, m: a positive number, ``math.inf`` (or None) for no track.
 
     Parameters
     ----------
-    value : float
+    value : float or None
         The half-length of the track, centred at x = 0, m.
 
     Returns
@@ -353,15 +354,11 @@ def track_limit(value) -> float:
 
     Examples
     --------
-    >>> track_limit(0.5), track_limit(math.inf)
-    (0.5, inf)
+    >>> track_limit(0.5), track_limit(math.inf), track_limit(None)
+    (0.5, inf, inf)
     """
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise ValueError(f"x_max must be a positive track half-length in m, got {value!r}")
-    value = float(value)
-    if not value > 0:  # also NaN
-        raise ValueError(f"x_max must be a positive track half-length in m, got {value!r}")
-    return value
+    value = limit("integrate_adaptive", "x_max", value, unit="m", allow_inf=True)
+    return math.inf if value is None else value
 
 
 def integrate_adaptive(

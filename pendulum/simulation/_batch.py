@@ -535,8 +535,8 @@ def simulate_batch(
     batch = _batch_size(x0=states0, gains=rows, plants=param_rows)
     n_out = 1 if n_points is None else int(n_points) - 1
     check_output_size(batch, n_out + 1)
-    u_max = check_force_limit(u_max)
-    x_max = check_track_limit(x_max)
+    u_max = check_force_limit(u_max, "simulate_batch")
+    x_max = check_track_limit(x_max, "simulate_batch")
     loop = closed_loop_of(controller, u_max=u_max)
 
     traj, stopped, info, h = None, None, {}, math.nan

@@ -23,7 +23,7 @@ from typing import TYPE_CHECKING
 import casadi as ca
 import numpy as np
 
-from pendulum._validate import finite_array, real_number
+from pendulum._validate import finite_array, limit, real_number
 from pendulum.errors import SimulationError
 from pendulum.model import (
     STATE_NAMES,
@@ -42,7 +42,6 @@ from pendulum.simulation._adaptive import (
     _compiler_for,
     _force,
     _run_one,
-    track_limit,
 )
 from pendulum.simulation._compiled import rk4_graph, track_events
 from pendulum.simulation._limits import check_output_size, check_steps
@@ -410,23 +409,20 @@ def _cvodes_track_event(
     return None
 
 
-def check_force_limit(u_max) -> float | None:
-    """``u_max`` as a positive finite float, or None; else ValueError naming it."""
-    if u_max is None:
-        return None
-    value = real_number("simulate", "u_max", u_max)
-    if value <= 0:
-        raise ValueError(f"u_max must be a positive force in N, got {value!r}")
-    return value
+def check_force_limit(u_max, owner: str = "simulate") -> float | None:
+    """``u_max`` as a positive finite float (N), or None; else ValueError naming ``owner.u_max``."""
+    return limit(owner, "u_max", u_max, unit="N", allow_inf=False)
 
 
-def check_track_limit(x_max) -> float | None:
+def check_track_limit(x_max, owner: str = "simulate") -> float | None:
     """``x_max`` as a positive float, or None for no track (also for ``math.inf``); else ValueError naming it.
 
     Parameters
     ----------
     x_max : float or None
         Half-length of the track, centred at x = 0, m.
+    owner : str
+        The function that takes it, for the message (``"simulate"``).
 
     Returns
     -------
@@ -442,9 +438,7 @@ def check_track_limit(x_max) -> float | None:
     >>> check_track_limit(0.5), check_track_limit(None), check_track_limit(math.inf)
     (0.5, None, None)
     """
-    if x_max is None:
-        return None
-    value = track_limit(x_max)
+    value = limit(owner, "x_max", x_max, unit="m", allow_inf=True)
     return None if value == math.inf else value
 
 

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pendulum._validate import real_number
+from pendulum._validate import limit, real_number
 from pendulum.model import Controller, Params, Unified, check_controller, check_params, gain_rows
 from pendulum.stability._admissible import is_admissible
 from pendulum.stability._linearization import eigenvalues
@@ -204,7 +204,10 @@ def search_gains(
     t_final = real_number("search_gains", "t_final", t_final)
     if t_final <= 0:
         raise ValueError(f"t_final must be positive, got {t_final!r}")
-    limits = {name: _limit(name, value) for name, value in (("u_max", u_max), ("x_max", x_max))}
+    limits = {  # x_max = inf is kept (no track), so it still needs a simulated rank_by
+        "u_max": limit("search_gains", "u_max", u_max, unit="N", allow_inf=False),
+        "x_max": limit("search_gains", "x_max", x_max, unit="m", allow_inf=True),
+    }
     given = [name for name, value in limits.items() if value is not None]
     if given and rank_by in (None, "decay_rate"):
         raise ValueError(
@@ -232,19 +235,6 @@ def search_gains(
         gains=gains, decay_rate=decay, score=score, rank_by=rank_by, n_sampled=int(n), ranges=box,
         controller=controller, **limits,
     )  # fmt: skip
-
-
-def _limit(name: str, value) -> float | None:
-    """A force or track limit: None, or a positive number (a track may be inf), else ValueError naming it."""
-    if value is None:
-        return None
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise ValueError(f"search_gains.{name} must be a positive number or None, got {value!r}")
-    value = float(value)
-    if not value > 0 or (name == "u_max" and not math.isfinite(value)):
-        what = "positive and finite" if name == "u_max" else "positive"
-        raise ValueError(f"search_gains.{name} must be {what}, got {value!r}")
-    return value
 
 
 def _simulated(

@@ -17,6 +17,7 @@ from concurrent.futures import Executor
 
 import numpy as np
 
+from pendulum._validate import limit
 from pendulum.model import Controller, Params, Unified
 from pendulum.simulation import Tolerance
 from pendulum.studies._basin import PLANE_RANGES, _shape, check_plane, check_ranges, summary_attrs
@@ -28,7 +29,6 @@ from pendulum.studies._runs import (
     RunSettings,
     add_run_variables,
     check_runs,
-    limit,
     positive,
     run_chunk,
     run_groups,
@@ -53,8 +53,8 @@ def _limits(values, name: str, unit: str) -> np.ndarray:
         raise ValueError(f"{name} must be a non-empty sequence of limits in {unit}, got {values!r}")
     out = []
     for v in values:
-        checked = limit(name, v, unit)
-        out.append(math.inf if checked is None else checked)
+        checked = limit("", name, v, unit=unit, allow_inf=True)
+        out.append(math.inf if checked is None else checked)  # None: no limit, as inf
     array = np.asarray(out, dtype=float)
     if np.unique(array).size != array.size:
         raise ValueError(f"{name}: a value is given twice in {array.tolist()!r}")

@@ -50,6 +50,7 @@ from dataclasses import asdict, dataclass, fields, replace
 
 import numpy as np
 
+from pendulum._validate import limit
 from pendulum.model import (
     FUNCTION_NAMES,
     PARAM_NAMES,
@@ -158,8 +159,9 @@ class RunSettings:
             raise ValueError(f"output_dt ({self.output_dt:g} s) must not exceed t_final ({self.t_final:g} s)")
         for name in ("rtol", "atol"):
             object.__setattr__(self, name, positive(name, getattr(self, name)))
-        object.__setattr__(self, "u_max", limit("u_max", self.u_max, "N"))
-        object.__setattr__(self, "x_max", limit("x_max", self.x_max, "m"))
+        for name, unit in (("u_max", "N"), ("x_max", "m")):
+            value = limit("", name, getattr(self, name), unit=unit, allow_inf=True)
+            object.__setattr__(self, name, None if value == math.inf else value)  # inf: no limit
         object.__setattr__(self, "chunk_size", count("chunk_size", self.chunk_size))
         values = self.chunk_size * self.n_points * 4
         if values > MAX_OUTPUT_VALUES:  # the trajectories of one chunk, held while its metrics are computed
@@ -181,20 +183,6 @@ def positive(name: str, value, unit: str = "") -> float:
     value = float(value)
     if not (math.isfinite(value) and value > 0):
         raise ValueError(f"{name} must be a positive finite number{' of ' + unit if unit else ''}, got {value!r}")
-    return value
-
-
-def limit(name: str, value, unit: str) -> float | None:
-    """A force or track limit: None or inf (no limit), else a positive finite number; ValueError otherwise."""
-    if value is None:
-        return None
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise TypeError(f"{name} must be a number in {unit} or None, got {type(value).__name__}")
-    value = float(value)
-    if value == math.inf:
-        return None
-    if not (math.isfinite(value) and value > 0):
-        raise ValueError(f"{name} must be a positive limit in {unit}, inf or None, got {value!r}")
     return value
 
 
