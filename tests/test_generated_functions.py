@@ -1,6 +1,7 @@
 """Every generated Function has named inputs and outputs and a builder docstring stating its argument order."""
 
 import casadi as ca
+import numpy as np
 import pytest
 
 from pendulum.generated import functions as generated
@@ -77,3 +78,27 @@ def test_builders_are_cached_not_rebuilt():
 def test_unknown_function_names_are_rejected():
     with pytest.raises(KeyError, match="no generated Function 'g'"):
         casadi_function("g")
+
+
+def test_evaluate_function_on_batches_longer_than_one_map_matches_point_by_point_calls():
+    # Batches go through maps of at most _MAP_CHUNK members and CasADi buffers (dense outputs) or DM (sparse
+    # ones): every member, at the chunk edges too, equals a call of the Function on that one point.
+    from pendulum.model import _functions
+
+    x, g = ca.SX.sym("x", 3), ca.SX.sym("g", 2)
+    dense = ca.Function(
+        "dense", [x, g], [ca.vertcat(ca.sin(x[0]) * g[0], x[1] + g[1]), ca.reshape(ca.vertcat(x, g, x[0]), 2, 3)]
+    )
+    sparse = ca.Function("sparse", [x, g], [ca.jacobian(ca.vertcat(x[0] * g[0], x[2]), x)])
+    n = 2 * _functions._MAP_CHUNK + 3
+    rng = np.random.default_rng(7)
+    points, rows, shared = rng.standard_normal((n, 3)), rng.standard_normal((n, 2)), rng.standard_normal(2)
+    for function in (dense, sparse):
+        for second in (rows, shared):
+            outputs = _functions.evaluate_function(function, points, second)
+            for b in (0, _functions._MAP_CHUNK - 1, _functions._MAP_CHUNK, n - 1):
+                expected = function.call([ca.DM(points[b]), ca.DM(second[b] if second.ndim == 2 else second)])
+                for out, want in zip(outputs, expected, strict=True):
+                    np.testing.assert_array_equal(
+                        out[b], np.squeeze(np.asarray(want), axis=-1) if want.size2() == 1 else np.asarray(want)
+                    )

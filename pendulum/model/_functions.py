@@ -124,6 +124,10 @@ def function_key(function: ca.Function) -> str:
     return hashlib.sha256(function.serialize().encode()).hexdigest()[:16]
 
 
+#: Largest map :func:`evaluate_function` builds; longer batches go through it chunk by chunk.
+_MAP_CHUNK = 4096
+
+
 @lru_cache(maxsize=128)  # bounded: one map per (Function, batch size)
 def _mapped(function: ca.Function, batch: int) -> ca.Function:
     return function.map(batch)
@@ -180,6 +184,33 @@ def evaluate_function(function: ca.Function, *args) -> tuple[np.ndarray, ...]:
         results = function.call([ca.DM(a) for a in arrays])
         return tuple(_squeeze(np.asarray(r)) for r in results)
     (batch,) = batches
+    if any(function.nnz_out(j) != function.numel_out(j) for j in range(function.n_out())):
+        # a buffer holds the nonzeros only: through DM, which densifies, chunk by chunk as below
+        chunks = [
+            _evaluate_sparse(function, [a[start : start + _MAP_CHUNK] if a.ndim == 2 else a for a in arrays])
+            for start in range(0, batch, _MAP_CHUNK)
+        ]
+        return tuple(np.concatenate(parts) for parts in zip(*chunks, strict=True))
+    # Through a buffer of the mapped Function, with no DM conversions (they cost ~200 ns per element): a
+    # C-contiguous (B, size) array is the column-major (size, B) input the map takes, and the map's output
+    # (rows, B * cols) lies in memory as a C-contiguous (B, cols, rows) array.
+    # Maps of at most _MAP_CHUNK members, called chunk by chunk: building Function.map(n) costs ~2 us per member.
+    inputs = [np.ascontiguousarray(a if a.ndim == 2 else np.broadcast_to(a, (batch, a.size))) for a in arrays]
+    outputs = [np.empty((batch, *function.size_out(j)[::-1])) for j in range(function.n_out())]
+    for start in range(0, batch, _MAP_CHUNK):
+        stop = min(start + _MAP_CHUNK, batch)
+        buffer, run = _mapped(function, stop - start).buffer()
+        for k, a in enumerate(inputs):
+            buffer.set_arg(k, memoryview(a[start:stop]))
+        for j, out in enumerate(outputs):
+            buffer.set_res(j, memoryview(out[start:stop]))
+        run()
+    return tuple(out[:, 0, :] if out.shape[1] == 1 else out.transpose(0, 2, 1) for out in outputs)
+
+
+def _evaluate_sparse(function: ca.Function, arrays: list[np.ndarray]) -> tuple[np.ndarray, ...]:
+    """The batch path of :func:`evaluate_function` through DM, which densifies sparse outputs."""
+    batch = next(a.shape[0] for a in arrays if a.ndim == 2)
     columns = [a.T if a.ndim == 2 else a[:, None] for a in arrays]
     results = _mapped(function, batch).call([ca.DM(c) for c in columns])
     shaped = []
