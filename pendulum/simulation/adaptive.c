@@ -1,4 +1,5 @@
-/* adaptive.c - embedded explicit Runge-Kutta pairs with dense output, for the composed closed loop.
+/* adaptive.c - embedded explicit Runge-Kutta pairs with dense output, and BDF for the stiff stretches of AUTO,
+ * for the composed closed loop.
  *
  * Part of the pendulum package; pendulum/simulation/_adaptive.py compiles it.  It is not compiled alone:
  * the Python side writes one translation unit made of
@@ -29,9 +30,11 @@
  *           below): the closed loop's upright mode of -113 1/s limits explicit steps by stability once
  *           the pendulum is up.
  *
- * Both dense outputs are evaluated in Hairer's form
+ * The dense outputs of both pairs are evaluated in Hairer's form
  *   y(t + theta h) = y + theta (F0 + (1 - theta) (F1 + theta (F2 + (1 - theta) (F3 + ...)))),
- *   F0 = y_new - y,  F1 = h K0 - F0,  F2 = 2 F0 - h (K0 + K_s),  F(3 + r) = h sum_j d[r][j] K_j.
+ *   F0 = y_new - y,  F1 = h K0 - F0,  F2 = 2 F0 - h (K0 + K_s),  F(3 + r) = h sum_j d[r][j] K_j;
+ * BDF's as y + theta (F0 + theta (F1 + ...)) (tableau.monomial_dense), with the same code.
+ * The step control below is that of the explicit pairs; BDF has SciPy's own (see "BDF").
  *
  * Step control follows SciPy's solve_ivp: the error norm is the RMS over the components of
  * err / (atol + rtol max(|y|, |y_new|)) (DOP853: the 5th-order estimate corrected by the 3rd-order one,
@@ -844,8 +847,8 @@ static void runs_dop853(const problem *P, const batch *B, int lanes, int64_t *co
 static const double BDF_KAPPA[BDF_MAX_ORDER + 1] = {0.0, -0.1850, -1.0 / 9.0, -0.0823, -0.0415, 0.0};
 static const double BDF_GAMMA[BDF_MAX_ORDER + 1] = {0.0, 1.0, 1.5, 11.0 / 6.0, 25.0 / 12.0, 137.0 / 60.0};
 
-/* BDF controls the local error of the solution it carries on, where DOP853 (and Rodas) control the error of a
- * lower-order companion and carry on the higher-order solution: at one tolerance a BDF stretch ends up ten to
+/* BDF controls the local error of the solution it carries on, where DOP853 controls the error of a lower-order
+ * companion and carries on the higher-order solution: at one tolerance a BDF stretch ends up ten to
  * twenty times less accurate than a DOP853 stretch (the final states of the batch benchmark's subset, settled
  * runs: median error 9.5e-7 against 7.8e-8 at rtol = atol = 1e-7).  So that "auto" means one accuracy in both
  * of its phases, BDF runs at BDF_TOLERANCE times the tolerances (rtol not below SciPy's floor of 100 machine
