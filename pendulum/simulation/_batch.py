@@ -17,7 +17,7 @@ import math
 import os
 import warnings
 from dataclasses import dataclass, field
-from functools import lru_cache
+from functools import cached_property, lru_cache
 
 import casadi as ca
 import numpy as np
@@ -201,9 +201,9 @@ class BatchResult:
         """Number of runs of each status, in the order of :data:`STATUSES` (example: :class:`BatchResult`)."""
         return {name: int(np.count_nonzero(self.status == name)) for name in STATUSES}
 
-    @property
+    @cached_property  # (evaluated once: metrics() reads it too)
     def u(self) -> np.ndarray:
-        """Control force (B, N) along the saved trajectories, N."""
+        """Control force (B, N) along the saved trajectories, N (evaluated on first access, then kept)."""
         states = self._require_states()
         batch, n = states.shape[:2]
         force = closed_loop_of(self.controller, u_max=self.u_max).force
