@@ -502,6 +502,22 @@ def test_auto_on_a_stiff_law_takes_a_small_fraction_of_dop853s_evaluations_and_c
     assert errors[0] > errors[1] > errors[2] and errors[2] < 5e-8
 
 
+def test_auto_runs_out_of_max_steps_inside_a_bdf_stretch_as_a_failed_run_with_its_outputs_up_to_there():
+    # The stiff law of the test above switches to BDF after about 40 DOP853 steps; 120 steps end inside BDF.
+    law = pendulum.Unified(k1=2.0, k2=1400.0, k3=6.0, k4=600.0, c=3.0)
+    x0, t = [0.1, 0.3, 0.0, 0.0], np.linspace(0.0, 10.0, 1001)
+    runs = adaptive.integrate_adaptive(
+        closed_loop_of(law), x0, law.vector(), PLANT.vector(), t[1:], compiler=find_compiler(), method="auto",
+        rtol=1e-8, atol=1e-8, max_steps=120,
+    )  # fmt: skip
+    assert runs.status[0] == "max_steps" and runs.jacobians[0] >= 1
+    assert runs.accepted[0] + runs.rejected[0] == 120 and 0.0 < runs.t_reached[0] < 10.0
+    before = t[1:] <= runs.t_reached[0]
+    assert np.isnan(runs.states[0][~before]).all()
+    expected = reference(x0, t, law.vector()).y.T[1:][before]
+    np.testing.assert_allclose(runs.states[0][before], expected, rtol=0, atol=1e-6)
+
+
 def test_auto_dense_output_between_bdf_steps_is_as_accurate_as_the_steps():
     # The BDF stretch of case 1 (t > 6 s, steps of 25-60 ms): the interpolating polynomial at the midpoint of a
     # step against SciPy started from the run's own state at the step's start, so that the global error of the
