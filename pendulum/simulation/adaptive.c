@@ -73,6 +73,7 @@
  * Compile without -ffast-math (NaN and inf must propagate) and with -ffp-contract=off.
  */
 
+#include <float.h>
 #include <math.h>
 #include <stddef.h>
 #include <stdint.h>
@@ -855,7 +856,7 @@ static const double BDF_GAMMA[BDF_MAX_ORDER + 1] = {0.0, 1.0, 1.5, 11.0 / 6.0, 2
  * epsilons). */
 #define BDF_TOLERANCE 0.05
 
-static inline double bdf_rtol(double rtol) { return MAX(BDF_TOLERANCE * rtol, 2.220446049250313e-14); }
+static inline double bdf_rtol(double rtol) { return MAX(BDF_TOLERANCE * rtol, 100.0 * DBL_EPSILON); }
 
 static inline double bdf_alpha(int k) { return (1.0 - BDF_KAPPA[k]) * BDF_GAMMA[k]; }
 
@@ -934,7 +935,7 @@ static void bdf_start(run_state *R, const double *y_old, double F[][NX], double 
 static int bdf_newton(const problem *P, run_state *R, const double *y_predict, double c, const double *psi,
                       const double *scale, double *y, double *d, double *f_last, int *iterations) {
     const double rtol = bdf_rtol(P->rtol);
-    const double tolerance = MAX(10.0 * 2.220446049250313e-16 / rtol, MIN(0.03, sqrt(rtol)));
+    const double tolerance = MAX(10.0 * DBL_EPSILON / rtol, MIN(0.03, sqrt(rtol)));
     double dy_norm_old = -1.0;
     for (int i = 0; i < NX; ++i) y[i] = y_predict[i], d[i] = 0.0;
     for (int k = 0; k < BDF_NEWTON_MAXITER; ++k) {
