@@ -82,6 +82,46 @@ def _first_call(n: int, env: dict) -> float:
     return float(out.stdout.strip().splitlines()[-1])
 
 
+HURWITZ_DEGREES = (50, 100, 200, 400)
+
+
+def hurwitz_by_degree(degrees: tuple[int, ...] = HURWITZ_DEGREES) -> dict:
+    """Seconds of :func:`pendulum.hurwitz` per degree, on the polynomials that need its multiprecision pass.
+
+    Per degree n: the float coefficients of prod (s + r_k) for n roots r_k drawn from [0.5, 2] (a
+    cluster: its float Routh array loses certainty above degree ~25, and the rounded coefficients
+    leave some roots in the right half-plane at degree 200), of a Butterworth polynomial (roots
+    on the left unit half-circle, likewise), and of n/2 conjugate pairs with moduli 1.2^k at angles
+    2.0-2.9 rad (well conditioned: numpy's roots are right, all in Re s < 0).  ``numpy_right`` is
+    numpy's count of roots with Re > 0, for comparison (unreliable for the first two).
+    """
+    from pendulum import hurwitz
+
+    rng = np.random.default_rng(12)
+    out = {}
+    for n in degrees:
+        angles = np.pi / 2 + (2 * np.arange(1, n + 1) - 1) * np.pi / (2 * n)
+        k = np.arange(n // 2) - n // 4
+        pairs = 1.2**k * rng.uniform(0.97, 1.03, k.size) * np.exp(1j * rng.uniform(2.0, 2.9, k.size))
+        cases = {
+            "cluster": np.poly(-rng.uniform(0.5, 2, n)),
+            "butterworth": np.real(np.poly(np.exp(1j * angles))),
+            "geometric": np.real(np.poly(np.concatenate([pairs, pairs.conj()]))),
+        }
+        for name, coeffs in cases.items():
+            if not np.all(np.isfinite(coeffs)):  # geometric above degree ~250: the coefficients overflow
+                continue
+            start = time.perf_counter()
+            result = hurwitz(coeffs)
+            seconds = time.perf_counter() - start
+            numpy_right = int(np.sum(np.roots(coeffs).real > 0))
+            out[f"{name}_{n}"] = {"seconds": round(seconds, 3), "right": int(result.right), "numpy_right": numpy_right}
+            print(
+                f"  hurwitz, degree {n:3d} {name:11s} {seconds:7.3f} s  right {int(result.right)} (numpy {numpy_right})"
+            )
+    return out
+
+
 def run(n: int = N) -> dict:
     rng = np.random.default_rng(4)
     gains = random_gains(rng, n)
@@ -127,6 +167,7 @@ def run(n: int = N) -> dict:
     print(f"  ... first call in a new process        {t_first:8.4f} s  (empty cache, compiling: {t_cold:.3f} s)")
     print(f"  numpy.linalg.eigvals, upright alone   {t_eig:8.4f} s  (Jacobians built in {t_jac:.3f} s more)")
     print(f"  speedup {result['speedup']}x warm, {result['speedup_first_call']}x first call (floor {FLOOR:g}x)")
+    result["hurwitz_by_degree"] = hurwitz_by_degree()
     result["floor_checks"] = [
         check("stability.routh_hurwitz_vs_eigvals_up_warm", t_eig / t_rh, FLOOR),
         check("stability.routh_hurwitz_vs_eigvals_up_first_call", t_eig / t_first, FLOOR),

@@ -182,8 +182,9 @@ class EnergyLQR:
     TypeError
         If ``params`` is not a Params.
     ValueError
-        For a gain out of its range, or a Q or R that is not a valid weight
-        (the message names it).
+        For a gain out of its range, a Q or R that is not a valid weight
+        (the message names it), or weights so extreme that the Riccati
+        equation has no finite solution in float64 (the message names Q and R).
 
     Examples
     --------
@@ -225,7 +226,21 @@ class EnergyLQR:
                 f"got {self.theta_catch!r}"
             )
         A, B = open_loop_linearization("up", params=self.params)
-        K, P, _ = control.lqr(A, B[:, None], self.Q, self.R)
+        try:
+            with np.errstate(invalid="ignore", over="ignore", divide="ignore"):  # SciPy's solver on extreme weights
+                K, P, _ = control.lqr(A, B[:, None], self.Q, self.R)
+        except np.linalg.LinAlgError as error:
+            diagonal = np.array_equal(self.Q, np.diag(np.diag(self.Q)))
+            weights = f"Q = diag({np.diag(self.Q).tolist()})" if diagonal else f"Q = {self.Q.tolist()}"
+            raise ValueError(
+                f"EnergyLQR: the Riccati equation of the LQR has no finite solution for {weights}, R = {self.R!r} "
+                f"({error}); use weights within a few orders of magnitude of each other"
+            ) from None
+        if not (np.all(np.isfinite(K)) and np.all(np.isfinite(P))):
+            raise ValueError(
+                f"EnergyLQR: the LQR gain overflows for Q = {self.Q.tolist()}, R = {self.R!r}; "
+                "use weights within a few orders of magnitude of each other"
+            )
         self.K = np.asarray(K, dtype=float).reshape(1, 4)
         self.P = np.asarray(P, dtype=float)
         self.rho = float(self.P[1, 1] * self.theta_catch**2)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import sys
 from dataclasses import dataclass, fields
 
 import numpy as np
@@ -10,26 +11,39 @@ import numpy as np
 from pendulum._validate import named_rows, real_number
 from pendulum.model._functions import PARAM_NAMES
 
-__all__ = ["PARAM_NAMES", "Params", "check_params", "plant_rows"]
+__all__ = ["NORMAL_MIN", "PARAM_NAMES", "Params", "check_params", "plant_rows"]
 
 # The rules every plant obeys, per parameter: masses, length and gravity positive; friction and inertia not negative.
 _POSITIVE = ("M", "m", "l", "g")
 _NON_NEGATIVE = ("beta", "J")
+#: The smallest positive normal float64 (2.2e-308): a nonzero parameter, and every quantity the model is
+#: built from, must be at least this large in magnitude.  Below it a float is subnormal, keeps fewer
+#: than 53 bits, and 1/x overflows (1e-320 kg made the dynamics divide by zero at t = 0).
+NORMAL_MIN = sys.float_info.min
 
 
 def _derived_problem(M: float, m: float, l: float, g: float, J: float) -> str | None:
-    """Which derived quantity of the model overflows, if any (the model divides by det D and multiplies m g l)."""
+    """Which derived quantity of the model overflows or underflows, if any, as a phrase for a message.
+
+    The generated model divides by det D = J (M + m) + M m l^2 (eq. (4)) and multiplies m g l, and
+    its longest product is m^2 l^3; each must be a finite, normal float64.
+    """
     M, m, l, g, J = (np.float64(v) for v in (M, m, l, g, J))  # numpy floats overflow to inf, not OverflowError
-    with np.errstate(over="ignore", invalid="ignore"):
+    with np.errstate(over="ignore", under="ignore", invalid="ignore"):
         derived = {
             "J + m l^2": J + m * l * l,
             "(M + m)(J + m l^2)": (M + m) * (J + m * l * l),
             "m g l": m * g * l,
             "(m l)^2": (m * l) ** 2,
+            "J (M + m) + M m l^2": J * (M + m) + M * m * l * l,
+            "m^2 l^3": m * m * l * l * l,
         }
     for name, value in derived.items():
         if not math.isfinite(value):
-            return name
+            return f"{name} overflows"
+    for name, value in derived.items():
+        if value < NORMAL_MIN:
+            return f"{name} underflows (below {NORMAL_MIN:.4g}, the smallest normal float64)"
     return None
 
 
@@ -61,9 +75,20 @@ class Params:
     ------
     ValueError
         If a value is not a finite real number, a mass, the length or g is not
-        positive, beta or J is negative, or a quantity the model is built from
-        (``m l^2 / 3``, ``(M + m)(J + m l^2)``, ``m g l``) overflows.  The
-        message names the field.
+        positive, beta or J is negative, a nonzero value is subnormal (below
+        :data:`NORMAL_MIN` = 2.2e-308 in magnitude), or a quantity the model is
+        built from (``m l^2 / 3``, ``J + m l^2``, ``(M + m)(J + m l^2)``,
+        ``m g l``, ``(m l)^2``, ``J (M + m) + M m l^2``, ``m^2 l^3``) overflows
+        or underflows below 2.2e-308.  The message names the field or the quantity.
+
+    Notes
+    -----
+    The allowed range is what float64 can represent in the equations: every
+    nonzero field a normal float, and every derived quantity above finite and
+    normal.  For the paper's l, g and J = m l^2 / 3 this admits masses from
+    about 1e-153 kg to 1e153 kg; the analysis of :func:`pendulum.admissible_intervals`
+    and :func:`pendulum.is_admissible` is checked against exact arithmetic for
+    M = m from 1e-6 to 1e15 kg.
 
     Examples
     --------
@@ -93,16 +118,26 @@ class Params:
                 raise ValueError(f"Params.{field.name} must be positive, got {value!r}")
             if field.name in _NON_NEGATIVE and value < 0:
                 raise ValueError(f"Params.{field.name} must be non-negative, got {value!r}")
+            if value != 0 and abs(value) < NORMAL_MIN:
+                raise ValueError(
+                    f"Params.{field.name} = {value!r} is subnormal: a nonzero value must be at least "
+                    f"{NORMAL_MIN:.4g} (the smallest normal float64); use units in which it is larger"
+                )
             object.__setattr__(self, field.name, value)
         if self.J is None:
             with np.errstate(over="ignore"):
                 rod = float(np.float64(self.m) * self.l * self.l / 3)
             if not math.isfinite(rod):
                 raise ValueError(f"Params.J: the rod inertia m l^2/3 overflows for m = {self.m!r}, l = {self.l!r}")
+            if rod < NORMAL_MIN:
+                raise ValueError(
+                    f"Params.J: the rod inertia m l^2/3 = {rod!r} underflows (below {NORMAL_MIN:.4g}) for "
+                    f"m = {self.m!r}, l = {self.l!r}; use values of a physical plant"
+                )
             object.__setattr__(self, "J", rod)
         problem = _derived_problem(self.M, self.m, self.l, self.g, self.J)
         if problem:
-            raise ValueError(f"Params: {problem} overflows for {self}; use values of a physical plant")
+            raise ValueError(f"Params: {problem} for {self}; use values of a physical plant")
 
     def vector(self) -> np.ndarray:
         """The parameters as the vector ``[M, m, l, g, beta, J]`` the generated code takes."""
@@ -160,8 +195,8 @@ def plant_rows(plants: object, name: str = "plants") -> np.ndarray:
     ------
     ValueError
         For a bad shape, a non-finite value, a value that breaks a rule of
-        :class:`Params` (the row and field are named), or an overflowing
-        derived quantity.
+        :class:`Params` (the row and field are named; subnormal values
+        included), or a derived quantity that overflows or underflows.
 
     Examples
     --------
@@ -179,9 +214,18 @@ def plant_rows(plants: object, name: str = "plants") -> np.ndarray:
             row = int(np.argmax(bad))
             kind = "positive" if field in _POSITIVE else "non-negative"
             raise ValueError(f"{name}[{row}] {field} must be {kind}, got {float(array[row, k])!r}")
-    # Every derived quantity grows with each parameter, so the column maxima bound them all.
-    largest = dict(zip(PARAM_NAMES, array.max(axis=0), strict=True))
-    problem = _derived_problem(*(float(largest[k]) for k in ("M", "m", "l", "g", "J")))
-    if problem:
-        raise ValueError(f"{name}: {problem} overflows for the largest values given")
+    tiny = (array != 0) & (np.abs(array) < NORMAL_MIN)
+    if tiny.any():
+        row, k = (int(i) for i in np.argwhere(tiny)[0])
+        raise ValueError(
+            f"{name}[{row}] {PARAM_NAMES[k]} = {float(array[row, k])!r} is subnormal: a nonzero value must be "
+            f"at least {NORMAL_MIN:.4g} (the smallest normal float64)"
+        )
+    # Every derived quantity grows with each parameter, so the column maxima bound them all from above
+    # and the column minima from below.
+    for bound, which in ((array.max(axis=0), "largest"), (array.min(axis=0), "smallest")):
+        values = dict(zip(PARAM_NAMES, bound, strict=True))
+        problem = _derived_problem(*(float(values[k]) for k in ("M", "m", "l", "g", "J")))
+        if problem and (which == "largest") == problem.endswith("overflows"):
+            raise ValueError(f"{name}: {problem} for the {which} values given")
     return array

@@ -12,10 +12,22 @@ of the hanging polynomial.
 
 from __future__ import annotations
 
+import math
+from fractions import Fraction
+
 import numpy as np
 from numpy.polynomial import Polynomial
 
-from pendulum.model import EMITTED_CONTROLLERS, Controller, Params, Unified, check_controller, check_params, gain_rows
+from pendulum.model import (
+    EMITTED_CONTROLLERS,
+    Controller,
+    Params,
+    Unified,
+    check_controller,
+    check_params,
+    evaluate,
+    gain_rows,
+)
 from pendulum.stability._hurwitz import hurwitz, quartic_determinants, stable_columns
 from pendulum.stability._linearization import coefficient_rows, emitted_name
 from pendulum.stability._verdict import NONFINITE, UNSURE, YES, verdict_codes
@@ -68,6 +80,100 @@ def _numpy_verdict(emitted: str, columns: np.ndarray, p: np.ndarray) -> np.ndarr
 
 def _overflow(row: int) -> ValueError:
     return ValueError(f"gains[{row}]: the characteristic polynomial overflows (a value too large for float64)")
+
+
+def _condition_polynomials(form: np.ndarray, base: np.ndarray, column: int) -> list[list[int]]:
+    """The Routh-Hurwitz conditions a_1..a_4, Delta_2, Delta_3 as exact polynomials in one gain.
+
+    ``form`` (n + 1, k + 1) is the emitted affine map ``coeffs = form[:, 0] + form[:, 1:] gains`` for
+    one plant; ``base`` holds the other gains, and ``column`` is the one that varies.  Every float is
+    a dyadic rational, so each coefficient ``offset + slope * gain`` and the determinants built from
+    them are exact (Fractions): no finite differences, and no cancellation or overflow, however far
+    the plant's scale is from 1 (a slope from differences of probes at gain 0, 1, 2 was lost to
+    rounding at M = m = 1e14, where the offset of a2 is 2e15 times the slope).  The results are
+    cleared of their (power-of-two) denominators: integer coefficients, lowest power first.
+    """
+    gains = [Fraction(float(v)) for v in base]
+    gains[column] = Fraction(0)
+    a = []
+    for i in range(1, form.shape[0]):
+        row = [Fraction(float(v)) for v in form[i]]
+        offset = row[0] + sum(c * v for c, v in zip(row[1:], gains, strict=True))
+        a.append(Polynomial(np.array([offset, row[column + 1]], dtype=object)))
+    polynomials = []
+    for poly in (*a, *quartic_determinants(*a)[1:3]):
+        coeffs = list(poly.coef)
+        scale = max(c.denominator for c in coeffs)  # a power of two: the lcm of the denominators
+        polynomials.append([int(c * scale) for c in coeffs])
+    return polynomials
+
+
+def _sign_at(coeffs: list[int], x: float) -> int:
+    """The exact sign of the integer polynomial (lowest power first) at the float x."""
+    p, q = x.as_integer_ratio()
+    d = len(coeffs) - 1
+    value = sum(c * p**j * q ** (d - j) for j, c in enumerate(coeffs))  # q^d P(x), q > 0
+    return (value > 0) - (value < 0)
+
+
+def _refine(coeffs: list[int], x: float) -> float:
+    """A float where the exact polynomial changes sign, next to the approximate root x (else x)."""
+    if x == 0 or _sign_at(coeffs, x) == 0:
+        return x
+    for delta in (2.0**-40, 2.0**-30, 2.0**-20, 2.0**-10):
+        lo, hi = sorted((x * (1 - delta), x * (1 + delta)))
+        s_lo, s_hi = _sign_at(coeffs, lo), _sign_at(coeffs, hi)
+        if s_lo == 0 or s_hi == 0:
+            return lo if s_lo == 0 else hi
+        if s_lo != s_hi:
+            while (mid := lo + (hi - lo) / 2) not in (lo, hi):  # bisection down to adjacent floats
+                s_mid = _sign_at(coeffs, mid)
+                if s_mid == 0:
+                    return mid
+                lo, hi = (mid, hi) if s_mid == s_lo else (lo, mid)
+            return lo if abs(_value(coeffs, lo)) <= abs(_value(coeffs, hi)) else hi
+    return x  # a double root, or a complex pair close to the axis: its sign does not change here
+
+
+def _value(coeffs: list[int], x: float) -> Fraction:
+    t = Fraction(x)
+    return sum((c * t**j for j, c in enumerate(coeffs)), Fraction(0))
+
+
+def _log2(n: int) -> float:
+    return math.log2(abs(n))
+
+
+def _real_roots(coeffs: list[int]) -> list[float]:
+    """The real roots of an integer polynomial (lowest power first) as floats, each where its sign changes.
+
+    numpy finds the roots of the polynomial scaled by a power of two (exact) so that every root is
+    at most 2 in magnitude and the monic coefficients at most 1; each real one is then moved to the
+    float next to which the exact polynomial changes sign (:func:`_refine`).  Roots that are complex
+    beyond rounding are dropped; one kept in doubt only adds a break that the verdict confirms.
+    """
+    coeffs = list(coeffs)
+    while coeffs and coeffs[-1] == 0:
+        coeffs.pop()
+    roots: list[float] = []
+    if len(coeffs) > 1 and coeffs[0] == 0:
+        roots.append(0.0)
+        while coeffs[0] == 0:
+            coeffs.pop(0)
+    d = len(coeffs) - 1
+    if d < 1:
+        return roots
+    lead = coeffs[-1]
+    # Cauchy-type bound: every root is below 2 max_j |c_j / c_d|^(1 / (d - j)) in magnitude
+    r = 1 + max(math.ceil((_log2(c) - _log2(lead)) / (d - j)) for j, c in enumerate(coeffs[:-1]) if c)
+    monic = [float(Fraction(c, lead) * Fraction(2) ** (r * (j - d))) for j, c in enumerate(coeffs)]
+    for z in np.polynomial.polynomial.polyroots(monic):
+        if abs(z.imag) > 1e-6 * max(1.0, abs(z.real)):
+            continue
+        x = math.ldexp(float(z.real), r)
+        if math.isfinite(x):
+            roots.append(_refine(coeffs, x))
+    return roots
 
 
 def is_admissible(gains=None, *, params: Params = Params(), controller: Controller = Unified()) -> np.ndarray:
@@ -158,24 +264,25 @@ def admissible_intervals(gain: str, *, params: Params = Params(), controller: Co
         )
     p = params.vector()
     column = controller.gain_names.index(gain)
-    probe = np.repeat(controller.vector()[None, :], 3, axis=0)
-    probe[:, column] = [0.0, 1.0, 2.0]
-    breaks = []
+    base = np.asarray(controller.vector(), dtype=float)
+    breaks: list[float] = []
     for which in ("up", "down"):
-        values = coefficient_rows(emitted, which, np.ascontiguousarray(probe.T), p).T
-        slope, offset = values[1] - values[0], values[0]
-        if not np.allclose(values[2], offset + 2 * slope, rtol=1e-9, atol=1e-12):
-            raise RuntimeError(f"coefficients of {which!r} are not affine in {gain}; regenerate derive/")
-        a = [Polynomial([offset[i], slope[i]]) for i in range(1, 5)]
-        for poly in (*a, *quartic_determinants(*a)[1:3]):
-            roots = poly.trim().roots() if poly.trim().degree() > 0 else []
-            breaks.extend(r.real for r in roots if abs(r.imag) <= 1e-7 * (1 + abs(r.real)))
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+            form = np.asarray(evaluate(f"charpoly_{emitted}_{which}_affine", p)[0], dtype=float)
+        if not np.all(np.isfinite(form)):
+            raise ValueError(
+                f"the characteristic polynomial of {which!r} overflows for this plant (a value too large for "
+                "float64); use parameters of a physical plant"
+            )
+        for poly in _condition_polynomials(form, base, column):
+            breaks.extend(_real_roots(poly))
     edges = np.unique(breaks)
     if edges.size == 0:
         inside = np.array([0.0])
         bounds = [(-np.inf, np.inf)]
     else:
-        span = max(1.0, float(np.ptp(edges)))
+        # far enough outside every edge to be a different float, however large the edges are
+        span = max(float(np.ptp(edges)), float(np.max(np.abs(edges)))) or 1.0
         inside = np.concatenate([[edges[0] - span], (edges[:-1] + edges[1:]) / 2, [edges[-1] + span]])
         bounds = list(zip(np.concatenate([[-np.inf], edges]), np.concatenate([edges, [np.inf]]), strict=True))
     trial = np.repeat(controller.vector()[None, :], inside.size, axis=0)

@@ -21,8 +21,16 @@ The verdict is exact for the given (floating-point) coefficients, in two passes:
    beyond its bound, Routh's theorem gives the count: the roots with Re > 0
    are the sign changes of 1, Delta1, Delta2/Delta1, ..., Delta_n/Delta_(n-1),
    and none lies on the imaginary axis.
+   Above degree 4, rows this pass leaves uncertain (from degree ~25 on for
+   most polynomials: the radii of a long Routh array grow quickly) are run
+   again in mpmath's outward-rounded interval arithmetic at 106, 212, 424, ...
+   bits, up to 64 bits per degree; the first precision at which every entry
+   of the first column excludes zero decides the row by the same theorem.
+   This keeps degree 200 near a second (bench/stability.py) where the exact
+   count below grows like n^4.  :data:`MAX_DEGREE` caps the degree.
 2. Exact, only for the other rows (a determinant within its bound of zero, or
-   coefficients outside [2^-120, 2^120]).  Every float is a rational, so the
+   coefficients outside [2^-120, 2^120]; above degree 4, only rows the
+   multiprecision pass did not decide, up to degree :data:`MAX_EXACT_DEGREE`).  Every float is a rational, so the
    row becomes :class:`fractions.Fraction` exactly and the roots are counted
    by Cauchy indices (Gantmacher, *The Theory of Matrices*, vol. II, ch. XV,
    secs. 3 and 6).  With i^(-n) p(i w) = A(w) - i B(w), A = w^n - a2 w^(n-2) + ...,
@@ -69,6 +77,16 @@ _LOWEST, _HIGHEST = 2.0**-120, 2.0**120
 #: Range of nonzero coefficient magnitudes within which :data:`ROUNDING_BOUND` is rigorous.
 BOUND_RANGE = (_LOWEST, _HIGHEST)
 _TINY = 2.0**-1060  # absolute slack for an underflowing operation (midpoint-radius pass)
+#: Highest degree :func:`hurwitz` accepts.  Above degree ~25 the float Routh array of a typical
+#: polynomial is no longer certain and the multiprecision pass decides it: measured (bench/stability.py)
+#: about 1 s at degree 200 and 10 s at degree 400 for 400 real roots in [-2, -0.5].
+MAX_DEGREE = 400
+#: Highest degree of a row that only the exact rational count decides (a Hurwitz determinant exactly
+#: zero, or closer to zero than the multiprecision pass resolves): its Sturm sequences and determinants
+#: grow like n^4 (5 s at degree 40).
+MAX_EXACT_DEGREE = 40
+_START_BITS = 106  # the multiprecision pass doubles its precision from here ...
+_BITS_PER_DEGREE = 64  # ... up to this many bits per degree (plus 512), then hands the row to the exact count
 
 
 @dataclass(frozen=True)
@@ -420,6 +438,53 @@ def _exact_determinants(p: Sequence[Fraction]) -> list[Fraction]:
     return deltas
 
 
+def _interval_routh(a: Sequence[float], bits: int) -> tuple[list[float], int] | None:
+    """Routh's first column in interval arithmetic at ``bits`` of precision: (Delta_1..Delta_n, right) or None.
+
+    mpmath's intervals round outward, so every interval contains the exact entry of the Routh array
+    of the given floats; where each first-column entry excludes zero, its sign and so Routh's count
+    are exact (as in the float pass, :func:`_routh_signs`, but at a precision that cancellation in a
+    long array does not exhaust).  None if some entry still contains zero.
+    """
+    from mpmath.ctx_iv import MPIntervalContext
+
+    iv = MPIntervalContext()
+    iv.prec = bits
+    a0 = iv.mpf(a[0])
+    monic = [iv.mpf(x) / a0 for x in a]
+    prev, cur = monic[0::2], monic[1::2]
+    cur += [iv.mpf(0)] * (len(prev) - len(cur))
+    n = len(a) - 1
+    column = [cur[0]]
+    for _ in range(1, n):
+        pivot = cur[0]
+        if 0 in pivot:
+            return None
+        q = prev[0] / pivot
+        prev, cur = cur, [prev[j + 1] - q * cur[j + 1] for j in range(len(prev) - 1)] + [iv.mpf(0)]
+        column.append(cur[0])
+    if 0 in column[-1]:
+        return None
+    negative = [bool(entry.b < 0) for entry in column]  # the first column is Delta_k / Delta_(k-1)
+    right = sum(x != y for x, y in zip([False, *negative], negative, strict=False))
+    deltas, product = [], iv.mpf(1)
+    for entry in column:
+        product = product * entry
+        deltas.append(float(product.mid))  # inf where it overflows float64; the sign is exact
+    return deltas, right
+
+
+def _multiprecision_routh(a: Sequence[float]) -> tuple[list[float], int] | None:
+    """:func:`_interval_routh` at doubling precision, up to 64 bits per degree (plus 512); None beyond."""
+    bits = _START_BITS
+    while bits <= _BITS_PER_DEGREE * (len(a) - 1) + 512:
+        decided = _interval_routh(a, bits)
+        if decided is not None:
+            return decided
+        bits *= 2
+    return None
+
+
 def _to_float(q: Fraction) -> float:
     try:
         return float(q)
@@ -451,7 +516,9 @@ def hurwitz(coeffs: ArrayLike) -> HurwitzResult:
     ------
     ValueError
         If the coefficients are not finite real numbers, the degree is below
-        one, or a leading coefficient is zero.
+        one or above :data:`MAX_DEGREE`, a leading coefficient is zero, or a
+        row above degree :data:`MAX_EXACT_DEGREE` has a Hurwitz determinant
+        that only the exact count can decide (zero, or nearly).
 
     Examples
     --------
@@ -480,6 +547,11 @@ def hurwitz(coeffs: ArrayLike) -> HurwitzResult:
     """
     raw, batched = polynomial_rows(coeffs)
     n = raw.shape[1] - 1
+    if n > MAX_DEGREE:
+        raise ValueError(
+            f"coeffs: degree {n} is above MAX_DEGREE = {MAX_DEGREE}, the highest hurwitz decides in bounded "
+            "time; split the polynomial into factors, or count its roots with numpy.roots"
+        )
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):  # such rows are not certain
         if n <= 4:  # column-wise closed forms: the path that must stay fast
             raw_columns = raw.T
@@ -495,6 +567,18 @@ def hurwitz(coeffs: ArrayLike) -> HurwitzResult:
             right, first_failure = _count_from_signs(np.ascontiguousarray((signs < 0).T))
     imaginary = np.zeros_like(right)
     for row in np.flatnonzero(~certain):
+        decided = _multiprecision_routh(raw[row].tolist()) if n > 4 else None
+        if decided is not None:
+            values, right[row] = decided
+            deltas[row] = values
+            first_failure[row] = next((k + 1 for k, d in enumerate(values) if d < 0), 0)
+            continue
+        if n > MAX_EXACT_DEGREE:
+            raise ValueError(
+                f"coeffs[{row}]: a Hurwitz determinant is zero or within 2^-{_BITS_PER_DEGREE * n + 512} of it "
+                f"(roots on or symmetric about the imaginary axis?); the exact count that decides such rows "
+                f"is limited to degree {MAX_EXACT_DEGREE}, this one has degree {n}"
+            )
         p = [Fraction(x) for x in raw[row].tolist()]
         p = [x / p[0] for x in p]
         right[row], imaginary[row] = _exact_counts(p)
