@@ -23,6 +23,7 @@ from pendulum.model import closed_loop_of
 from pendulum.simulation import _adaptive as adaptive
 from pendulum.simulation import find_compiler
 from tests import reference_model as ref
+from tests.peak_memory import VM_HWM_SOURCE
 
 ROOT = Path(__file__).resolve().parents[1]
 METHODS = ("dopri5", "dop853")
@@ -353,12 +354,14 @@ def test_serial_and_threaded_batches_are_identical(method):
     assert 0 < runs[0].counts()["diverged"] < 97
 
 
-MEMORY_PROBE = """
-import resource, sys
+MEMORY_PROBE = (
+    VM_HWM_SOURCE
+    + """
+import sys
 import numpy as np
 import pendulum
 def peak_mb():
-    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    return vm_hwm() / 2**20
 for method in ("dopri5", "dop853"):  # load and run once: the library, numpy and casadi are in memory
     pendulum.simulate([0.01, np.pi, 0, 0], 1.0, method=method, n_points=2)
 before = peak_mb()
@@ -367,6 +370,7 @@ for method in ("dopri5", "dop853"):
     assert traj.info["nsteps"] > 10000, traj.info
 print(peak_mb() - before)
 """
+)
 
 
 def test_a_1000_s_run_with_two_outputs_keeps_memory_bounded():

@@ -127,6 +127,7 @@ def test_divergent_runs_are_marked_per_run_and_do_not_spoil_the_others():
         "non-finite": 1,
         "failed": 0,
         "off-track": 0,
+        "inaccurate": 0,
     }
 
 

@@ -11,20 +11,25 @@ import sys
 
 import pytest
 
+from tests.peak_memory import VM_HWM_SOURCE
+
 LIMIT_MB = 200
 
-SCRIPT = """
-import json, resource, sys
+SCRIPT = (
+    VM_HWM_SOURCE.replace("{", "{{").replace("}", "}}")
+    + """
+import json, sys
 import numpy as np
 import pendulum
 x0 = [0.01, np.pi, 0.0, 0.0]
 pendulum.simulate_batch(x0, 0.01)  # warm: imports, compiler, caches of a small run
 pendulum.simulate(x0, 0.01, method="rk4", n_points=2)
-before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+before = vm_hwm() / 2**20
 {call}
-after = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+after = vm_hwm() / 2**20
 print(json.dumps({{"growth_mb": after - before, "finite": bool(np.isfinite(out).all())}}))
 """
+)
 
 CALLS = {
     "simulate_batch": "out = pendulum.simulate_batch(x0, 1000.0).final",

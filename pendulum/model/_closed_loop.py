@@ -75,6 +75,9 @@ def closed_loop_of(controller: Controller, u_max: float | None = None) -> Closed
         Any controller (its ``law()`` is composed with the generated plant ``f``).
     u_max : float, optional
         Force limit, N: the law's force is clipped to ``[-u_max, u_max]``.
+        A non-finite force (NaN or +-inf) is not clipped: it stays what it
+        is, so that a law that fails is reported non-finite with or without
+        a limit.
 
     Returns
     -------
@@ -105,7 +108,11 @@ def _compose(law: ca.Function, emitted: str | None, u_max: float | None) -> Clos
     params = ca.SX.sym("params", len(PARAM_NAMES))
     u = law(state, gains, params)
     if u_max is not None:
-        u = ca.fmin(ca.fmax(u, -u_max), u_max)
+        # The limit never hides a failed law: fmin/fmax (C's and CasADi's) turn NaN into a bound, and a
+        # force of +-inf is no control either, so a non-finite u passes through unclipped (and the state
+        # it drives is reported non-finite).  if_else of SX is evaluated as c ? a : 0 + !c ? b : 0, so the
+        # branch not taken, NaN or not, does not leak into the result.
+        u = ca.if_else(ca.fabs(u) < ca.inf, ca.fmin(ca.fmax(u, -u_max), u_max), u)
     state_dot = ca.cse(f(state, u, params))
     names = (["state", "gains", "params"],)
     # a C identifier fragment: it names compiled code
@@ -125,8 +132,8 @@ def _numpy_rhs(emitted: str, u_max: float | None) -> Callable:
 
     def rhs(state, gains, params):
         (u,) = law(state, gains, params)[0]
-        if u_max is not None:
-            u = np.clip(u, -u_max, u_max)
+        if u_max is not None:  # a non-finite u passes through unclipped, as in _compose
+            u = np.where(np.isfinite(u), np.clip(u, -u_max, u_max), u)
         return plant(state, [u], params)[0]
 
     return rhs

@@ -8,7 +8,9 @@
 - :func:`compute_metrics` / :func:`metric_arrays` / :class:`Metrics`: swing-up
   and settling metrics (definitions in ``pendulum/simulation/_metrics.py``).
 - The limits on what a run may ask for: :data:`MAX_OUTPUT_VALUES`,
-  :data:`MAX_RK4_STEPS`, :data:`MAX_RUNS`.
+  :data:`MAX_RK4_STEPS`, :data:`MAX_RUNS`, :data:`MAX_STEPS`; and the sane range of tolerances,
+  :data:`MAX_TOLERANCE`, beyond which (or beyond RK4's stability limit,
+  :func:`rk4_unstable`) a run warns with :class:`AccuracyWarning` and is "inaccurate".
 """
 
 from pendulum.simulation._adaptive import (
@@ -38,7 +40,16 @@ from pendulum.simulation._cache import (
     load_function,
 )
 from pendulum.simulation._compiled import MAX_FOLD, rk4_compiled, rk4_graph, rk4_numpy, rk4_source, track_events
-from pendulum.simulation._limits import MAX_OUTPUT_VALUES, MAX_RK4_STEPS, MAX_RUNS
+from pendulum.simulation._limits import (
+    MAX_OUTPUT_VALUES,
+    MAX_RK4_STEPS,
+    MAX_RUNS,
+    MAX_STEPS,
+    MAX_TOLERANCE,
+    AccuracyWarning,
+    check_output_size,
+    rk4_unstable,
+)
 from pendulum.simulation._metrics import (
     METRIC_NAMES,
     Metrics,
@@ -59,10 +70,13 @@ __all__ = [
     "MAX_OUTPUT_VALUES",
     "MAX_RK4_STEPS",
     "MAX_RUNS",
+    "MAX_STEPS",
+    "MAX_TOLERANCE",
     "METHODS",
     "METRIC_NAMES",
     "RUN_STATUSES",
     "STATUSES",
+    "AccuracyWarning",
     "AdaptiveRuns",
     "BatchResult",
     "CompilerError",
@@ -72,6 +86,7 @@ __all__ = [
     "adaptive_source",
     "available_threads",
     "cache_dir",
+    "check_output_size",
     "compiled_library",
     "compute_metrics",
     "energy_used",
@@ -87,6 +102,7 @@ __all__ = [
     "rk4_grid",
     "rk4_numpy",
     "rk4_source",
+    "rk4_unstable",
     "simulate",
     "simulate_batch",
     "track_events",

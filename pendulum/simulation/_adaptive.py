@@ -67,6 +67,7 @@ import numpy as np
 from pendulum._validate import limit
 from pendulum.model import PARAM_NAMES, STATE_NAMES, ClosedLoop
 from pendulum.simulation._cache import CompilerError, compiled_library, find_compiler
+from pendulum.simulation._limits import check_max_steps
 
 __all__ = [
     "ADAPTIVE_FLAGS",
@@ -464,8 +465,7 @@ def integrate_adaptive(
         raise ValueError(f"unknown adaptive method {method!r}; expected one of {', '.join(ADAPTIVE_METHODS)}")
     rtol = _tolerance("rtol", rtol, _MIN_RTOL)
     atol = _tolerance("atol", atol, 0.0)
-    if isinstance(max_steps, bool) or not isinstance(max_steps, (int, np.integer)) or max_steps < 1:
-        raise ValueError(f"max_steps must be a positive integer, got {max_steps!r}")
+    max_steps = check_max_steps(max_steps, "integrate_adaptive")
     if isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1:
         raise ValueError(f"threads must be a positive integer, got {threads!r}")
     runaway = float(runaway)

@@ -38,15 +38,23 @@ from pendulum.model import (
     x_refs,
 )
 from pendulum.simulation import _compiled as compiled
-from pendulum.simulation._adaptive import ADAPTIVE_METHODS, _compiler_for, integrate_adaptive
+from pendulum.simulation._adaptive import ADAPTIVE_METHODS, AdaptiveRuns, _compiler_for, integrate_adaptive
 from pendulum.simulation._cache import CompilerError, find_compiler
-from pendulum.simulation._limits import check_output_size
+from pendulum.simulation._limits import (
+    AccuracyWarning,
+    check_max_steps,
+    check_output_size,
+    rk4_unstable,
+    tolerance_problems,
+)
 from pendulum.simulation._metrics import Metrics, metric_arrays, metrics_at
 from pendulum.simulation._single import (
     Trajectory,
     _until_event,
+    check_angles,
     check_force_limit,
     check_track_limit,
+    force_along,
     rk4_grid,
     wrap_angle,
 )
@@ -60,7 +68,7 @@ BATCH_METHODS = ("compiled", "numpy", *ADAPTIVE_METHODS)
 _MAX_OUTPUTS_PER_CALL = 250_000
 
 #: Possible values of :attr:`BatchResult.status`.
-STATUSES = ("converged", "unsettled", "diverged", "non-finite", "failed", "off-track")
+STATUSES = ("converged", "unsettled", "diverged", "non-finite", "failed", "off-track", "inaccurate")
 
 # BatchResult.status of an adaptive run that stopped early, by its pendulum.simulation._adaptive.RUN_STATUSES.
 _STOPPED = {
@@ -129,7 +137,12 @@ class BatchResult:
         ``t_final``, after ``max_steps`` steps or with a step below the
         resolution of t),
         ``"off-track"`` (the cart left the track ``|x| <= x_max``, whatever
-        its state then).  The adaptive methods stop a run as soon as its
+        its state then),
+        ``"inaccurate"`` (the run would be "converged" or "unsettled", but was
+        made at settings that cannot give a meaningful result: ``rtol`` or
+        ``atol`` above :data:`pendulum.simulation.MAX_TOLERANCE`, or an RK4
+        step beyond the stability limit of the closed loop near the run; see
+        ``info["warnings"]``).  The adaptive methods stop a run as soon as its
         state is non-finite or beyond ``runaway`` ("non-finite", "diverged").
     x0, gains, params : numpy.ndarray, shapes (B, 4), (B, k), (B, 6)
         The inputs of every run, broadcast (gains ordered as
@@ -152,7 +165,9 @@ class BatchResult:
         unless ``x_max`` was given.  With ``x_max``, every method adds
         ``t_off_track`` (B,), the time each run left the track (NaN if it did
         not), and the RK4 methods ``t_reached`` (B,) (``t_final`` or that time).
-        Trajectories are NaN after a run left the track.
+        Trajectories are NaN after a run left the track.  Every method adds
+        ``warnings`` (a list of messages) when it warned with
+        :class:`~pendulum.simulation.AccuracyWarning`.
     u_max : float or None
         The force limit the runs were simulated under, N (None: none).
     x_max : float or None
@@ -164,7 +179,7 @@ class BatchResult:
     >>> from pendulum import simulate_batch
     >>> result = simulate_batch([[0.0, 0.3, 0, 0], [0.01, -2.414, 0, 0]], 10.0, n_points=101)
     >>> result.counts()
-    {'converged': 1, 'unsettled': 0, 'diverged': 0, 'non-finite': 1, 'failed': 0, 'off-track': 0}
+    {'converged': 1, 'unsettled': 0, 'diverged': 0, 'non-finite': 1, 'failed': 0, 'off-track': 0, 'inaccurate': 0}
     >>> result.states.shape, result.converged.tolist()
     ((2, 101, 4), [True, False])
     """
@@ -205,13 +220,9 @@ class BatchResult:
     def u(self) -> np.ndarray:
         """Control force (B, N) along the saved trajectories, N (evaluated on first access, then kept)."""
         states = self._require_states()
-        batch, n = states.shape[:2]
         force = closed_loop_of(self.controller, u_max=self.u_max).force
         with np.errstate(all="ignore"):
-            (u,) = evaluate_function(
-                force, states.reshape(-1, _N), np.repeat(self.gains, n, axis=0), np.repeat(self.params, n, axis=0)
-            )
-        return u.reshape(batch, n)
+            return force_along(force, states, self.gains, self.params)
 
     def _require_states(self) -> np.ndarray:
         if self.states is None:
@@ -299,7 +310,7 @@ class BatchResult:
             method=self.method if self.method in ADAPTIVE_METHODS else f"rk4 ({self.method})",
             info={"h": self.dt} if self.method not in ADAPTIVE_METHODS else _run_info(self.info, i),
             u_max=self.u_max,
-            status="off-track" if off_track else "ok",
+            status="off-track" if off_track else "inaccurate" if self.status[i] == "inaccurate" else "ok",
             x_max=self.x_max,
         )
 
@@ -463,6 +474,14 @@ def simulate_batch(
         cubic Hermite interpolation (:func:`pendulum.simulation.track_events`).
         A run that starts off the track is "off-track" at t = 0.
 
+    Warns
+    -----
+    AccuracyWarning
+        When ``rtol`` or ``atol`` is above :data:`pendulum.simulation.MAX_TOLERANCE`,
+        or an RK4 step is beyond the stability limit of the closed loop near
+        some runs (see :func:`pendulum.simulate`); those runs are "inaccurate"
+        where they would be "converged" or "unsettled".
+
     Returns
     -------
     BatchResult
@@ -512,6 +531,7 @@ def simulate_batch(
     if not isinstance(tolerance, Tolerance):
         raise TypeError(f"tolerance must be a pendulum.Tolerance, got {type(tolerance).__name__}")
     states0 = named_rows("x0", x0, STATE_NAMES)
+    check_angles(states0)
     t_final = real_number("simulate_batch", "t_final", t_final)
     if t_final <= 0:
         raise ValueError(f"t_final must be positive, got {t_final!r}")
@@ -528,6 +548,7 @@ def simulate_batch(
     ):
         raise ValueError(f"n_points must be an integer >= 2 or None, got {n_points!r}")
     threads = _positive_integer("threads", threads)
+    max_steps = None if max_steps is None else check_max_steps(max_steps, "simulate_batch")
     if plants is not None and params != Params():
         raise ValueError("give the plant either as params= (shared) or as plants= (per run), not both")
     rows, _ = gain_rows(controller, gains)
@@ -539,18 +560,35 @@ def simulate_batch(
     x_max = check_track_limit(x_max, "simulate_batch")
     loop = closed_loop_of(controller, u_max=u_max)
 
-    traj, stopped, info, h = None, None, {}, math.nan
+    stopped, info, h = None, {}, math.nan
+    # The trajectories go straight into the result, states[:, 1:] (row 0 is x0): no second copy.
+    states = None if n_points is None else np.empty((batch, n_out + 1, _N))
+    if states is not None:
+        states[:, 0] = states0
+    traj = np.empty((batch, 1, _N)) if states is None else states[:, 1:]
     events = None  # RK4 with x_max: the (B, 6) event records of the tracked integrators
+    problems: list[str] = []  # settings at which (some) results cannot be trusted
+    inaccurate = np.zeros(batch, dtype=bool)  # the runs they concern
     if adaptive:
-        runs = integrate_adaptive(
-            loop, states0, rows, param_rows, np.linspace(0.0, t_final, n_out + 1)[1:],
+        problems = tolerance_problems(1e-8 if rtol is None else rtol, 1e-8 if atol is None else atol)
+        inaccurate[:] = bool(problems)
+    else:
+        steps, h = rk4_grid(t_final, n_out + 1, dt)
+        inaccurate, problem = _rk4_unstable_runs(loop, states0, rows, param_rows, x_refs(controller, rows), h, batch)
+        problems = [] if problem is None else [problem]
+    for problem in problems:  # before the runs, which may fail because of them
+        warnings.warn(problem, AccuracyWarning, stacklevel=2)
+    if adaptive:
+        runs = _adaptive_into(
+            traj, loop, states0, rows, param_rows, x_refs(controller, rows),
+            np.linspace(0.0, t_final, n_out + 1)[1:],
             compiler=_compiler_for(method), method=method,
             rtol=1e-8 if rtol is None else rtol, atol=1e-8 if atol is None else atol,
             max_steps=100_000 if max_steps is None else max_steps,
-            runaway=tolerance.runaway, x_ref=x_refs(controller, rows), threads=threads or available_threads(),
+            runaway=tolerance.runaway, threads=threads or available_threads(),
             x_max=math.inf if x_max is None else x_max,
         )  # fmt: skip
-        traj, stopped = runs.states, runs.status
+        stopped = runs.status
         info = {
             "rtol": 1e-8 if rtol is None else float(rtol),
             "atol": 1e-8 if atol is None else float(atol),
@@ -561,8 +599,6 @@ def simulate_batch(
         }
         if x_max is not None:
             info["t_off_track"] = np.where(runs.status == "off-track", runs.t_reached, np.nan)
-    else:
-        steps, h = rk4_grid(t_final, n_out + 1, dt)
     if method == "compiled":
         compiler = find_compiler()
         if compiler is None:
@@ -574,8 +610,8 @@ def simulate_batch(
             method = "numpy"
         else:
             try:
-                traj, events = _run_compiled(
-                    loop, compiler, steps, n_out, h, batch, states0, rows, param_rows, threads, x_max
+                events = _run_compiled(
+                    loop, compiler, steps, n_out, h, batch, states0, rows, param_rows, threads, x_max, out=traj
                 )
             except CompilerError as error:
                 warnings.warn(
@@ -585,10 +621,11 @@ def simulate_batch(
     if method == "numpy":
         x0_columns = np.broadcast_to(states0.T, (_N, batch))
         if x_max is None:
-            traj = compiled.rk4_numpy(loop, x0_columns, rows.T, param_rows.T, h, steps, n_out).transpose(2, 1, 0)
+            compiled.rk4_numpy(loop, x0_columns, rows.T, param_rows.T, h, steps, n_out, out=traj)
         else:
-            traj, events = compiled._rk4_numpy_tracked(loop, x0_columns, rows.T, param_rows.T, h, steps, n_out, x_max)
-            traj = traj.transpose(2, 1, 0)
+            _, events = compiled._rk4_numpy_tracked(
+                loop, x0_columns, rows.T, param_rows.T, h, steps, n_out, x_max, out=traj
+            )
 
     final = traj[:, -1, :].copy()
     off_track = np.zeros(batch, dtype=bool)
@@ -608,10 +645,10 @@ def simulate_batch(
         for code, name in _STOPPED.items():
             status[stopped == code] = name
     status[off_track] = "off-track"
-    t = states = None
-    if n_points is not None:
-        t = np.linspace(0.0, t_final, int(n_points))
-        states = np.concatenate([x0_all[:, None, :], traj], axis=1)
+    status[inaccurate & ((status == "converged") | (status == "unsettled"))] = "inaccurate"
+    if problems:
+        info["warnings"] = problems
+    t = None if n_points is None else np.linspace(0.0, t_final, int(n_points))
     return BatchResult(
         final=final,
         status=status,
@@ -630,6 +667,38 @@ def simulate_batch(
     )
 
 
+def _rk4_unstable_runs(
+    loop, states0: np.ndarray, rows: np.ndarray, param_rows: np.ndarray, x_ref: np.ndarray, h: float, batch: int
+) -> tuple[np.ndarray, str | None]:
+    """The runs (B,) whose RK4 step ``h`` is beyond the stability limit of the closed loop near them, and the
+    message (None if no run is concerned); see :func:`pendulum.simulation.rk4_unstable`.
+
+    The closed-loop Jacobian is evaluated at every run's initial state and at the upright and hanging
+    states at its x_ref (once per distinct input: a shared plant and gains give two points for the
+    equilibria)."""
+    n_start = 1 if max(states0.shape[0], rows.shape[0], param_rows.shape[0]) == 1 else batch
+    n_eq = 1 if max(rows.shape[0], param_rows.shape[0]) == 1 else batch
+    upright = np.zeros((n_eq, _N))
+    upright[:, 0] = np.broadcast_to(x_ref, (n_eq,))
+    hanging = upright.copy()
+    hanging[:, 1] = math.pi
+    points = np.concatenate([np.broadcast_to(states0, (n_start, _N)), upright, hanging])
+    sizes = (n_start, n_eq, n_eq)
+    per_point = [np.concatenate([np.broadcast_to(r, (n, r.shape[1])) for n in sizes]) for r in (rows, param_rows)]
+    with np.errstate(all="ignore"):
+        (jacobians,) = evaluate_function(loop.jacobian, points, *per_point)
+        bad, largest, fastest = rk4_unstable(jacobians.reshape(-1, _N, _N), h)
+    start, up, down = np.split(bad, [n_start, n_start + n_eq])
+    bad = np.broadcast_to(start, (batch,)) | np.broadcast_to(up | down, (batch,))
+    if not bad.any():
+        return bad, None
+    return bad, (
+        f"RK4 step h = {h:.3g} s is beyond the stability limit {largest:.3g} s of the fastest mode near "
+        f"{np.count_nonzero(bad)} of {batch} run(s) (|lambda| up to {fastest:.3g} 1/s); their results may be "
+        'meaningless (status "inaccurate"): use a smaller dt'
+    )
+
+
 def _run_compiled(
     loop,
     compiler: str,
@@ -642,8 +711,11 @@ def _run_compiled(
     param_rows: np.ndarray,
     threads: int | None,
     x_max: float | None = None,
-) -> tuple[np.ndarray, np.ndarray | None]:
-    """The compiled map over the batch, in chunks of runs: (B, n_out, 4), and with x_max the (B, 6) event records."""
+    *,
+    out: np.ndarray,
+) -> np.ndarray | None:
+    """The compiled map over the batch, in chunks of runs, into ``out`` (B, n_out, 4) (a view is fine); with x_max
+    the (B, 6) event records, else None."""
     # one plant for all runs: compile it in as constants (faster); per-run plants stay inputs
     shared_plant = param_rows[0] if param_rows.shape[0] == 1 else None
     track = x_max is not None
@@ -655,19 +727,52 @@ def _run_compiled(
     ]
     steps_h = np.full(batch, h)  # every input of a mapped Function has one column per run
     scalars = [steps_h, np.full(batch, x_max)] if track else [steps_h]
-    traj = np.empty((batch, n_out, _N))
     events = np.empty((batch, compiled._NE)) if track else None
     # CasADi builds the (dense) sparsity of a mapped output explicitly, which costs seconds for
     # tens of millions of entries; so long trajectories are mapped in chunks of runs (a loop over
     # chunks, each chunk one threaded call).
     chunk = batch if batch * n_out <= _MAX_OUTPUTS_PER_CALL else max(1, _MAX_OUTPUTS_PER_CALL // n_out)
+    contiguous = out.flags.c_contiguous
+    piece = None if contiguous else np.empty((min(chunk, batch), n_out, _N))  # then copied into `out`
     for start in range(0, batch, chunk):
         stop = min(batch, start + chunk)
         buffer, run = _mapped(function, stop - start, threads or available_threads()).buffer()
         for k, array in enumerate([*inputs, *scalars]):
             buffer.set_arg(k, memoryview(array[start:stop]))
-        buffer.set_res(0, memoryview(traj[start:stop]))
+        target = out[start:stop] if contiguous else piece[: stop - start]
+        buffer.set_res(0, memoryview(target))
         if track:
             buffer.set_res(1, memoryview(events[start:stop]))
         run()
-    return traj, events
+        if not contiguous:
+            out[start:stop] = target
+    return events
+
+
+# Output states per call of the adaptive driver when the trajectories are kept (64 MB of float64): a batch
+# is integrated in calls over this many outputs' worth of runs, each copied into the result.
+_MAX_ADAPTIVE_OUTPUTS = 2_000_000
+
+
+def _adaptive_into(
+    out: np.ndarray, loop, states0: np.ndarray, rows: np.ndarray, param_rows: np.ndarray, refs: np.ndarray,
+    t_out: np.ndarray, **options,
+) -> AdaptiveRuns:  # fmt: skip
+    """:func:`integrate_adaptive` of the batch into ``out`` (B, n_out, 4), in calls over chunks of runs (a run's
+    result does not depend on the other runs of its call); the statistics of all runs."""
+    batch, n_out = out.shape[:2]
+    if out.flags.c_contiguous or batch * n_out <= _MAX_ADAPTIVE_OUTPUTS:
+        runs = integrate_adaptive(loop, states0, rows, param_rows, t_out, x_ref=refs, **options)
+        out[:] = runs.states
+        return runs
+    per_call = max(1, _MAX_ADAPTIVE_OUTPUTS // n_out)
+    fields = ("status", "t_reached", "final", "accepted", "rejected", "evaluations", "jacobians")
+    parts = []  # the statistics of each call (not its states: they are copied, then freed)
+    for a in range(0, batch, per_call):
+        b = min(batch, a + per_call)
+        part = [r if r.shape[0] == 1 else r[a:b] for r in (states0, rows, param_rows, refs)]
+        runs = integrate_adaptive(loop, *part[:3], t_out, x_ref=part[3], **options)
+        out[a:b] = runs.states
+        parts.append({name: getattr(runs, name) for name in fields})
+        del runs
+    return AdaptiveRuns(states=out, **{name: np.concatenate([part[name] for part in parts]) for name in fields})

@@ -319,6 +319,15 @@ def _numpy_rhs(loop: ClosedLoop, gains: np.ndarray, plants: np.ndarray, batch: i
     return rhs
 
 
+def _output_view(out: np.ndarray | None, n_outputs: int, batch: int) -> np.ndarray:
+    """A (4, n_outputs, B) array for the states: a new one, or the transposed view of a (B, n_outputs, 4) ``out``."""
+    if out is None:
+        return np.empty((_NX, n_outputs, batch))
+    if out.shape != (batch, n_outputs, _NX):
+        raise ValueError(f"out must have shape {(batch, n_outputs, _NX)}, got {out.shape}")
+    return out.transpose(2, 1, 0)
+
+
 def _rk4_numpy_tracked(
     loop: ClosedLoop,
     x0: np.ndarray,
@@ -328,11 +337,12 @@ def _rk4_numpy_tracked(
     steps_per_output: int,
     n_outputs: int,
     x_max: float,
+    out: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """:func:`rk4_numpy` on a track, as the tracked :func:`rk4_graph`: (4, n_outputs, B) and the (B, 6) events."""
     rhs = _numpy_rhs(loop, gains, plants, x0.shape[1])
     batch = x0.shape[1]
-    out = np.empty((_NX, n_outputs, batch))
+    out = _output_view(out, n_outputs, batch)
     state = np.array(x0, dtype=float)
     off, steps, before = np.zeros(batch, dtype=bool), np.zeros(batch), np.zeros((_NX, batch))
     with np.errstate(all="ignore"):
@@ -360,6 +370,7 @@ def rk4_numpy(
     h: float,
     steps_per_output: int,
     n_outputs: int,
+    out: np.ndarray | None = None,
 ) -> np.ndarray:
     """The same RK4 integration, vectorised with numpy over the batch (no compiler needed).
 
@@ -380,11 +391,15 @@ def rk4_numpy(
         Step, s.
     steps_per_output, n_outputs : int
         As for :func:`rk4_graph`.
+    out : numpy.ndarray, shape (B, n_outputs, 4), optional
+        Where to write the states (a batch's trajectory array), so that
+        they are held once, not also in a (4, n_outputs, B) copy.
 
     Returns
     -------
     numpy.ndarray, shape (4, n_outputs, B)
-        States after each output interval.
+        States after each output interval (a transposed view of ``out``
+        where given).
 
     Examples
     --------
@@ -398,7 +413,7 @@ def rk4_numpy(
     """
     rhs = _numpy_rhs(loop, gains, plants, x0.shape[1])
     batch = x0.shape[1]
-    out = np.empty((_NX, n_outputs, batch))
+    out = _output_view(out, n_outputs, batch)
     state = np.array(x0, dtype=float)
     with np.errstate(all="ignore"):  # divergent runs overflow to inf/NaN; they are flagged by the caller
         for j in range(n_outputs):

@@ -9,7 +9,10 @@ Definitions (T is the final time, ``e_x = x - x_ref``):
 ``swing_up_time``
     The first output time after which ``|phi| < pi/2`` at every later output
     time (the pendulum stays in the upper half-plane); 0 if it always was,
-    NaN if ``|phi(T)| >= pi/2``.
+    NaN if ``|phi(T)| >= pi/2``, and NaN if only the last output time is
+    in the upper half-plane (the grid cannot tell when the swing-up
+    happened, nor that it holds: two output times from hanging would
+    otherwise claim ``T``).
 ``oscillations``
     After swing-up, the number of times ``phi`` changes sign (passes
     upright) and then swings at least ``threshold`` (default 1 degree) to the
@@ -142,32 +145,17 @@ def metric_arrays(t, states, u, x_ref, *, threshold: float = _DEG) -> dict[str, 
     x, theta, xdot, thetadot = (states[:, :, k] for k in range(len(STATE_NAMES)))
     phi = np.mod(theta + np.pi, 2 * np.pi) - np.pi
     ex = x - x_ref[:, None]
-    rows = np.arange(batch)
 
-    swing = _first_time_after_last(t, np.abs(phi) >= np.pi / 2)
+    outside = np.abs(phi) >= np.pi / 2
+    swing = _first_time_after_last(t, outside)
+    swing[outside[:, -2] & ~outside[:, -1]] = np.nan  # up at the last sample only: not judged on this grid
     swung = np.isfinite(swing)
     i_swing = np.where(swung, np.searchsorted(t, np.nan_to_num(swing, nan=t[-1])), n - 1)
     after = np.arange(n)[None, :] >= i_swing[:, None]
 
-    # oscillations: sign changes of phi after swing-up followed by a swing of at least `threshold`.
-    positive = phi >= 0
-    change = after[:, 1:] & (positive[:, 1:] != positive[:, :-1])
-    lobe = np.concatenate([np.zeros((batch, 1), dtype=int), np.cumsum(change, axis=1)], axis=1)
-    peaks = np.zeros(batch * n)
-    flat = (rows[:, None] * n + lobe)[after]
-    np.maximum.at(peaks, flat, np.abs(phi)[after])
-    peaks = peaks.reshape(batch, n)
-    oscillations = np.count_nonzero((np.arange(n)[None, :] >= 1) & (peaks >= threshold), axis=1)
-
+    oscillations = _oscillations(phi, after, threshold)
     reversals = np.count_nonzero(~after[:, 1:] & (np.sign(thetadot[:, 1:]) * np.sign(thetadot[:, :-1]) < 0), axis=1)
-
-    x_swing = ex[rows, i_swing]
-    direction = np.sign(-x_swing)
-    masked = np.where(after, ex, np.nan)
-    with np.errstate(invalid="ignore"):
-        beyond = np.where(direction[:, None] == 0, np.abs(masked), direction[:, None] * masked)
-    overshoot = np.maximum(0.0, np.nanmax(np.where(after, beyond, -np.inf), axis=1))
-    deviation = np.max(np.where(after, np.abs(ex), -np.inf), axis=1)
+    overshoot, deviation = _overshoot_and_deviation(ex, after, i_swing)
 
     band_x = 0.02 * np.max(np.abs(ex), axis=1)
     band_theta = 0.02 * np.max(np.abs(phi), axis=1)
@@ -194,6 +182,46 @@ def metric_arrays(t, states, u, x_ref, *, threshold: float = _DEG) -> dict[str, 
     }
     assert tuple(result) == METRIC_NAMES
     return result
+
+
+# The (B, N) temporaries of the two metrics below live in their own frames, so that they are freed before the
+# next is made: a run at the size limit (12.5e6 output times) otherwise held seven of them at once (3.5 times
+# its states, measured in tests/test_memory_limits.py).
+
+
+def _oscillations(phi: np.ndarray, after: np.ndarray, threshold: float) -> np.ndarray:
+    """Sign changes of phi after swing-up followed by a swing of at least ``threshold``, per row."""
+    batch, n = phi.shape
+    positive = phi >= 0
+    change = after[:, 1:] & (positive[:, 1:] != positive[:, :-1])
+    del positive
+    lobe = np.zeros((batch, n), dtype=np.int64)
+    np.cumsum(change, axis=1, out=lobe[:, 1:])
+    del change
+    lobe += np.arange(batch)[:, None] * n
+    flat = lobe[after]
+    del lobe
+    peaks = np.zeros(batch * n)
+    np.maximum.at(peaks, flat, np.abs(phi[after]))
+    del flat
+    peaks = peaks.reshape(batch, n)
+    peaks[:, 0] = 0.0  # the lobe of the first sample is not a swing
+    return np.count_nonzero(peaks >= threshold, axis=1)
+
+
+def _overshoot_and_deviation(ex: np.ndarray, after: np.ndarray, i_swing: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``overshoot`` and ``peak_deviation`` (definitions in the module docstring), per row."""
+    rows = np.arange(ex.shape[0])
+    direction = np.sign(-ex[rows, i_swing])
+    with np.errstate(invalid="ignore"):  # 0 * inf of a run that diverged
+        beyond = direction[:, None] * ex
+    still = direction == 0  # at x_ref at swing-up: any side counts
+    beyond[still] = np.abs(ex[still])
+    beyond[~after] = -np.inf
+    overshoot = np.maximum(0.0, np.nanmax(beyond, axis=1))  # nanmax: NaN after an early stop is not reached
+    np.abs(ex, out=beyond)
+    beyond[~after] = -np.inf
+    return overshoot, np.max(beyond, axis=1)
 
 
 def energy_used(t, states, u) -> float | np.ndarray:

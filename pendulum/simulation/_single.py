@@ -36,6 +36,7 @@ from pendulum.model import (
     closed_loop_of,
     evaluate_function,
 )
+from pendulum.simulation import _adaptive
 from pendulum.simulation._adaptive import (
     ADAPTIVE_METHODS,
     _available_compiler,
@@ -43,8 +44,16 @@ from pendulum.simulation._adaptive import (
     _force,
     _run_one,
 )
+from pendulum.simulation._cache import CompilerError
 from pendulum.simulation._compiled import rk4_graph, track_events
-from pendulum.simulation._limits import check_output_size, check_steps
+from pendulum.simulation._limits import (
+    AccuracyWarning,
+    check_max_steps,
+    check_output_size,
+    check_steps,
+    rk4_unstable,
+    tolerance_problems,
+)
 
 if TYPE_CHECKING:
     from pendulum.simulation._metrics import Metrics
@@ -56,17 +65,19 @@ METHODS = ("cvodes", "rk4", *ADAPTIVE_METHODS)
 
 # Why an adaptive run stopped, by its status (see pendulum.simulation._adaptive.RUN_STATUSES).
 _ADAPTIVE_FAILURES = {
-    "non-finite": "the state became non-finite",
-    "max_steps": "max_steps = {max_steps} steps were not enough (raise max_steps)",
+    "non-finite": "the state or its derivative became non-finite",
+    "max_steps": "max_steps = {max_steps} steps were not enough",
     "step_too_small": "the step size fell below the resolution of t",
+}
+# What to change after a failed run, in the API's names (a SimulationError keeps the parts of its message as
+# attributes, so that the command line can name its own options instead: it has no max_steps).
+_REMEDIES = {
+    "max_steps": "raise max_steps, loosen rtol/atol or shorten t_final",
+    None: "try other gains or initial state, a shorter t_final, or looser tolerances",
 }
 
 #: Largest |theta0| accepted, rad: beyond it float64 resolves the angle worse than 1e-10 rad.
 MAX_ANGLE = 1e6
-
-# RK4 is stable on a linear mode lambda while |h lambda| stays below about 2.785 (its stability boundary on
-# the negative real axis).
-_RK4_STABILITY = 2.785
 
 _N = len(STATE_NAMES)
 
@@ -144,14 +155,19 @@ class Trajectory:
     u_max : float or None
         The force limit the run was simulated under, N (None: none).
     status : str
-        ``"ok"``, or ``"off-track"`` if the cart left the track ``|x| <= x_max``
-        (the trajectory then ends at the event, on the track's edge).
+        ``"ok"``; ``"off-track"`` if the cart left the track ``|x| <= x_max``
+        (the trajectory then ends at the event, on the track's edge);
+        ``"inaccurate"`` if the run was made at settings that cannot give a
+        meaningful result (a tolerance above
+        :data:`pendulum.simulation.MAX_TOLERANCE`, an RK4 step beyond the
+        stability limit of the closed loop): see :attr:`warnings`.
     x_max : float or None
         The track's half-length the run was simulated on, m (None: no track).
     info : dict
         Solver statistics (CVODES, DOPRI5, DOP853: steps ``nsteps``, RHS
         evaluations ``nfevals``, error-test failures ``netfails``; RK4: the
-        step used and the number of steps).
+        step used and the number of steps); ``"warnings"``, the messages of
+        the :class:`~pendulum.simulation.AccuracyWarning` of the run, if any.
 
     Examples
     --------
@@ -176,6 +192,11 @@ class Trajectory:
         state = dict(self.__dict__)
         state["_u"] = self.u  # pickle the force, not the callable that computes it
         return state
+
+    @property
+    def warnings(self) -> tuple[str, ...]:
+        """The messages of the run's :class:`~pendulum.simulation.AccuracyWarning` (empty if none)."""
+        return tuple(self.info.get("warnings", ()))
 
     @property
     def x(self) -> np.ndarray:
@@ -217,15 +238,23 @@ class Trajectory:
         return compute_metrics(self.t, self.states, self.u, x_ref=self.controller.x_ref, **options)
 
 
+def check_angles(states: np.ndarray, name: str = "x0") -> None:
+    """ValueError naming ``name`` if an initial angle of the (4,) or (B, 4) states is beyond :data:`MAX_ANGLE`
+    (the one check of simulate and simulate_batch)."""
+    theta = np.abs(np.atleast_2d(states)[:, STATE_NAMES.index("theta")])
+    if theta.size and theta.max() > MAX_ANGLE:
+        worst = float(np.atleast_2d(states)[int(np.argmax(theta)), STATE_NAMES.index("theta")])
+        raise ValueError(
+            f"{name}: theta = {worst:.6g} rad is beyond {MAX_ANGLE:g} rad, where float64 no longer "
+            "resolves the angle; wrap it into [-pi, pi) first (pendulum.wrap_angle)"
+        )
+
+
 def _x0(x0) -> np.ndarray:
     array = finite_array("x0", x0, f"of shape ({_N},)")
     if array.shape != (_N,):
         raise ValueError(f"x0 must have shape ({_N},) ordered [{', '.join(STATE_NAMES)}], got shape {array.shape}")
-    if abs(array[1]) > MAX_ANGLE:
-        raise ValueError(
-            f"x0: theta = {array[1]:.6g} rad is beyond {MAX_ANGLE:g} rad, where float64 no longer "
-            "resolves the angle; wrap it into [-pi, pi) first (pendulum.wrap_angle)"
-        )
+    check_angles(array)
     return np.array(array, dtype=float, order="C")  # a contiguous copy, safe to hand to CasADi buffers
 
 
@@ -282,28 +311,25 @@ def rk4_grid(t_final: float, n_points: int, dt: float) -> tuple[int, float]:
     return steps, interval / steps
 
 
-def rk4_stability_warning(
+def rk4_stability_problem(
     loop: ClosedLoop, state0: np.ndarray, gains: np.ndarray, plant: np.ndarray, h: float, x_ref: float
-) -> None:
-    """Warn when the RK4 step is beyond the stability limit of the fastest mode near the run.
+) -> str | None:
+    """The message when the RK4 step is beyond the stability limit of a mode near the run, else None.
 
-    The modes are the eigenvalues of the closed-loop Jacobian at the initial
-    state and at the upright and hanging states at ``x_ref``.
+    The modes are the eigenvalues of the closed-loop Jacobian (CasADi's algorithmic differentiation) at
+    the initial state and at the upright and hanging states at ``x_ref``; see :func:`rk4_unstable`.
     """
     points = np.array([state0, [x_ref, 0.0, 0.0, 0.0], [x_ref, math.pi, 0.0, 0.0]])
     with np.errstate(all="ignore"):
         (jacobians,) = evaluate_function(loop.jacobian, points, gains, plant)
-        if not np.isfinite(jacobians).all():
-            return
-        fastest = float(np.abs(np.linalg.eigvals(jacobians)).max())
-    if h * fastest > _RK4_STABILITY:
-        warnings.warn(
-            f"RK4 step h = {h:.3g} s is beyond the stability limit {_RK4_STABILITY / fastest:.3g} s of the "
-            f"fastest mode near this run (|lambda| = {fastest:.3g} 1/s); the result may be meaningless: "
-            "use a smaller dt",
-            RuntimeWarning,
-            stacklevel=3,
-        )
+        bad, largest, fastest = rk4_unstable(jacobians, h)
+    if not bad.any():
+        return None
+    return (
+        f"RK4 step h = {h:.3g} s is beyond the stability limit {largest:.3g} s of the "
+        f"fastest mode near this run (|lambda| = {fastest:.3g} 1/s); the result may be meaningless: "
+        "use a smaller dt"
+    )
 
 
 @lru_cache(maxsize=128)  # bounded: sweeps over plants or horizons must not grow memory without end
@@ -340,6 +366,70 @@ def _cvodes_span(loop: ClosedLoop, rtol: float, atol: float, max_steps: int) -> 
     ode = p[-1] * loop.rhs(x, p[:k], p[k:-1])
     options = _cvodes_options(rtol, atol, max_steps)
     return ca.integrator("pendulum_cvodes_span", "cvodes", {"x": x, "p": p, "ode": ode}, 0.0, 1.0, options)
+
+
+# Output intervals of one CVODES integrator.  A CasADi integrator keeps its output grid and builds its
+# output buffers in the grid's size (about 145 bytes per output time at its peak, 62 kept: a 2e6-point run
+# took 290 MB to build its integrator), so a longer run is integrated in spans of this many output
+# intervals, each from the last state of the one before (CVODES restarts there).
+_CVODES_CHUNK = 65_536
+
+
+@lru_cache(maxsize=16)
+def _cvodes_chunk(loop: ClosedLoop, outputs: int, rtol: float, atol: float, max_steps: int) -> ca.Function:
+    """CVODES over a span of ``outputs`` equal output intervals of any total length T: the ODE in s = t / T
+    on [0, 1], output at s = j / outputs, T the last parameter."""
+    k = loop.n_gains
+    x, p = ca.SX.sym("x", _N), ca.SX.sym("p", k + loop.rhs.nnz_in(2) + 1)  # p = [gains, params, T]
+    grid = [j / outputs for j in range(1, outputs + 1)]
+    ode = p[-1] * loop.rhs(x, p[:k], p[k:-1])
+    options = _cvodes_options(rtol, atol, max_steps)
+    return ca.integrator("pendulum_cvodes_chunk", "cvodes", {"x": x, "p": p, "ode": ode}, 0.0, grid, options)
+
+
+def _cvodes_run(
+    loop: ClosedLoop, t_final: float, state0: np.ndarray, gains: np.ndarray, plant: np.ndarray, rtol: float,
+    atol: float, max_steps: int, out: np.ndarray,
+) -> dict:  # fmt: skip
+    """CVODES from t = 0 over ``out.shape[0]`` equal output intervals to ``t_final``, into ``out`` (n_out, 4);
+    the solver's statistics, or a SimulationError at the time reached."""
+    n_out = out.shape[0]
+    if n_out <= _CVODES_CHUNK:
+        spans = [(0, n_out, _cvodes(loop, t_final, n_out + 1, rtol, atol, max_steps), None)]
+    else:
+        interval = t_final / n_out
+        spans = [
+            (a, min(n_out, a + _CVODES_CHUNK), None, (min(n_out, a + _CVODES_CHUNK) - a) * interval)
+            for a in range(0, n_out, _CVODES_CHUNK)
+        ]
+    base = np.concatenate([gains, plant])
+    totals = dict.fromkeys(("nsteps", "nfevals", "netfails"), 0)
+    start_state = state0
+    for a, b, integrator, length in spans:
+        if integrator is None:
+            integrator = _cvodes_chunk(loop, b - a, rtol, atol, max_steps)
+        # Evaluate through a CasADi buffer: CVODES writes the (4, n) column-major output straight into the
+        # rows of `out` (row-major (n, 4)), with no DM conversions.
+        buffer, run = integrator.buffer()
+        p_vector = base if length is None else np.append(base, length)
+        buffer.set_arg(0, memoryview(start_state))
+        buffer.set_arg(2, memoryview(p_vector))
+        buffer.set_res(0, memoryview(out[a:b]))
+        try:
+            run()
+        except RuntimeError as error:
+            found = re.search(r'returned "(\w+)"', str(error))
+            reason = f"CVODES returned {found.group(1)}" if found else str(error).splitlines()[-1]
+            if found and "RHSFUNC" in found.group(1):  # the closed loop evaluated to NaN/inf (a failed law)
+                reason = f"the state or its derivative became non-finite ({reason})"
+            tcur = float(buffer.stats().get("tcur", 0.0))  # the last output time reached
+            t_reached = tcur if length is None else a * (t_final / n_out) + tcur * length
+            raise _failure(reason, t_reached, t_final, "CVODES") from None
+        stats = buffer.stats()
+        for key in totals:
+            totals[key] += stats[key]
+        start_state = out[b - 1].copy()
+    return totals
 
 
 # Points at which a CVODES output interval that may hold a track crossing is sampled (as the adaptive
@@ -409,6 +499,67 @@ def _cvodes_track_event(
     return None
 
 
+# Rows per call of evaluate_function in force_along: it materialises the shared gains and plant once per
+# row (12 numbers, 3x the state), so a long run is evaluated in pieces of this many rows.
+_FORCE_ROWS = 65_536
+
+
+def force_along(force: ca.Function, states: np.ndarray, gains: np.ndarray, plants: np.ndarray) -> np.ndarray:
+    """The force (B, N) of a closed loop's ``force`` Function along states (B, N, 4) of runs with gains (B, k) and
+    plants (B, 6), evaluated in pieces of at most 65,536 rows (so the temporaries stay small)."""
+    batch, n = states.shape[:2]
+    u = np.empty((batch, n))
+    runs = max(1, _FORCE_ROWS // n)
+    for a in range(0, batch, runs):
+        b = min(batch, a + runs)
+        if b - a == 1:
+            for start in range(0, n, _FORCE_ROWS):
+                rows = states[a, start : start + _FORCE_ROWS]
+                (v,) = evaluate_function(force, rows, gains[a], plants[a])
+                u[a, start : start + rows.shape[0]] = v.reshape(-1)
+        else:
+            (v,) = evaluate_function(
+                force, states[a:b].reshape(-1, _N), np.repeat(gains[a:b], n, axis=0), np.repeat(plants[a:b], n, axis=0)
+            )
+            u[a:b] = v.reshape(b - a, n)
+    return u
+
+
+# Output intervals per call of the RK4 graph of one run.  CasADi's mapaccum over N outputs costs memory and
+# build time in N (one call over 2e6 outputs: 7 GB and 40 s), so a longer run is integrated in calls of this
+# many outputs, each starting from the last state of the one before (the same steps, bit for bit).
+_RK4_CHUNK = 4096
+
+
+def _rk4_chunks(
+    loop: ClosedLoop, steps: int, state0: np.ndarray, gains: np.ndarray, plant: np.ndarray, h: float,
+    x_max: float | None, out: np.ndarray,
+) -> np.ndarray | None:  # fmt: skip
+    """RK4 over ``out.shape[0]`` output intervals of ``steps`` steps each, into ``out`` (n_out, 4), in chunks.
+
+    With ``x_max``, the tracked graph (a run stops at the track's edge; later outputs repeat the state after
+    the crossing step) and the event record ``[off, steps, x_prev]`` of the whole run, for :func:`track_events`;
+    else None."""
+    n_out, done, taken = out.shape[0], 0, 0.0
+    state, record = state0, None
+    while done < n_out:
+        k = min(_RK4_CHUNK, n_out - done)
+        if x_max is None:
+            out[done : done + k] = np.asarray(rk4_graph(loop, steps, k)(state, gains, plant, h)).T
+        else:
+            X, E = rk4_graph(loop, steps, k, track=True)(state, gains, plant, h, x_max)
+            out[done : done + k] = np.asarray(X).T
+            record = np.asarray(E).ravel().copy()
+            record[1] += taken
+            taken = record[1]
+            if record[0] == 1:  # off the track: the state is frozen from here on
+                out[done + k :] = out[done + k - 1]
+                return record
+        state = out[done + k - 1].copy()
+        done += k
+    return record
+
+
 def check_force_limit(u_max, owner: str = "simulate") -> float | None:
     """``u_max`` as a positive finite float (N), or None; else ValueError naming ``owner.u_max``."""
     return limit(owner, "u_max", u_max, unit="N", allow_inf=False)
@@ -448,12 +599,13 @@ def _until_event(t: np.ndarray, states: np.ndarray, t_event: float, state_event:
     return np.append(t[:keep], t_event), np.concatenate([states[:keep], state_event[None, :]])
 
 
-def _failure(message: str, t_reached: float, t_final: float, method: str) -> SimulationError:
-    return SimulationError(
-        f"{method} integration failed at t = {t_reached:.6g} s (of {t_final:g} s): {message}; "
-        "try other gains or initial state, a shorter t_final, or looser tolerances",
-        t_reached,
-    )
+def _failure(message: str, t_reached: float, t_final: float, method: str, cause: str | None = None) -> SimulationError:
+    """The SimulationError of a failed run; ``where``, ``reason`` and ``cause`` (``"max_steps"`` or None) are kept
+    as attributes."""
+    where = f"{method} integration failed at t = {t_reached:.6g} s (of {t_final:g} s)"
+    error = SimulationError(f"{where}: {message}; {_REMEDIES[cause]}", t_reached)
+    error.where, error.reason, error.cause = where, message, cause
+    return error
 
 
 def _only_for(method: str, **given) -> None:
@@ -564,13 +716,22 @@ def simulate(
         needs more than ``max_steps`` steps) or a state becomes non-finite;
         the message and ``error.t_reached`` give the last time reached.
     CompilerError
-        For ``"dopri5"``/``"dop853"``/``"auto"``, if no C compiler is found or it fails.
+        For ``"dopri5"``/``"dop853"``/``"auto"`` asked for explicitly, if no C
+        compiler is found or it fails.  With the default method (None), a
+        compile that fails (a full disk, an unwritable cache, a broken
+        compiler) warns (RuntimeWarning, saying why) and the run uses
+        ``"cvodes"``.
 
     Warns
     -----
-    RuntimeWarning
-        With ``"rk4"``, when the step is beyond the stability limit of the
-        fastest mode of the closed loop near the run.
+    AccuracyWarning
+        When ``rtol`` or ``atol`` is above :data:`pendulum.simulation.MAX_TOLERANCE`
+        (1e-2), or, with ``"rk4"``, when the step is beyond the stability limit
+        of a mode of the closed loop near the run (at the initial state, upright
+        or hanging at ``x_ref``: RK4's amplification ``|R(h lambda)|`` above 1
+        on a stable mode, or ``|h lambda| > 2.785`` on any other).  The run is
+        still made; its status is then ``"inaccurate"`` (unless it left the track)
+        and ``Trajectory.warnings`` holds the messages.
 
     Examples
     --------
@@ -595,6 +756,7 @@ def simulate(
     >>> short.status, round(float(short.t[-1]), 4), round(float(short.x[-1]), 9)
     ('off-track', 0.2574, 0.5)
     """
+    defaulted = method is None
     if method is None:
         method = "auto" if _available_compiler() is not None else "cvodes"
     if method not in METHODS:
@@ -610,6 +772,7 @@ def simulate(
     loop = closed_loop_of(controller, u_max=u_max)
     gains, plant = np.asarray(controller.vector(), dtype=float), params.vector()
     event = None  # (t, state) where the cart left the track
+    problems: list[str] = []  # settings at which the result cannot be trusted (status "inaccurate")
     t = np.arange(n_points, dtype=float)  # np.linspace(0, t_final, n_points) to the bit, without its overhead
     t *= t_final / (n_points - 1)
     t[-1] = t_final
@@ -619,10 +782,25 @@ def simulate(
         _only_for(method, dt=dt)
         rtol = 1e-8 if rtol is None else _positive("rtol", rtol)
         atol = 1e-8 if atol is None else _positive("atol", atol)
-        if isinstance(max_steps, bool) or not isinstance(max_steps, (int, np.integer)) or max_steps < 1:
-            raise ValueError(f"max_steps must be a positive integer, got {max_steps!r}")
+        max_steps = check_max_steps(max_steps)
+        problems += tolerance_problems(rtol, atol)
+        for problem in problems:  # before the run, which may fail because of them
+            warnings.warn(problem, AccuracyWarning, stacklevel=2)
     if method in ADAPTIVE_METHODS:
-        compiler = _compiler_for(method)
+        try:
+            compiler = _compiler_for(method)
+            _adaptive._library(loop, compiler)  # compiled (or loaded) here, so that the default can fall back
+        except CompilerError as error:
+            if not defaulted:
+                raise
+            warnings.warn(
+                f"pendulum: the default method 'auto' needs compiled C, and {error}; this run uses "
+                "method='cvodes' instead (pass method='cvodes' to choose it, or fix the cause to get 'auto')",
+                RuntimeWarning,
+                stacklevel=2,
+            )
+            method = "cvodes"
+    if method in ADAPTIVE_METHODS:
         runs = _run_one(
             loop, compiler, method, state0, gains, plant, t[1:], rtol, atol, int(max_steps),
             math.inf if x_max is None else x_max, out=states[1:],
@@ -632,56 +810,46 @@ def simulate(
             event = (float(runs.t_reached[0]), runs.final[0])
         elif status != "ok":
             reason = _ADAPTIVE_FAILURES[status].format(max_steps=max_steps)
-            raise _failure(reason, float(runs.t_reached[0]), t_final, method.upper())
+            cause = "max_steps" if status == "max_steps" else None
+            raise _failure(reason, float(runs.t_reached[0]), t_final, method.upper(), cause)
         info = {"nsteps": int(runs.accepted[0]), "nfevals": int(runs.evaluations[0]), "netfails": int(runs.rejected[0])}
         if method == "auto":
             info["njevals"] = int(runs.jacobians[0])
     elif method == "cvodes":
-        integrator = _cvodes(loop, t_final, n_points, rtol, atol, int(max_steps))
-        # Evaluate through a CasADi buffer: CVODES writes the (4, N-1) column-major output straight
-        # into the rows 1.. of `states` (row-major (N-1, 4)), with no DM conversions.
-        buffer, run = integrator.buffer()
-        p_vector = np.concatenate([gains, plant])
-        buffer.set_arg(0, memoryview(state0))
-        buffer.set_arg(2, memoryview(p_vector))
-        buffer.set_res(0, memoryview(states[1:]))
-        try:
-            run()
-        except RuntimeError as error:
-            found = re.search(r'returned "(\w+)"', str(error))
-            reason = f"CVODES returned {found.group(1)}" if found else str(error).splitlines()[-1]
-            t_reached = float(buffer.stats().get("tcur", 0.0))  # the last output time reached
-            raise _failure(reason, t_reached, t_final, "CVODES") from None
-        stats = buffer.stats()
-        info = {key: stats[key] for key in ("nsteps", "nfevals", "netfails")}
+        info = _cvodes_run(loop, t_final, state0, gains, plant, rtol, atol, int(max_steps), out=states[1:])
         if x_max is not None and np.isfinite(states).all():
             event = _cvodes_track_event(loop, t, states, gains, plant, x_max, rtol, atol, int(max_steps))
     else:
         _only_for(method, rtol=rtol, atol=atol)
         dt = 1e-3 if dt is None else _positive("dt", dt)
         steps, h = rk4_grid(t_final, n_points, dt)
-        rk4_stability_warning(loop, state0, gains, plant, h, controller.x_ref)
+        problem = rk4_stability_problem(loop, state0, gains, plant, h, controller.x_ref)
+        if problem is not None:
+            problems.append(problem)
+            warnings.warn(problem, AccuracyWarning, stacklevel=2)
         with np.errstate(all="ignore"):
-            if x_max is None:
-                states[1:] = np.asarray(rk4_graph(loop, steps, n_points - 1)(state0, gains, plant, h)).T
-            else:
-                X, E = rk4_graph(loop, steps, n_points - 1, track=True)(state0, gains, plant, h, x_max)
-                states[1:] = np.asarray(X).T
-                t_off, state_off = track_events(loop, np.asarray(E).T, states[-1:], gains[None], plant[None], h, x_max)
+            record = _rk4_chunks(loop, steps, state0, gains, plant, h, x_max, out=states[1:])
+            if x_max is not None:
+                t_off, state_off = track_events(loop, record[None], states[-1:], gains[None], plant[None], h, x_max)
                 if not math.isnan(t_off[0]):
                     event = (float(t_off[0]), state_off[0])
         info = {"h": h, "steps": steps * (n_points - 1)}
+    if problems:
+        info["warnings"] = problems
     if event is not None:
         t, states = _until_event(t, states, *event)
     if not np.isfinite(states).all():  # (the row-wise test only when needed: it costs ~40 us on 2001 rows)
         first_bad = int(np.argmin(np.isfinite(states).all(axis=1)))
-        raise _failure("the state became non-finite", float(t[first_bad - 1]), t_final, method.upper())
-    if method in ADAPTIVE_METHODS:  # the force by the same compiled library, when it is first read
-        frozen = states.copy()
+        raise _failure(
+            "the state or its derivative became non-finite", float(t[first_bad - 1]), t_final, method.upper()
+        )
+    if method in ADAPTIVE_METHODS and states.shape[0] <= _FORCE_ROWS:  # by the same compiled library, when read
+        frozen = states.copy()  # (a copy is 4 times the force: only for short runs)
         u = lambda: _force(loop, compiler, frozen, gains, plant)  # noqa: E731
+    elif method in ADAPTIVE_METHODS:
+        u = _force(loop, compiler, states, gains, plant)
     else:
-        (u,) = evaluate_function(loop.force, states, gains, plant)
-        u = np.ascontiguousarray(u[:, 0])
+        u = force_along(loop.force, states[None], gains[None], plant[None])[0]
     return Trajectory(
         t=t,
         states=states,
@@ -691,6 +859,6 @@ def simulate(
         method=method,
         info=info,
         u_max=u_max,
-        status="ok" if event is None else "off-track",
+        status="off-track" if event is not None else "inaccurate" if problems else "ok",
         x_max=x_max,
     )
