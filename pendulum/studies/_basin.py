@@ -54,13 +54,15 @@ DEFAULT_BOX: dict[str, tuple[float, float]] = {
 }
 
 
-def check_plane(plane) -> tuple[str, str]:
+def check_plane(plane, name: str = "plane") -> tuple[str, str]:
     """``plane`` as two distinct names of initial-state coordinates, else ValueError naming the bad one.
 
     Parameters
     ----------
     plane : sequence of str
         Two of ``x0, theta0, xdot0, thetadot0``.
+    name : str
+        The argument's name, for the message (the command line passes ``"--plane"``).
 
     Returns
     -------
@@ -81,12 +83,12 @@ def check_plane(plane) -> tuple[str, str]:
     ValueError: plane: unknown coordinate 'theta'; expected two of x0, theta0, xdot0, thetadot0
     """
     if isinstance(plane, str) or not isinstance(plane, Sequence) or len(plane) != 2:
-        raise ValueError(f"plane must be two names of {', '.join(STATE_COORDS)}, got {plane!r}")
-    for name in plane:
-        if name not in STATE_COORDS:
-            raise ValueError(f"plane: unknown coordinate {name!r}; expected two of {', '.join(STATE_COORDS)}")
+        raise ValueError(f"{name} must be two names of {', '.join(STATE_COORDS)}, got {plane!r}")
+    for coordinate in plane:
+        if coordinate not in STATE_COORDS:
+            raise ValueError(f"{name}: unknown coordinate {coordinate!r}; expected two of {', '.join(STATE_COORDS)}")
     if plane[0] == plane[1]:
-        raise ValueError(f"plane: give two different coordinates, got {plane[0]!r} twice")
+        raise ValueError(f"{name}: give two different coordinates, got {plane[0]!r} twice")
     return (str(plane[0]), str(plane[1]))
 
 
@@ -161,6 +163,7 @@ def basin(
     output_dt: float = 0.02,
     chunk_size: int = 1024,
     executor: Executor | None = None,
+    chunk_timeout: float | None = None,
     progress: bool = True,
 ):
     """The basin of attraction of upright on a grid over a plane of initial states.
@@ -194,7 +197,13 @@ def basin(
     chunk_size : int
         Runs per chunk (one call of :func:`pendulum.simulate_batch`, and one executor task).
     executor : concurrent.futures.Executor, optional
-        Where to run the chunks (default: this process, all cores).
+        Where to run the chunks (default: this process, all cores).  A dask
+        executor (``Client.get_executor()``) is watched: the study fails if its
+        scheduler is lost or it has no workers for 10 s.
+    chunk_timeout : float, optional
+        Most seconds to wait on ``executor`` for the next chunk's result
+        (default: 60 s plus 10 ms per run and simulated second of a chunk,
+        ~100 times what one worker thread takes; inf: no bound).
     progress : bool
         Show a progress bar on stderr when it is a terminal.
 
@@ -211,8 +220,11 @@ def basin(
     TypeError
         If ``params``, ``controller``, ``tolerance`` or ``executor`` has the wrong type.
     ValueError
-        For a bad shape, plane, range, base state, limit or tolerance, or a
-        grid beyond :data:`~pendulum.studies.MAX_STUDY_RUNS`.
+        For a bad shape, plane, range, base state, limit, tolerance or
+        chunk_timeout, or a grid beyond :data:`~pendulum.studies.MAX_STUDY_RUNS`.
+    ClusterError
+        If ``executor`` gives no result within ``chunk_timeout``, or its dask
+        scheduler or all of its workers are lost.
 
     Examples
     --------
@@ -233,7 +245,9 @@ def basin(
     axes = {name: np.linspace(*ranges[name], n) for name, n in zip(plane, shape, strict=True)}
     mesh = np.meshgrid(*axes.values(), indexing="ij")
     x0 = state_rows(base, {name: grid.ravel() for name, grid in zip(plane, mesh, strict=True)})
-    values = run_groups([Group(settings, x0)], executor=executor, progress=progress, desc="basin")
+    values = run_groups(
+        [Group(settings, x0)], executor=executor, chunk_timeout=chunk_timeout, progress=progress, desc="basin"
+    )
     return grid_dataset(
         "basin", settings, axes, values,
         plane=json.dumps(list(plane)), base_state=base, grid=json.dumps(list(shape)),
@@ -284,6 +298,7 @@ def basin_monte_carlo(
     output_dt: float = 0.02,
     chunk_size: int = 1024,
     executor: Executor | None = None,
+    chunk_timeout: float | None = None,
     progress: bool = True,
 ):
     """The success rate from initial states drawn uniformly from a 4-D box, with its 95 % Wilson interval.
@@ -297,7 +312,8 @@ def basin_monte_carlo(
         the others from :data:`DEFAULT_BOX`.
     seed : int
         Seed of ``numpy.random.default_rng`` (the samples depend on it only).
-    t_final, params, controller, tolerance, u_max, x_max, rtol, atol, output_dt, chunk_size, executor, progress
+    t_final, params, controller, tolerance, u_max, x_max, rtol, atol, output_dt, chunk_size, executor, chunk_timeout,
+    progress
         As for :func:`basin`.
 
     Returns
@@ -331,7 +347,13 @@ def basin_monte_carlo(
     low = np.array([box[name][0] for name in STATE_COORDS])
     high = np.array([box[name][1] for name in STATE_COORDS])
     x0 = rng.uniform(low, high, size=(n, 4))
-    values = run_groups([Group(settings, x0)], executor=executor, progress=progress, desc="basin (Monte Carlo)")
+    values = run_groups(
+        [Group(settings, x0)],
+        executor=executor,
+        chunk_timeout=chunk_timeout,
+        progress=progress,
+        desc="basin (Monte Carlo)",
+    )
     return sample_dataset(
         "basin_monte_carlo", settings, {name: x0[:, k] for k, name in enumerate(STATE_COORDS)}, values,
         box=json.dumps(box), seed=seed, grid=json.dumps([n]),

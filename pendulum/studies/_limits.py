@@ -78,6 +78,7 @@ def limits(
     output_dt: float = 0.02,
     chunk_size: int = 1024,
     executor: Executor | None = None,
+    chunk_timeout: float | None = None,
     progress: bool = True,
 ):
     """Swing-up from ``x0`` and a coarse basin for every force limit ``u_max`` and track half-length ``x_max``.
@@ -94,7 +95,8 @@ def limits(
         As for :func:`pendulum.studies.basin` (``x0 = xdot0 = 0`` off the plane).
     x0 : sequence of 4 float
         The swing-up start (default the paper's case 1, :data:`~pendulum.studies.PAPER_START`).
-    t_final, params, controller, tolerance, rtol, atol, output_dt, chunk_size, executor, progress
+    t_final, params, controller, tolerance, rtol, atol, output_dt, chunk_size, executor, chunk_timeout,
+    progress
         As for :func:`pendulum.studies.basin`.
 
     Returns
@@ -133,7 +135,7 @@ def limits(
     grid = state_rows(np.zeros(4), {name: g.ravel() for name, g in zip(plane, mesh, strict=True)})
     runs = np.concatenate([start[None, :], grid])
     groups = [Group(with_limits(base, u, x), runs) for u in u_values for x in x_values]
-    values = run_groups(groups, executor=executor, progress=progress, desc="limits")
+    values = run_groups(groups, executor=executor, chunk_timeout=chunk_timeout, progress=progress, desc="limits")
     return _dataset(base, u_values, x_values, axes, values, shape, plane, ranges, start)
 
 

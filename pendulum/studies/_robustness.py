@@ -39,7 +39,7 @@ from pendulum.studies._runs import (
     run_groups,
 )
 
-__all__ = ["PAPER_START", "VARIABLE_PARAMS", "robustness", "robustness_monte_carlo"]
+__all__ = ["PAPER_START", "VARIABLE_PARAMS", "check_spread", "check_vary", "robustness", "robustness_monte_carlo"]
 
 #: The paper's case-1 start, [x, theta, xdot, thetadot]: hanging, the cart 1 cm off the command.
 PAPER_START: tuple[float, float, float, float] = (0.01, math.pi, 0.0, 0.0)
@@ -72,23 +72,75 @@ def admissible_plants(settings: RunSettings, plants: np.ndarray) -> np.ndarray:
     return out
 
 
-def _check_vary(vary) -> tuple[str, ...]:
+def check_vary(vary, what: str = "vary") -> tuple[str, ...]:
+    """``vary`` as distinct names of :data:`VARIABLE_PARAMS`, else ValueError naming ``what``.
+
+    Parameters
+    ----------
+    vary : sequence of str
+        The varied plant parameters.
+    what : str
+        The argument's name, for the message (the command line passes ``"--vary"``).
+
+    Returns
+    -------
+    tuple of str
+
+    Raises
+    ------
+    ValueError
+        For an empty sequence, an unknown or a repeated name.
+
+    Examples
+    --------
+    >>> check_vary(["M", "l"])
+    ('M', 'l')
+    >>> check_vary(["M", "q"], "--vary")
+    Traceback (most recent call last):
+    ...
+    ValueError: --vary: unknown parameter 'q'; expected some of M, m, l, beta, J
+    """
     if isinstance(vary, str) or not isinstance(vary, Sequence) or not vary:
-        raise ValueError(f"vary must be a non-empty sequence of names of {', '.join(VARIABLE_PARAMS)}, got {vary!r}")
+        raise ValueError(f"{what} must be a non-empty sequence of names of {', '.join(VARIABLE_PARAMS)}, got {vary!r}")
     for name in vary:
         if name not in VARIABLE_PARAMS:
-            raise ValueError(f"vary: unknown parameter {name!r}; expected some of {', '.join(VARIABLE_PARAMS)}")
+            raise ValueError(f"{what}: unknown parameter {name!r}; expected some of {', '.join(VARIABLE_PARAMS)}")
     if len(set(vary)) != len(vary):
-        raise ValueError(f"vary: a parameter is given twice in {list(vary)!r}")
+        raise ValueError(f"{what}: a parameter is given twice in {list(vary)!r}")
     return tuple(str(v) for v in vary)
 
 
-def _check_spread(spread) -> float:
+def check_spread(spread, what: str = "spread") -> float:
+    """``spread`` as a fraction in [0, 1), else TypeError or ValueError naming ``what``.
+
+    Parameters
+    ----------
+    spread : float
+        The +- fraction of the nominal plant.
+    what : str
+        The argument's name, for the message (the command line passes ``"--spread"``).
+
+    Returns
+    -------
+    float
+
+    Raises
+    ------
+    TypeError
+        If ``spread`` is not a number.
+    ValueError
+        If it is outside [0, 1).
+
+    Examples
+    --------
+    >>> check_spread(0.5)
+    0.5
+    """
     if isinstance(spread, bool) or not isinstance(spread, (int, float, np.integer, np.floating)):
-        raise TypeError(f"spread must be a number, got {type(spread).__name__}")
+        raise TypeError(f"{what} must be a number, got {type(spread).__name__}")
     spread = float(spread)
     if not 0 <= spread < 1:
-        raise ValueError(f"spread must be a fraction in [0, 1) (0.5 is +-50 %), got {spread!r}")
+        raise ValueError(f"{what} must be a fraction in [0, 1) (0.5 is +-50 %), got {spread!r}")
     return spread
 
 
@@ -146,6 +198,7 @@ def robustness(
     output_dt: float = 0.02,
     chunk_size: int = 1024,
     executor: Executor | None = None,
+    chunk_timeout: float | None = None,
     progress: bool = True,
 ):
     """Fixed gains, varied plant: local admissibility and simulated swing-up on a grid of plants.
@@ -164,7 +217,8 @@ def robustness(
     rod_inertia : bool
         Unless ``J`` is varied: J = m l^2/3 of each plant (True, the paper's
         rod) or ``params.J`` throughout (False).
-    t_final, tolerance, u_max, x_max, rtol, atol, output_dt, chunk_size, executor, progress
+    t_final, tolerance, u_max, x_max, rtol, atol, output_dt, chunk_size, executor, chunk_timeout,
+    progress
         As for :func:`pendulum.studies.basin`.
     params : Params
         The nominal plant.
@@ -194,8 +248,8 @@ def robustness(
     >>> ds.success.dims, ds.attrs["admissible_rate"], ds.attrs["success_rate"]
     (('M', 'l'), 1.0, 1.0)
     """
-    vary = _check_vary(vary)
-    spread = _check_spread(spread)
+    vary = check_vary(vary)
+    spread = check_spread(spread)
     shape = _shape(shape, len(vary))
     start = _x0(x0)
     settings = RunSettings(
@@ -211,7 +265,7 @@ def robustness(
     varied = {name: grid.ravel() for name, grid in zip(vary, mesh, strict=True)}
     plants = _plant_rows(nominal, varied, rod_inertia)
     group = Group(settings, np.tile(start, (plants.shape[0], 1)), plants, admissible=admissible_plants)
-    values = run_groups([group], executor=executor, progress=progress, desc="robustness")
+    values = run_groups([group], executor=executor, chunk_timeout=chunk_timeout, progress=progress, desc="robustness")
     return grid_dataset(
         "robustness", settings, axes, values,
         **_disagreements(values, varied), **_common_attrs(vary, spread, start, rod_inertia, settings),
@@ -251,6 +305,7 @@ def robustness_monte_carlo(
     output_dt: float = 0.02,
     chunk_size: int = 1024,
     executor: Executor | None = None,
+    chunk_timeout: float | None = None,
     progress: bool = True,
 ):
     """:func:`robustness` on ``n`` plants drawn uniformly from the box of ``spread`` around the nominal plant.
@@ -262,7 +317,7 @@ def robustness_monte_carlo(
     seed : int
         Seed of ``numpy.random.default_rng``.
     spread, vary, x0, rod_inertia, t_final, params, controller, tolerance, u_max, x_max, rtol, atol, output_dt,
-    chunk_size, executor, progress
+    chunk_size, executor, chunk_timeout, progress
         As for :func:`robustness`.
 
     Returns
@@ -286,8 +341,8 @@ def robustness_monte_carlo(
     n = count("n", n)
     check_runs(n, "n")
     seed = count("seed", seed, minimum=0)
-    vary = _check_vary(vary)
-    spread = _check_spread(spread)
+    vary = check_vary(vary)
+    spread = check_spread(spread)
     start = _x0(x0)
     settings = RunSettings(
         t_final=t_final, params=params, controller=controller, tolerance=tolerance, rtol=rtol, atol=atol,
@@ -298,7 +353,9 @@ def robustness_monte_carlo(
     varied = {name: getattr(settings.params, name) * factors[:, k] for k, name in enumerate(vary)}
     plants = _plant_rows(settings.params, varied, rod_inertia)
     group = Group(settings, np.tile(start, (n, 1)), plants, admissible=admissible_plants)
-    values = run_groups([group], executor=executor, progress=progress, desc="robustness (Monte Carlo)")
+    values = run_groups(
+        [group], executor=executor, chunk_timeout=chunk_timeout, progress=progress, desc="robustness (Monte Carlo)"
+    )
     return sample_dataset(
         "robustness_monte_carlo", settings, varied, values,
         **_disagreements(values, varied), **_common_attrs(vary, spread, start, rod_inertia, settings),

@@ -16,7 +16,8 @@ Per-run variables (``RUN_VARIABLES``):
 ``status``
     :data:`pendulum.STATUSES` of :func:`pendulum.simulate_batch`, with
     ``"off-track"`` wherever ``max |x| > x_max`` (on the output grid, or as
-    the simulator reports it where it takes ``x_max``).
+    the simulator reports it where it takes ``x_max``), and ``"non-finite"``
+    wherever the law's force is not finite at a reached state.
 ``success``
     ``status == "converged"``: at ``t_final`` within the :class:`~pendulum.Tolerance`
     of the upright equilibrium at ``x_ref``, and never off the track.
@@ -29,7 +30,8 @@ Per-run variables (``RUN_VARIABLES``):
     for successful runs; NaN otherwise.
 ``peak_force``, ``peak_x``
     ``max |u|`` (N, the saturated force) and ``max |x|`` (m) over the output
-    samples that were reached (a run stopped early: up to its stop).
+    samples that were reached (a run stopped early: up to its stop);
+    ``peak_force`` is NaN where the law's force was NaN there.
 ``final_error``
     ``max(|x - x_ref|, |wrap(theta)|, |xdot|, |thetadot|)`` at ``t_final``
     (mixed units, max norm: the distance from upright at ``x_ref``); NaN for
@@ -44,13 +46,15 @@ import inspect
 import json
 import math
 import sys
+import time
 from collections.abc import Callable, Sequence
-from concurrent.futures import Executor, as_completed
+from concurrent.futures import FIRST_COMPLETED, CancelledError, Executor, wait
 from dataclasses import asdict, dataclass, fields, replace
 
 import numpy as np
 
 from pendulum._validate import limit
+from pendulum.errors import PendulumError
 from pendulum.model import (
     FUNCTION_NAMES,
     PARAM_NAMES,
@@ -58,9 +62,11 @@ from pendulum.model import (
     Controller,
     Params,
     Unified,
+    casadi_function,
     check_controller,
     check_params,
     evaluate_function,
+    function_key,
     numpy_expressions,
 )
 from pendulum.simulation import MAX_OUTPUT_VALUES, STATUSES, Tolerance, metric_arrays, simulate_batch
@@ -70,7 +76,9 @@ __all__ = [
     "DEFAULT_RTOL",
     "MAX_STUDY_RUNS",
     "RUN_VARIABLES",
+    "ClusterError",
     "RunSettings",
+    "default_chunk_timeout",
     "run_chunk",
     "wilson_interval",
 ]
@@ -203,11 +211,33 @@ def check_runs(runs: int, what: str) -> None:
         )
 
 
-def _force(controller: Controller, states: np.ndarray, gains: np.ndarray, plants: np.ndarray, u_max) -> np.ndarray:
-    """The (saturated) force (B, N) along trajectories (B, N, 4); numpy expressions where emitted."""
+def _numpy_law(controller: Controller):
+    """The generated numpy expressions of ``controller``'s law, or None unless its law *is* the emitted one.
+
+    Keyed on what the model layer says the controller is (``emitted``) and on the law itself (the same
+    generated Function, or one with the same content hash), never on ``law.name()``: a user's
+    Function may be named ``f`` or ``u_unified`` and compute something else.
+    """
     law = controller.law()
-    if law.name() in FUNCTION_NAMES:  # the generated numpy expressions broadcast over (B, N) at numpy speed
-        expressions = numpy_expressions(law.name())
+    emitted = controller.emitted
+    if not isinstance(emitted, str) or f"u_{emitted}" not in FUNCTION_NAMES:
+        return None
+    generated = casadi_function(f"u_{emitted}")
+    if law is not generated and function_key(law) != function_key(generated):
+        return None
+    return numpy_expressions(f"u_{emitted}")
+
+
+def _force(controller: Controller, states: np.ndarray, gains: np.ndarray, plants: np.ndarray, u_max) -> np.ndarray:
+    """The (saturated) force (B, N) along trajectories (B, N, 4): the controller's own law.
+
+    Through the generated numpy expressions where the law is an emitted one (0.12 s against 0.66 s
+    through ``evaluate_function`` on a (1024, 1501) chunk of law (9)), else through its CasADi
+    Function.  The limit is applied with ``np.clip``, which keeps a NaN force NaN.
+    """
+    law = controller.law()
+    expressions = _numpy_law(controller)
+    if expressions is not None:  # the generated numpy expressions broadcast over (B, N) at numpy speed
         state_rows = np.moveaxis(states, -1, 0)  # (4, B, N)
         (u,) = expressions(state_rows, gains.T[:, :, None], plants.T[:, :, None])[0]
         u = np.broadcast_to(u, states.shape[:2]).astype(float)
@@ -275,14 +305,17 @@ def run_chunk(
         u_final = _force(settings.controller, final, result.gains, result.params, settings.u_max)
         samples = np.concatenate([states, final], axis=1)
         forces = np.concatenate([u, u_final], axis=1)
-        finite = np.isfinite(samples).all(axis=2)
+        finite = np.isfinite(samples).all(axis=2)  # the samples reached (NaN after an early stop)
         peak_x = np.max(np.where(finite, np.abs(samples[:, :, 0]), 0.0), axis=1)
-        peak_force = np.max(np.where(finite & np.isfinite(forces), np.abs(forces), 0.0), axis=1)
+        # np.max, not nanmax: a law that returned NaN at a reached state gives a NaN peak, never 0.0
+        peak_force = np.max(np.where(finite, np.abs(forces), 0.0), axis=1)
+        bad_force = (finite & ~np.isfinite(forces)).any(axis=1)
         t_stop = np.asarray(result.info.get("t_reached", np.full(len(result), settings.t_final)), dtype=float)
         reached = (t_stop >= settings.t_final) & np.isfinite(result.final).all(axis=1)
         status = result.status.astype(STATUS_DTYPE)
         if settings.x_max is not None:
             status[peak_x > settings.x_max] = "off-track"
+        status[bad_force] = "non-finite"  # whatever the simulator made of it, the run's force was not a number
         success = status == "converged"
         settling = np.maximum(metrics["settling_time_x"], metrics["settling_time_theta"])
     return {
@@ -319,7 +352,12 @@ def _chunk_task(group: Group, start: int, stop: int, threads: int | None) -> dic
 
 
 def run_groups(
-    groups: Sequence[Group], *, executor: Executor | None = None, progress: bool = True, desc: str = "runs"
+    groups: Sequence[Group],
+    *,
+    executor: Executor | None = None,
+    progress: bool = True,
+    desc: str = "runs",
+    chunk_timeout: float | None = None,
 ) -> dict[str, np.ndarray]:
     """Every run of ``groups`` in order, chunked, locally or on ``executor``; the per-run variables concatenated.
 
@@ -329,16 +367,28 @@ def run_groups(
         The runs.
     executor : concurrent.futures.Executor, optional
         Where to run the chunks (default: in this process, on all cores).
+        Every wait on it is bounded (see :func:`check_chunk_timeout`); a
+        dask executor (``Client.get_executor()``) is also watched for the
+        loss of its scheduler or of all its workers.
     progress : bool
         Show a progress bar on stderr (only if stderr is a terminal; it
         appears after 1 s).
     desc : str
         Label of the progress bar.
+    chunk_timeout : float, optional
+        Most seconds to wait on ``executor`` for the next chunk's result
+        (default: :func:`default_chunk_timeout` of the largest chunk).
 
     Returns
     -------
     dict of str to numpy.ndarray
         One (total,) array per variable.
+
+    Raises
+    ------
+    ClusterError
+        If ``executor`` gives no result in ``chunk_timeout`` seconds, loses
+        its scheduler or all its workers, or gives up on a chunk.
     """
     if executor is not None and not isinstance(executor, Executor):
         raise TypeError(f"executor must be a concurrent.futures.Executor, got {type(executor).__name__}")
@@ -347,6 +397,9 @@ def run_groups(
         for group in groups
         for start in range(0, len(group), group.settings.chunk_size)
     ]
+    if chunk_timeout is None:
+        chunk_timeout = max(default_chunk_timeout(stop - start, group.settings.t_final) for group, start, stop in tasks)
+    chunk_timeout = check_chunk_timeout(chunk_timeout)
     total = sum(len(g) for g in groups)
     bar = _progress_bar(total, progress, desc)
     try:
@@ -357,14 +410,148 @@ def run_groups(
                 bar.update(stop - start)
         else:
             futures = [executor.submit(_chunk_task, group, start, stop, 1) for group, start, stop in tasks]
-            sizes = {future: stop - start for future, (_, start, stop) in zip(futures, tasks, strict=True)}
-            for future in as_completed(futures):
-                future.result()  # raise the first failure at once
-                bar.update(sizes[future])
+            try:
+                _wait_all(futures, [stop - start for _, start, stop in tasks], bar, chunk_timeout, _watch(executor))
+            finally:
+                for future in futures:
+                    future.cancel()  # after a failure or Ctrl-C: drop the chunks not yet started
             parts = [future.result() for future in futures]
     finally:
         bar.close()
     return {key: np.concatenate([part[key] for part in parts]) for key in parts[0]}
+
+
+class ClusterError(PendulumError):
+    """The executor of a study stopped giving results: no answer in time, no workers, or a lost scheduler."""
+
+
+#: Seconds between two looks at a dask cluster while chunks are outstanding.
+POLL_INTERVAL = 1.0
+
+#: Seconds a dask cluster may have no workers, with chunks outstanding, before a study fails.  A nanny
+#: restarts a dead worker in ~2 s, and a lost worker's chunks then run again elsewhere.
+NO_WORKERS_GRACE = 10.0
+
+#: Seconds a health query to a dask scheduler may take.
+SCHEDULER_QUERY_TIMEOUT = 10.0
+
+# One worker thread simulates ~1e-4 s per run and simulated second (1024 runs x 30 s in ~3 s); the
+# default bound of a chunk allows 100 times that, plus a minute for starting (imports, compiling the law).
+_SECONDS_PER_RUN_SECOND = 1e-2
+_START_SECONDS = 60.0
+
+
+def default_chunk_timeout(runs: int, t_final: float) -> float:
+    """The default bound, s, on the wait for one chunk of ``runs`` runs of ``t_final`` s each.
+
+    Examples
+    --------
+    >>> default_chunk_timeout(1024, 30.0)  # the default chunk of a default study: about 6 minutes
+    367.2
+    """
+    return round(_START_SECONDS + _SECONDS_PER_RUN_SECOND * runs * t_final, 6)
+
+
+def check_chunk_timeout(value) -> float:
+    """``value`` as a positive number of seconds (inf: no bound), else ValueError naming ``chunk_timeout``."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise TypeError(f"chunk_timeout must be a number of seconds, got {type(value).__name__}")
+    value = float(value)
+    if not value > 0:  # NaN too
+        raise ValueError(f"chunk_timeout must be a positive number of seconds (inf: no bound), got {value!r}")
+    return value
+
+
+def _wait_all(futures, sizes, bar, chunk_timeout: float, watch) -> None:
+    """Wait for every future, each wait bounded; raise the first failure at once."""
+    index = {future: i for i, future in enumerate(futures)}
+    pending = set(futures)
+    last = time.monotonic()  # of the last result (or of the start)
+    while pending:
+        left = chunk_timeout - (time.monotonic() - last)
+        done, pending = wait(pending, timeout=max(0.0, min(POLL_INTERVAL, left)), return_when=FIRST_COMPLETED)
+        for future in sorted(done, key=index.__getitem__):
+            _result(future, index[future], watch)
+            bar.update(sizes[index[future]])
+        if done:
+            last = time.monotonic()
+        elif time.monotonic() - last >= chunk_timeout:
+            first = min(map(index.__getitem__, pending))
+            where = "the cluster" if watch is not None else "the executor"
+            raise ClusterError(
+                f"no result from {where} for chunk {first} (of {len(futures)}) in {chunk_timeout:g} s: are its "
+                "workers alive and not overloaded? rerun with more workers, a smaller chunk_size or a larger "
+                "chunk_timeout"
+            )
+        if pending and watch is not None:
+            watch.check(len(pending))
+
+
+def _result(future, i: int, watch):
+    """The result of chunk ``i``; a cancelled chunk or one the cluster gave up on as ClusterError."""
+    try:
+        return future.result()
+    except CancelledError:
+        if watch is not None:
+            watch.check(0, lost=True)
+        raise ClusterError(f"the executor cancelled chunk {i} of the study (was it shut down?)") from None
+    except Exception as error:
+        if type(error).__name__ == "KilledWorker":  # distributed.scheduler.KilledWorker
+            raise ClusterError(
+                f"chunk {i}: the dask cluster gave up on it after its workers died running it ({error}); "
+                "check the workers' memory and logs"
+            ) from None
+        raise
+
+
+def _watch(executor: Executor):
+    """A :class:`_DaskWatch` of a dask ``ClientExecutor``; None for any other executor."""
+    client = getattr(executor, "_client", None)  # distributed.cfexecutor.ClientExecutor keeps its Client there
+    if client is None or not type(executor).__module__.startswith("distributed"):
+        return None
+    return _DaskWatch(client)
+
+
+class _DaskWatch:
+    """Looks, at most every :data:`POLL_INTERVAL` s, whether a dask Client still has its scheduler and workers."""
+
+    def __init__(self, client) -> None:
+        self.client = client
+        self.address = getattr(client.scheduler, "address", None) or "(unknown address)"
+        self.last_check = -math.inf
+        self.no_workers_since: float | None = None
+
+    def check(self, outstanding: int, *, lost: bool = False) -> None:
+        """ClusterError if the scheduler is lost, or has had no workers for :data:`NO_WORKERS_GRACE` s."""
+        status = getattr(self.client, "status", "running")
+        if lost or status != "running":
+            raise ClusterError(
+                f"lost the connection to the dask scheduler at {self.address} during the study (client "
+                f"{status}; its chunks were cancelled): check that the scheduler is running and rerun"
+            )
+        now = time.monotonic()
+        if now - self.last_check < POLL_INTERVAL:
+            return
+        self.last_check = now
+        try:
+            identity = self.client.sync(
+                self.client.scheduler.identity, n_workers=-1, callback_timeout=SCHEDULER_QUERY_TIMEOUT
+            )
+        except Exception as error:  # OSError, CommClosedError, TimeoutError, ...: the scheduler is gone
+            raise ClusterError(
+                f"lost the connection to the dask scheduler at {self.address} during the study "
+                f"({type(error).__name__}: {error or 'no answer'}): check that the scheduler is running and rerun"
+            ) from None
+        if identity.get("workers"):
+            self.no_workers_since = None
+        elif self.no_workers_since is None:
+            self.no_workers_since = now
+        elif now - self.no_workers_since >= NO_WORKERS_GRACE:
+            raise ClusterError(
+                f"the dask cluster at {self.address} has had no workers for {NO_WORKERS_GRACE:g} s with "
+                f"{outstanding} chunk(s) of the study outstanding: its workers died or were stopped; "
+                "start workers for it and rerun"
+            )
 
 
 def _progress_bar(total: int, progress: bool, desc: str):
