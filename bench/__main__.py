@@ -20,6 +20,8 @@ import time
 import traceback
 from pathlib import Path
 
+from pendulum._files import write_text
+
 MODULES = ("simulate", "stability", "work_precision", "batch")
 RESULTS = Path(__file__).resolve().parent / "results.json"
 
@@ -49,7 +51,7 @@ def main(argv: list[str]) -> int:
         results[name] = result
         for check in result.get("floor_checks", []):
             problems.extend(_floor_problem(name, check))
-    RESULTS.write_text(json.dumps(results, indent=2, sort_keys=True) + "\n")
+    write_text(RESULTS, json.dumps(results, indent=2, sort_keys=True) + "\n")  # atomic: never half a file
     print(f"wrote {RESULTS}")
     from bench import report
 

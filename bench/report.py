@@ -12,6 +12,8 @@ import json
 import sys
 from pathlib import Path
 
+from pendulum._files import write_text
+
 ROOT = Path(__file__).resolve().parent.parent
 RESULTS = ROOT / "bench" / "results.json"
 README = ROOT / "README.md"
@@ -131,7 +133,7 @@ def main() -> int:
     if START not in text or END not in text:
         print(f"error: README.md has no {START} ... {END} section", file=sys.stderr)
         return 1
-    README.write_text(text.replace(current_section(text), render_headline(results)))
+    write_text(README, text.replace(current_section(text), render_headline(results)))  # atomic
     print(f"wrote the benchmark section of {README}")
     return 0
 

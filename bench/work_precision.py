@@ -40,6 +40,7 @@ import pendulum
 from bench import floors, reference, timing
 from bench.peers import diffrax_peer, numba_peer, numbalsoda_peer, scipy_peers
 from bench.peers._case import CASE1, N_POINTS, T_FINAL
+from pendulum._files import save_figure
 
 __all__ = ["FIGURE", "REPEATS", "STEPS", "TARGET", "TOLERANCES", "Method", "equal_accuracy", "figure", "methods", "run"]
 
@@ -388,7 +389,7 @@ def run() -> dict:
     )
     _print_table(data, fair)
     fig = figure(data, title=title)
-    fig.savefig(FIGURE, dpi=120)
+    save_figure(fig, FIGURE, dpi=120)  # atomic: the old figure stays whole until the new one is
     print(f"  wrote {FIGURE}")
     ratio, skipped = fair["speedup_vs_numbalsoda"].get("ours"), None
     if data["numbalsoda"]["unavailable"]:

@@ -75,7 +75,7 @@ def test_rk4_method_and_text_table(capsys):
         (["simulate", "--t-final", "-1"], "--t-final must be a positive number", 2),
         (["simulate", "--t-final", "0"], "--t-final must be a positive number", 2),
         (["simulate", "--method", "rk4", "--dt", "0"], "dt must be positive", 2),
-        (["simulate", "--n-points", "1"], "n_points must be an integer >= 2", 2),
+        (["simulate", "--n-points", "1"], "--n-points must be an integer >= 2", 2),
         (["simulate", "--case", "3"], "invalid choice", 2),
         (["simulate", "--params", "l=-1"], "Params.l must be positive", 2),
         (["simulate", "--k2", "abc"], "invalid float value", 2),

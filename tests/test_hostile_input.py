@@ -25,7 +25,7 @@ from pendulum.cli import main
         (["equilibria", "--params", "m=1e308,l=10,J=1"], r"Params: J \+ m l\^2 overflows"),
         (["simulate", "--t-final", "1e308"], "--t-final 1e\\+308 s at the default 200 output times"),
         (["simulate", "--t-final", "1e6"], "--t-final 1e\\+06 s at the default 200 output times"),
-        (["simulate", "--n-points", "100000000"], "n_points: 1 run\\(s\\) x 100000000 output times"),
+        (["simulate", "--n-points", "100000000"], "--n-points: 1 run\\(s\\) x 100000000 output times"),
         (["simulate", "--method", "rk4", "--dt", "1e-12"], "RK4 steps, more than the limit"),
         (["simulate", "--dt", "1e-3"], "--dt applies to --method rk4 only"),
         (["simulate", "--method", "rk4", "--rtol", "1e-6"], "--rtol applies to the adaptive methods only"),
@@ -176,8 +176,8 @@ _LIMIT_ENTRY_POINTS = {
     "simulate_batch": (lambda **limit: pendulum.simulate_batch(_START, 0.1, **limit), {"x_max"}),
     "search_gains": (lambda **limit: pendulum.search_gains(n=10, rank_by="peak_force", **limit), {"x_max"}),
     "studies.limits": (_study_limits, {"u_max", "x_max"}),
-    "pendulum simulate": (["simulate", "--t-final", "0.1"], set()),
-    "pendulum gains search": (["gains", "search", "-n", "10", "--rank-by", "peak_force"], set()),
+    "pendulum simulate": (["simulate", "--t-final", "0.1"], {"u_max"}),  # --u-max inf or none: no limit
+    "pendulum gains search": (["gains", "search", "-n", "10", "--rank-by", "peak_force"], {"u_max"}),
     "pendulum study basin": (["study", "basin"], {"u_max", "x_max"}),  # there the word inf means none
 }
 

@@ -59,12 +59,15 @@ def parse_vector(text: str, names: tuple[str, ...], option: str) -> list[float]:
 def figure_path(path: str, option: str) -> str:
     """Check, before any work is done, that a figure can be written to ``path``; return it.
 
-    The name must be a file (not a directory), in an existing directory, with an
-    extension matplotlib can write; else ValueError naming the option.
+    The name must be a file (not a directory), in an existing directory that accepts
+    a new file (:func:`pendulum._files.check_writable`), with an extension matplotlib
+    can write; else ValueError naming the option.
     """
     import os
 
     from matplotlib.backend_bases import FigureCanvasBase
+
+    from pendulum._files import check_writable
 
     if not path or not path.strip():
         raise ValueError(f"{option}: give a file name, e.g. figure.png")
@@ -78,7 +81,7 @@ def figure_path(path: str, option: str) -> str:
     formats = FigureCanvasBase.get_supported_filetypes()
     if extension not in formats:
         raise ValueError(f"{option}: cannot write {path!r}: the extension must be one of {', '.join(sorted(formats))}")
-    return path
+    return check_writable(path, option)
 
 
 def check_dpi(dpi: int, option: str = "--dpi") -> int:
@@ -88,8 +91,22 @@ def check_dpi(dpi: int, option: str = "--dpi") -> int:
     return dpi
 
 
-def check_force_limit(u_max: float | None, option: str = "--u-max") -> float | None:
-    """``u_max`` if None or a positive finite force (N), else ValueError naming the option."""
+def check_force_limit(u_max: float | str | None, option: str = "--u-max") -> float | None:
+    """``u_max`` as a positive finite force (N), or None for no limit, else ValueError naming the option.
+
+    No limit is None, ``inf``, or the text ``"inf"``/``"none"`` (any case), as ``pendulum study --u-max``
+    takes it; any other text must be a number.
+    """
+    if isinstance(u_max, str):
+        text = u_max.strip().lower()
+        if text in ("inf", "+inf", "none"):
+            return None
+        try:
+            u_max = float(text)
+        except ValueError:
+            raise ValueError(f"{option} must be a positive force in N, or inf/none (no limit), got {u_max!r}") from None
+    if u_max == math.inf:
+        return None
     return limit("", option, u_max, unit="N", allow_inf=False)
 
 

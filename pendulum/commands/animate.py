@@ -11,7 +11,9 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import sys
 
+from pendulum._files import check_writable, save_figure
 from pendulum.commands._options import check_dpi, figure_path
 from pendulum.commands._runs import CONTROLLERS, check_t_final, run_case
 
@@ -22,9 +24,9 @@ POINTS_PER_SECOND = 300
 def register(subparsers) -> None:
     parser = subparsers.add_parser(
         "animate",
-        help="GIF of a paper case: cart, pole, track, time and force (pillow writer)",
-        description="Simulate one of the paper's cases and write an animation of it as a GIF (matplotlib's "
-        "animation with the pillow writer). --compare draws law (9) and the energy-LQR in two rows.",
+        help="GIF of a paper case: cart, pole, track, time and force (streamed, frame by frame)",
+        description="Simulate one of the paper's cases and write an animation of it as a GIF, frame by frame "
+        "(memory does not grow with the frames). --compare draws law (9) and the energy-LQR in two rows.",
     )
     parser.add_argument("--case", type=int, choices=(1, 2), default=1, help="the paper's case (default: 1)")
     parser.add_argument(
@@ -61,18 +63,26 @@ def run(args: argparse.Namespace) -> int:
         (f"case {args.case}: {CONTROLLERS[key]}", run_case(args.case, key, t_final=t_final, n_points=n_points))
         for key in keys
     ]
+    if args.still is not None:
+        from pendulum.paper import cart_pole_frame
+
+        save_figure(cart_pole_frame(runs, args.still, dpi=args.dpi), args.output, dpi=args.dpi, option="--output")
+        print(f"wrote {args.output} (the frame at t = {args.still:g} s)")
+        return 0
+    from pendulum.paper import save_animation
+
+    existed = os.path.exists(args.output)
     try:
-        if args.still is not None:
-            from pendulum.paper import cart_pole_frame
-
-            cart_pole_frame(runs, args.still, dpi=args.dpi).savefig(args.output, dpi=args.dpi)
-            print(f"wrote {args.output} (the frame at t = {args.still:g} s)")
-            return 0
-        from pendulum.paper import save_animation
-
         frames = save_animation(runs, args.output, fps=args.fps, dpi=args.dpi)
     except OSError as error:
         raise ValueError(f"--output: cannot write {args.output!r}: {error.strerror or error}") from None
+    except ValueError as error:
+        if str(error).startswith("dpi "):  # the frame-size cap, in the option's own name
+            raise ValueError(str(error).replace("dpi ", "--dpi ")) from None
+        raise
+    except KeyboardInterrupt:
+        print(f"interrupted; {args.output} {'left as it was' if existed else 'not written'}", file=sys.stderr)
+        raise
     print(f"wrote {args.output} ({len(frames)} frames at {args.fps:g} per second)")
     return 0
 
@@ -90,4 +100,4 @@ def _gif_path(path: str) -> str:
         raise ValueError(f"--output: the directory {folder!r} does not exist")
     if os.path.splitext(path)[1].lower() != ".gif":
         raise ValueError(f"--output: the animation is written as a GIF; give a .gif name (or --still T), got {path!r}")
-    return path
+    return check_writable(path, "--output")

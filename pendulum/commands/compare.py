@@ -44,7 +44,7 @@ def register(subparsers) -> None:
     parser.add_argument("--case", type=int, choices=(1, 2), help="only this case (default: both)")
     parser.add_argument("--t-final", type=float, default=30.0, help="end time, s (default: %(default)s, the cases')")
     parser.add_argument("-o", "--output", metavar="FILE", help="write the 4-panel overlay of all runs to FILE")
-    parser.add_argument("--u-max", type=float, help="force limit, N, for both controllers (default: none)")
+    parser.add_argument("--u-max", help="force limit, N, for both controllers (default, inf or none: no limit)")
     parser.add_argument("--json", action="store_true", help="print JSON instead of a table")
     parser.set_defaults(run=run)
 
@@ -74,7 +74,7 @@ def run(args: argparse.Namespace) -> int:
         figure_path(args.output, "--output")  # before the simulations, not after them
     t_final = check_t_final(args.t_final)
     numbers = (args.case,) if args.case else (1, 2)
-    check_force_limit(args.u_max)
+    args.u_max = check_force_limit(args.u_max)
     results = compare(numbers, t_final, args.u_max)
     if args.output:
         from pendulum.paper import comparison_figure
@@ -87,10 +87,9 @@ def run(args: argparse.Namespace) -> int:
         title = "law (9), paper's gains, vs energy-LQR, defaults" + (
             " (solid: case 1, dashed: case 2)" if len(numbers) == 2 else f" (case {numbers[0]})"
         )
-        try:
-            comparison_figure(runs, title=title).savefig(args.output, dpi=120)
-        except OSError as error:
-            raise ValueError(f"--output: cannot write {args.output!r}: {error.strerror or error}") from None
+        from pendulum._files import save_figure
+
+        save_figure(comparison_figure(runs, title=title), args.output, dpi=120, option="--output")
     if args.json:
         first = results[numbers[0]]
         report = {

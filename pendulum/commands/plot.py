@@ -86,10 +86,9 @@ def _check_output(args: argparse.Namespace) -> None:
 
 
 def _save(fig, path: str, dpi: int) -> int:
-    try:
-        fig.savefig(path, dpi=dpi)
-    except (OSError, ValueError) as error:  # unwritable path or unknown extension
-        raise ValueError(f"-o/--output: cannot write {path!r}: {error}") from None
+    from pendulum._files import save_figure
+
+    save_figure(fig, path, dpi=dpi, option="-o/--output")  # atomic: an old file stays whole until replaced
     print(f"wrote {path}")
     return 0
 

@@ -10,6 +10,8 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import re
+import warnings
 
 from pendulum.commands._options import (
     check_force_limit,
@@ -78,11 +80,13 @@ def register(subparsers) -> None:
     parser.add_argument("--rtol", type=float, help="relative tolerance (default 1e-10; not rk4)")
     parser.add_argument("--atol", type=float, help="absolute tolerance (default 1e-10; not rk4)")
     parser.add_argument("--dt", type=float, help="RK4 step, s (default 1e-3; rk4 only)")
-    parser.add_argument("--u-max", type=float, help="force limit, N: the law's force is clipped to [-u_max, u_max]")
+    parser.add_argument(
+        "--u-max", help="force limit, N: the law's force is clipped to [-u_max, u_max] (default, inf or none: no limit)"
+    )
     parser.add_argument(
         "--x-max",
         type=float,
-        help="track half-length, m: the run stops, with status off-track, where |x| first exceeds it (not cvodes)",
+        help="track half-length, m: the run stops, with status off-track, where |x| first exceeds it",
     )
     parser.add_argument("--n-points", type=int, help="output times (default: 200 per second, plus one)")
     parser.add_argument("--plot", metavar="FILE", help="write the 4-panel figure (x, theta, xdot, thetadot) to FILE")
@@ -90,12 +94,26 @@ def register(subparsers) -> None:
     parser.set_defaults(run=run)
 
 
+def _command_line_remedy(error) -> str:
+    """A failed run's message with the remedies named as this command's options (it has no max_steps)."""
+    if not hasattr(error, "reason"):
+        return str(error)
+    if error.cause == "max_steps":
+        remedy = "use a looser --rtol/--atol or a shorter --t-final"
+    else:
+        remedy = (
+            "try other gains (--k1 ... --c) or --x0, a shorter --t-final, a looser --rtol/--atol or --method cvodes"
+        )
+    return f"{error.where}: {error.reason}; {remedy}"
+
+
 def run(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
+    from pendulum.errors import SimulationError
     from pendulum.model import STATE_NAMES, Params
     from pendulum.paper import paper_case
-    from pendulum.simulation import MAX_OUTPUT_VALUES, simulate
+    from pendulum.simulation import MAX_OUTPUT_VALUES, AccuracyWarning, check_output_size, simulate
 
     case = paper_case(args.case or 1)
     if args.plot is not None:
@@ -116,7 +134,10 @@ def run(args: argparse.Namespace) -> int:
             f"--t-final {t_final:g} s at the default 200 output times per second is more than "
             f"{MAX_OUTPUT_VALUES // 4:.3g} output times; give --n-points"
         )
-    check_force_limit(args.u_max)
+    if isinstance(n_points, bool) or n_points < 2:
+        raise ValueError(f"--n-points must be an integer >= 2, got {n_points}")
+    check_output_size(1, n_points, what="--n-points")
+    args.u_max = check_force_limit(args.u_max)
     check_track_limit(args.x_max)
     if args.method != "rk4":
         if args.dt is not None:
@@ -129,17 +150,28 @@ def run(args: argparse.Namespace) -> int:
         if given:
             raise ValueError(f"--{given[0]} applies to the adaptive methods only (rk4 takes fixed steps; set --dt)")
         options = {"dt": 1e-3 if args.dt is None else args.dt}
-    traj = simulate(
-        x0,
-        t_final,
-        params=params,
-        controller=controller,
-        method=args.method,
-        n_points=n_points,
-        u_max=args.u_max,
-        x_max=args.x_max,
-        **options,
-    )
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", AccuracyWarning)
+            traj = simulate(
+                x0,
+                t_final,
+                params=params,
+                controller=controller,
+                method=args.method,
+                n_points=n_points,
+                u_max=args.u_max,
+                x_max=args.x_max,
+                **options,
+            )
+    except SimulationError as error:  # the remedies the command line has (it has no max_steps)
+        raise SimulationError(_command_line_remedy(error), error.t_reached) from None
+    finally:
+        for warning in caught:  # the library's warnings, its tolerances named as this command's options
+            message = str(warning.message)
+            if issubclass(warning.category, AccuracyWarning):
+                message = re.sub(r"\b(rtol|atol)\b", r"--\1", message)
+            warnings.warn(message, warning.category, stacklevel=1)
     off_track = traj.status == "off-track"
     metrics = traj.metrics()
     if args.plot:
@@ -149,10 +181,9 @@ def run(args: argparse.Namespace) -> int:
             f"x0 = [{', '.join(f'{v:g}' for v in x0)}], k = ({controller.k1:g}, {controller.k2:g}, "
             f"{controller.k3:g}, {controller.k4:g}), c = {controller.c:g}, x_ref = {controller.x_ref:g} m"
         )
-        try:
-            response_figure(traj, title=title).savefig(args.plot, dpi=120)
-        except OSError as error:
-            raise ValueError(f"--plot: cannot write {args.plot!r}: {error.strerror or error}") from None
+        from pendulum._files import save_figure
+
+        save_figure(response_figure(traj, title=title), args.plot, dpi=120, option="--plot")
     final = traj.states[-1]
     if args.json:
         report = {
@@ -180,6 +211,8 @@ def run(args: argparse.Namespace) -> int:
     print(f"gains: {controller}")
     if off_track:
         print(f"status: off-track: |x| reached x_max = {traj.x_max:g} m at t = {traj.t[-1]:.6g} s; the run ends there")
+    elif traj.status == "inaccurate":
+        print("status: inaccurate: made at settings that cannot give a meaningful result (see the warning)")
     elif traj.x_max is not None:
         print(f"status: ok (stayed on the track |x| <= {traj.x_max:g} m)")
     print(

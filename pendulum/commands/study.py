@@ -16,12 +16,20 @@ import math
 import sys
 import time
 
+from pendulum._files import save_figure
 from pendulum._validate import limit
 from pendulum.commands._options import check_dpi, figure_path
 from pendulum.commands._runs import CONTROLLERS, check_t_final
 
 #: Largest --workers of a local cluster.
 MAX_WORKERS = 256
+
+#: Default --dask-timeout, s: the connection to a scheduler, handshake included.
+DASK_TIMEOUT = 10.0
+
+# Run in each worker of a --workers cluster at its start: Ctrl-C (SIGINT to the terminal's process group) is
+# the client's to handle; a worker that took it would print its KeyboardInterrupt traceback.
+_WORKER_SETUP = "import signal\nsignal.signal(signal.SIGINT, signal.SIG_IGN)  # pendulum study --workers\n"
 
 
 def register(subparsers) -> None:
@@ -92,6 +100,13 @@ def _common(parser, *, grid_help: str, limits_lists: bool = False):
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     parser.add_argument("--workers", type=int, metavar="N", help="run on a local dask cluster of N workers")
     parser.add_argument("--dask-scheduler", metavar="ADDRESS", help="run on the dask cluster at ADDRESS")
+    parser.add_argument(
+        "--dask-timeout",
+        type=float,
+        default=DASK_TIMEOUT,
+        metavar="SECONDS",
+        help="most seconds to wait for --dask-scheduler to answer (default: %(default)s)",
+    )
     parser.set_defaults(run=run_study)
     return parser
 
@@ -137,6 +152,16 @@ def _limit_list(text: str, option: str, unit: str) -> list[float]:
     return values
 
 
+def _check_runs(runs: int, option: str) -> None:
+    """ValueError naming the option when a study of ``runs`` runs exceeds the studies' limit."""
+    from pendulum.studies import MAX_STUDY_RUNS
+
+    if runs > MAX_STUDY_RUNS:
+        raise ValueError(
+            f"{option}: {runs:,} runs is more than the limit of {MAX_STUDY_RUNS:,} per study; ask for fewer"
+        )
+
+
 def _count(value: int | None, option: str) -> int | None:
     if value is not None and value < 1:
         raise ValueError(f"{option} must be a positive number of samples, got {value}")
@@ -145,31 +170,125 @@ def _count(value: int | None, option: str) -> int | None:
 
 @contextlib.contextmanager
 def _executor(args):
-    """None (local), or the executor of a dask client (a LocalCluster of --workers, or --dask-scheduler)."""
+    """None (local), or the executor of a dask client (a LocalCluster of --workers, or --dask-scheduler).
+
+    Every wait is bounded: the connection by --dask-timeout, the study's chunks by
+    :func:`pendulum.studies.basin`'s ``chunk_timeout`` and its watch of the scheduler and workers.
+    dask's own log lines are silenced: failures come back as one line.  Ctrl-C shuts the cluster down.
+    """
     if args.workers is not None and args.dask_scheduler is not None:
         raise ValueError("give either --workers or --dask-scheduler, not both")
     if args.workers is None and args.dask_scheduler is None:
         yield None
         return
+    timeout = args.dask_timeout
+    if not (math.isfinite(timeout) and timeout > 0):
+        raise ValueError(f"--dask-timeout must be a positive number of seconds, got {timeout!r}")
+    if args.workers is not None and not 1 <= args.workers <= MAX_WORKERS:
+        raise ValueError(f"--workers must be from 1 to {MAX_WORKERS}, got {args.workers}")
     try:
+        import dask
         from dask.distributed import Client, LocalCluster
     except ImportError:
         raise ValueError("--workers and --dask-scheduler need dask: pip install 'pendulum[dask]'") from None
-    if args.workers is not None:
-        if not 1 <= args.workers <= MAX_WORKERS:
-            raise ValueError(f"--workers must be from 1 to {MAX_WORKERS}, got {args.workers}")
-        with (
-            LocalCluster(n_workers=args.workers, threads_per_worker=1, processes=True, dashboard_address=None) as c,
-            Client(c) as client,
-        ):
-            yield client.get_executor()
-    else:
-        try:
-            client = Client(args.dask_scheduler, timeout=10)
-        except (OSError, TimeoutError) as error:
-            raise ValueError(f"--dask-scheduler: cannot connect to {args.dask_scheduler!r}: {error}") from None
-        with client:
-            yield client.get_executor()
+    import logging
+
+    # distributed and tornado log tracebacks of a lost scheduler on stderr (distributed.client, tornado.application)
+    loggers = [
+        logger
+        for name, logger in logging.root.manager.loggerDict.items()
+        if isinstance(logger, logging.Logger) and name.split(".")[0] in ("distributed", "tornado")
+    ]
+    levels = [logger.level for logger in loggers]
+    for logger in loggers:
+        logger.setLevel(logging.CRITICAL + 1)
+    where = "the local dask cluster was shut down" if args.workers is not None else "the study's chunks were cancelled"
+    try:
+        with dask.config.set({"distributed.comm.timeouts.connect": timeout}):
+            if args.workers is not None:
+                with _sigint_ignored():  # the worker processes inherit it, from their first import on
+                    # dashboard_address ":0": a free port (None still binds the scheduler's HTTP server to
+                    # 8787, and warns on stderr when another cluster has it)
+                    cluster = LocalCluster(
+                        n_workers=args.workers, threads_per_worker=1, processes=True, dashboard_address=":0",
+                        silence_logs=logging.CRITICAL, preload=[_WORKER_SETUP],
+                    )  # fmt: skip
+                with cluster, Client(cluster) as client:
+                    yield client.get_executor()
+            else:
+                with _connect(Client, args.dask_scheduler, timeout) as client:
+                    yield client.get_executor()
+    except KeyboardInterrupt:
+        print(f"interrupted; {where}", file=sys.stderr)
+        raise
+    finally:
+        for logger, level in zip(loggers, levels, strict=True):
+            logger.setLevel(level)
+
+
+@contextlib.contextmanager
+def _sigint_ignored():
+    """SIGINT ignored while the local cluster starts (~2 s): an ignored signal stays ignored across exec.
+
+    A worker that took a Ctrl-C while importing printed its traceback, and a cluster interrupted half-built
+    failed again at exit; a Ctrl-C in this window is dropped (the next one stops the study).  Restarted
+    workers ignore it through :data:`_WORKER_SETUP`.
+    """
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+def _connect(client_class, address: str, timeout: float):
+    """A Client of the scheduler at ``address``, after a handshake bounded by ``timeout``; ValueError in one line.
+
+    ``Client(address, timeout=...)`` bounds the TCP connection only: a server that accepts and never
+    answers held it for as long as the server lived (99 s measured), and one that answers HTTP made
+    distributed read "HTTP/1.1" as the length of a frame and fail to allocate 3 EiB (a MemoryError).
+    """
+    import asyncio
+
+    from distributed.comm import connect
+    from distributed.comm.core import CommClosedError
+
+    async def handshake():
+        comm = await connect(address, timeout=timeout)
+        await comm.close()
+
+    not_dask = (
+        f"--dask-scheduler: {address} did not answer as a dask scheduler "
+        "(is it the dashboard's HTTP port? the scheduler's is usually 8786)"
+    )
+    try:
+        asyncio.run(asyncio.wait_for(handshake(), timeout + 0.5))  # connect's own timeout first, where it applies
+    except asyncio.TimeoutError:
+        raise ValueError(
+            f"--dask-scheduler: no answer from {address} in {timeout:g} s "
+            "(is a dask scheduler running there? give a longer --dask-timeout for a slow network)"
+        ) from None
+    except CommClosedError:
+        raise ValueError(not_dask) from None
+    except OSError as error:
+        while error.__cause__ is not None:  # distributed's "Timed out trying to connect" wraps the reason
+            error = error.__cause__
+        reason = getattr(error, "strerror", None) or str(error)
+        raise ValueError(f"--dask-scheduler: cannot connect to {address}: {reason}") from None
+    except ValueError as error:  # a malformed address
+        raise ValueError(f"--dask-scheduler: {error}") from None
+    except Exception:  # MemoryError included: garbage read as a message, not the dask protocol
+        raise ValueError(not_dask) from None
+    try:
+        return client_class(address, timeout=timeout)
+    except (OSError, TimeoutError) as error:
+        raise ValueError(f"--dask-scheduler: cannot connect to {address}: {error}") from None
 
 
 def _build(args):
@@ -189,10 +308,17 @@ def _build(args):
         )
         shape = parse_grid(args.basin_grid, 2, (21, 21), "--basin-grid")
         x_max = _limit_list(args.x_max, "--x-max", "m")
+        _check_runs(math.prod(shape), "--basin-grid")
+        _check_runs(len(u_max) * len(x_max) * (math.prod(shape) + 1), "--u-max x --x-max x --basin-grid")
+        for values, option in ((u_max, "--u-max"), (x_max, "--x-max")):
+            if len(set(values)) != len(values):
+                raise ValueError(f"{option}: a value is given twice in {values!r}")
         return studies.limits, {"u_max": u_max, "x_max": x_max, "shape": shape, **common}
     common["u_max"] = _limit(args.u_max, "--u-max", "N")
     common["x_max"] = _limit(args.x_max, "--x-max", "m")
     n = _count(args.monte_carlo, "--monte-carlo")
+    if n is not None:
+        _check_runs(n, "--monte-carlo")
     if args.seed < 0:
         raise ValueError(f"--seed must be a non-negative integer, got {args.seed}")
     if args.study == "basin":
@@ -201,9 +327,12 @@ def _build(args):
             if args.grid is not None:
                 raise ValueError("give either --grid or --monte-carlo, not both")
             return studies.basin_monte_carlo, {"n": n, "seed": args.seed, **common}
-        studies.check_plane(plane)
-        return studies.basin, {"shape": parse_grid(args.grid, 2, (201, 201)), "plane": plane, **common}
-    vary = tuple(v.strip() for v in args.vary.split(",") if v.strip())
+        studies.check_plane(plane, "--plane")
+        shape = parse_grid(args.grid, 2, (201, 201))
+        _check_runs(math.prod(shape), "--grid")
+        return studies.basin, {"shape": shape, "plane": plane, **common}
+    vary = studies.check_vary(tuple(v.strip() for v in args.vary.split(",") if v.strip()), "--vary")
+    studies.check_spread(args.spread, "--spread")
     if n is not None:
         if args.grid is not None:
             raise ValueError("give either --grid or --monte-carlo, not both")
@@ -215,17 +344,18 @@ def _build(args):
             **common,
         }
     shape = parse_grid(args.grid, len(vary), (21,) * len(vary))
+    _check_runs(math.prod(shape), "--grid")
     return studies.robustness, {"shape": shape, "spread": args.spread, "vary": vary, **common}
 
 
 def run_study(args: argparse.Namespace) -> int:
-    from pendulum.studies import check_study_path, plot_study, save
+    from pendulum.studies import check_study_path, plot_study
 
     if args.output is not None:
         figure_path(args.output, "--output")
         check_dpi(args.dpi)
     if args.save is not None:
-        check_study_path(args.save)
+        check_study_path(args.save, option="--save")
     function, kwargs = _build(args)
     with _executor(args) as executor:
         start = time.perf_counter()
@@ -233,12 +363,9 @@ def run_study(args: argparse.Namespace) -> int:
         elapsed = time.perf_counter() - start
     runs = int(dataset.status.size + (dataset.hanging_status.size if "hanging_status" in dataset else 0))
     if args.save:
-        save(dataset, args.save)
+        _save(dataset, args.save)
     if args.output:
-        try:
-            plot_study(dataset).savefig(args.output, dpi=args.dpi)
-        except OSError as error:
-            raise ValueError(f"--output: cannot write {args.output!r}: {error.strerror or error}") from None
+        save_figure(plot_study(dataset), args.output, dpi=args.dpi, option="--output")
     summary = _summary(dataset, runs, elapsed)
     summary.update({"saved": args.save, "figure": args.output})
     if args.json:
@@ -301,9 +428,22 @@ def run_plot(args: argparse.Namespace) -> int:
     figure_path(args.output, "--output")
     check_dpi(args.dpi)
     dataset = load(args.file)
-    try:
-        plot_study(dataset).savefig(args.output, dpi=args.dpi)
-    except OSError as error:
-        raise ValueError(f"--output: cannot write {args.output!r}: {error.strerror or error}") from None
+    save_figure(plot_study(dataset), args.output, dpi=args.dpi, option="--output")
     print(f"figure written to {args.output}", file=sys.stdout)
     return 0
+
+
+def _save(dataset, path: str) -> None:
+    """``--save``: the study written whole, or the old file left as it was (one line on failure or Ctrl-C)."""
+    import os
+
+    from pendulum.studies import save
+
+    existed = os.path.exists(path)
+    try:
+        save(dataset, path)
+    except ValueError as error:
+        raise ValueError(f"--save: {error}") from None
+    except KeyboardInterrupt:
+        print(f"interrupted; {path} {'left as it was' if existed else 'not written'}", file=sys.stderr)
+        raise

@@ -4,6 +4,10 @@ The pole is drawn as the uniform rod of the paper's plant: length ``2 l`` from
 the pivot, so that its centre of mass is at ``l``.  Frames are taken from the
 run's output grid at multiples of ``1 / fps`` (nearest output time), so the
 output spacing must be at most ``1 / fps``.
+
+A GIF is streamed: each frame is drawn, put on one palette (the first frame's)
+and written, so memory does not grow with the number of frames; it is written
+to a temporary name and moved into place when complete.
 """
 
 from __future__ import annotations
@@ -14,12 +18,19 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from pendulum._figure import agg_figure
+from pendulum._files import atomic_path
 from pendulum.simulation import Trajectory
 
 if TYPE_CHECKING:  # matplotlib is imported when a figure is drawn, not with the package
     from matplotlib.figure import Figure
 
 __all__ = ["animation_frame_times", "cart_pole_frame", "save_animation"]
+
+#: Most pixels of one animation frame (about a 4K screen, 3840 x 2160).  Memory goes with the pixels of a
+#: frame, not with their number (the Agg canvas, the previous frame, its palette indices).  Measured peak RSS
+#: of ``pendulum animate``: 105 MB at the default dpi 80 (0.18 megapixels, 31 or 361 frames alike), 224 MB
+#: at dpi 530 (one row, 8.3 megapixels), 301 MB at dpi 380 with --compare (8.3 megapixels).
+MAX_FRAME_PIXELS = 8_300_000
 
 
 def animation_frame_times(t, fps: float = 30.0) -> np.ndarray:
@@ -82,6 +93,17 @@ def _check_runs(runs) -> list[tuple[str, Trajectory]]:
     return runs
 
 
+def _check_frame_size(fig: Figure, dpi: float) -> None:
+    """ValueError if a frame of ``fig`` at ``dpi`` has more than :data:`MAX_FRAME_PIXELS` pixels (before drawing)."""
+    width, height = (int(side * dpi) for side in fig.get_size_inches())  # as Agg sizes its canvas
+    if width * height > MAX_FRAME_PIXELS:
+        most = int(dpi * (MAX_FRAME_PIXELS / (width * height)) ** 0.5)
+        raise ValueError(
+            f"dpi {dpi:g} makes frames of {width} x {height} pixels, more than the {MAX_FRAME_PIXELS:,} "
+            f"of an animation frame; use dpi {most} or less"
+        )
+
+
 def _scene(runs: list[tuple[str, Trajectory]], dpi: float) -> tuple[Figure, Callable[[int], None]]:
     """The figure (one row per run) and ``draw(i)``, which puts every run at output index ``i``."""
     from matplotlib.patches import Rectangle
@@ -124,12 +146,81 @@ def _scene(runs: list[tuple[str, Trajectory]], dpi: float) -> tuple[Figure, Call
     return fig, draw
 
 
+class _GifStream:
+    """A GIF written frame by frame to an open file: one palette (the first frame's), changed regions only.
+
+    matplotlib's ``PillowWriter`` keeps every frame in memory until the end (361 frames took 409 MB);
+    here only the previous frame is kept.  The blocks come from pillow's GIF helpers ``getheader``
+    and ``getdata`` (the header with the global palette and the NETSCAPE2.0 loop, then one graphic
+    control extension with the frame's duration and one image block per frame).  Each frame after
+    the first is the rectangle that changed, its pixels mapped to the nearest palette colour exactly
+    (pillow's own mapping to a given palette is approximate: it turned the white background grey).
+    """
+
+    def __init__(self, file, fps: float) -> None:
+        self.file, self.fps = file, fps
+        self.colors = self.previous = self.indices = None
+        self.count = 0
+
+    def _duration_ms(self) -> int:
+        """This frame's duration: the GIF counts hundredths of a second, so round the running total."""
+        k = self.count
+        return 10 * (round((k + 1) * 100 / self.fps) - round(k * 100 / self.fps))
+
+    def _nearest(self, pixels: np.ndarray) -> np.ndarray:
+        """Palette index of each of the RGBA ``pixels`` (viewed as uint32): the nearest palette colour.
+
+        In blocks of 2^20 pixels, so that the sort (with its int64 indices) does not grow with the frame.
+        """
+        flat = pixels.reshape(-1)
+        out = np.empty(flat.shape, dtype=np.uint8)
+        for start in range(0, flat.size, 1 << 20):
+            unique, inverse = np.unique(flat[start : start + (1 << 20)], return_inverse=True)
+            channels = np.stack([unique & 255, (unique >> 8) & 255, (unique >> 16) & 255], axis=1).astype(np.int32)
+            nearest = np.argmin(((channels[:, None, :] - self.colors[None, :, :]) ** 2).sum(axis=2), axis=1)
+            out[start : start + inverse.size] = nearest[inverse]
+        return out.reshape(pixels.shape)
+
+    def add(self, rgba: np.ndarray) -> None:
+        """Write one frame, a C-contiguous (H, W, 4) uint8 array (the Agg canvas) of the size of the first."""
+        from PIL import GifImagePlugin, Image
+
+        pixels = rgba.view(np.uint32)[..., 0]  # one number a pixel: one comparison finds the changes
+        if self.previous is None:  # the scene's colours are all in its first frame
+            palette = Image.fromarray(rgba[..., :3]).quantize(colors=256).getpalette()
+            self.colors = np.array(palette, dtype=np.int32).reshape(-1, 3)
+            self.previous, self.indices = pixels.copy(), self._nearest(pixels)
+            box = (slice(None), slice(None))
+        else:  # only the rectangle that changed, and only its changed pixels mapped again
+            changed = pixels != self.previous
+            rows, cols = np.flatnonzero(changed.any(axis=1)), np.flatnonzero(changed.any(axis=0))
+            # an unchanged frame still needs a block, for its duration: one pixel
+            box = (slice(rows[0], rows[-1] + 1), slice(cols[0], cols[-1] + 1)) if rows.size else (slice(1), slice(1))
+            inside = changed[box]
+            self.indices[box][inside] = self._nearest(pixels[box][inside])
+            self.previous[box] = pixels[box]
+        frame = Image.fromarray(self.indices[box], mode="P")
+        frame.putpalette(self.colors.astype(np.uint8).tobytes())
+        offset = (int(box[1].start or 0), int(box[0].start or 0))
+        if self.count == 0:
+            header, _ = GifImagePlugin.getheader(frame, None, {"loop": 0, "duration": self._duration_ms()})
+            self.file.write(b"".join(header))
+        self.file.write(b"".join(GifImagePlugin.getdata(frame, offset, duration=self._duration_ms())))
+        self.count += 1
+
+    def close(self) -> None:
+        self.file.write(b";")  # the GIF trailer
+
+
 def save_animation(
     runs: Sequence[tuple[str, Trajectory]], path: str, *, fps: float = 30.0, dpi: float = 80.0
 ) -> np.ndarray:
     """Write an animation of one or more runs, one row each (track, cart, pole, time and force), as a GIF.
 
-    matplotlib's animation writer ``PillowWriter`` (pillow comes with matplotlib), one draw per frame.
+    Each frame is drawn (matplotlib, Agg), put on the first frame's palette and written at once,
+    so memory stays that of one frame whatever their number.  The GIF is written to a temporary
+    name beside ``path`` and moved into place when complete: an error or Ctrl-C leaves an old
+    file at ``path`` as it was.
 
     Parameters
     ----------
@@ -140,7 +231,7 @@ def save_animation(
     fps : float
         Frames per second; the frames are :func:`animation_frame_times`.
     dpi : float
-        Resolution of the frames.
+        Resolution of the frames (at most :data:`MAX_FRAME_PIXELS` pixels a frame).
 
     Returns
     -------
@@ -152,7 +243,10 @@ def save_animation(
     TypeError
         If ``runs`` is not (label, Trajectory) pairs.
     ValueError
-        If the runs do not share their output times or the grid is coarser than a frame.
+        If the runs do not share their output times, the grid is coarser than a frame, or a frame
+        would have more than :data:`MAX_FRAME_PIXELS` pixels.
+    OSError
+        If the file cannot be written.
 
     Examples
     --------
@@ -164,20 +258,21 @@ def save_animation(
     >>> len(save_animation([("energy-LQR", traj)], path, fps=10.0, dpi=30.0))
     6
     """
-    from matplotlib.animation import PillowWriter
-
     runs = _check_runs(runs)
     frames = animation_frame_times(runs[0][1].t, fps)
     fig, draw = _scene(runs, dpi)
-    # The layout is computed once and then frozen: only the cart, the pole and the text move.  The writer's
-    # own loop (what FuncAnimation.save runs) draws each frame once; FuncAnimation would draw it three times.
+    _check_frame_size(fig, dpi)
+    # The layout is computed once and then frozen: only the cart, the pole and the text move; each frame
+    # is drawn once (FuncAnimation would draw it three times).
     fig.draw_without_rendering()
     fig.set_layout_engine("none")
-    writer = PillowWriter(fps=fps)
-    with writer.saving(fig, path, dpi):
+    with atomic_path(path) as temporary, open(temporary, "wb") as file:
+        gif = _GifStream(file, fps)
         for i in frames:
             draw(int(i))
-            writer.grab_frame()
+            fig.canvas.draw()
+            gif.add(np.asarray(fig.canvas.buffer_rgba()))
+        gif.close()
     return frames
 
 
