@@ -42,8 +42,11 @@ install:  ## create .venv and install the package with dev extras (editable)
 derive: $(STAMP)  ## regenerate generated/ from the symbolic model in derive/
 	$(PY) -m derive
 
+# One pytest worker per core, each test file on one worker (the docs tests share one build of the site).
+# OMP_WAIT_POLICY=PASSIVE: the compiled batches' OpenMP threads sleep instead of spinning while they wait,
+# which on a machine shared by two workers burned half the CPU (5m02 with -n 2 and spinning threads).
 test: $(STAMP)  ## run the test suite
-	$(PY) -m pytest
+	OMP_WAIT_POLICY=PASSIVE $(PY) -m pytest -n auto --dist loadfile
 
 lint: $(STAMP)  ## ruff: lint rules, and that every file is formatted (ruff format --check)
 	$(PY) -m ruff check .

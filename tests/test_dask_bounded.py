@@ -138,7 +138,7 @@ def wait_until_busy(process: psutil.Process, cpu_seconds: float, timeout: float 
 @pytest.mark.parametrize(
     ("victim", "words", "bound"),
     [
-        ("worker", "has had no workers for 10 s", 25.0),
+        ("worker", "has had no workers for 2 s", 12.0),  # the grace shortened through dask's config
         ("scheduler", "lost the connection to the dask scheduler at", 15.0),
     ],
 )
@@ -149,9 +149,10 @@ def test_a_cluster_that_loses_its_workers_or_scheduler_mid_study_fails_in_one_li
             stdout=subprocess.PIPE,
             stderr=subprocess.PIPE,
             text=True,
+            env={**os.environ, "DASK_PENDULUM__NO_WORKERS_GRACE": "2"},
         )
         try:
-            wait_until_busy(psutil.Process(worker.pid), 3.0)
+            wait_until_busy(psutil.Process(worker.pid), 1.0)
             (worker if victim == "worker" else scheduler).kill()
             killed = time.monotonic()
             _, stderr = cli.communicate(timeout=bound + 20)

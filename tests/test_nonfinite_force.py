@@ -17,11 +17,6 @@ from pendulum.simulation import BATCH_METHODS, METHODS
 X0 = [0.0, 0.1, 0.0, 0.0]
 
 
-@pytest.fixture(autouse=True)
-def private_cache(tmp_path_factory, monkeypatch):
-    monkeypatch.setenv("PENDULUM_CACHE_DIR", str(tmp_path_factory.getbasetemp() / "pendulum-cache"))
-
-
 def constant_law(value: float) -> pendulum.CasadiController:
     """u = value whatever the state (value NaN or inf): a law that has failed."""
     state, gains, params = ca.SX.sym("state", 4), ca.SX.sym("gains", 1), ca.SX.sym("params", 6)

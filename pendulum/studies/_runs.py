@@ -429,7 +429,9 @@ class ClusterError(PendulumError):
 POLL_INTERVAL = 1.0
 
 #: Seconds a dask cluster may have no workers, with chunks outstanding, before a study fails.  A nanny
-#: restarts a dead worker in ~2 s, and a lost worker's chunks then run again elsewhere.
+#: restarts a dead worker in ~2 s, and a lost worker's chunks then run again elsewhere.  dask's own
+#: configuration overrides it: the key ``pendulum.no-workers-grace`` (environment variable
+#: ``DASK_PENDULUM__NO_WORKERS_GRACE``).
 NO_WORKERS_GRACE = 10.0
 
 #: Seconds a health query to a dask scheduler may take.
@@ -520,9 +522,12 @@ class _DaskWatch:
         self.address = getattr(client.scheduler, "address", None) or "(unknown address)"
         self.last_check = -math.inf
         self.no_workers_since: float | None = None
+        import dask
+
+        self.grace = float(dask.config.get("pendulum.no-workers-grace", NO_WORKERS_GRACE))
 
     def check(self, outstanding: int, *, lost: bool = False) -> None:
-        """ClusterError if the scheduler is lost, or has had no workers for :data:`NO_WORKERS_GRACE` s."""
+        """ClusterError if the scheduler is lost, or has had no workers for ``self.grace`` s."""
         status = getattr(self.client, "status", "running")
         if lost or status != "running":
             raise ClusterError(
@@ -546,9 +551,9 @@ class _DaskWatch:
             self.no_workers_since = None
         elif self.no_workers_since is None:
             self.no_workers_since = now
-        elif now - self.no_workers_since >= NO_WORKERS_GRACE:
+        elif now - self.no_workers_since >= self.grace:
             raise ClusterError(
-                f"the dask cluster at {self.address} has had no workers for {NO_WORKERS_GRACE:g} s with "
+                f"the dask cluster at {self.address} has had no workers for {self.grace:g} s with "
                 f"{outstanding} chunk(s) of the study outstanding: its workers died or were stopped; "
                 "start workers for it and rerun"
             )
