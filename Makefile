@@ -33,7 +33,9 @@ $(DOCS_STAMP): pyproject.toml $(STAMP)
 	  (apt-get update -qq && apt-get install -y -qq --no-install-recommends chromium >/dev/null); } || \
 	  echo "make: no chromium; tests/test_docs.py skips its browser checks"
 	$(PY) -m pip install --quiet -e ".[dev,docs]"
-	touch $@
+	@if command -v chromium >/dev/null; then touch $@; else \
+	  echo "make: the docs extra is installed, Chromium is not: tests/test_docs.py will skip its browser checks;" \
+	       "make docs-install tries again next time"; fi
 
 install:  ## create .venv and install the package with dev extras (editable)
 	rm -f $(STAMP)

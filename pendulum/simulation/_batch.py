@@ -212,6 +212,15 @@ class BatchResult:
         """Commanded cart position of every run (B,), m."""
         return x_refs(self.controller, self.gains)
 
+    def __repr__(self) -> str:
+        # Short: the batch in one line with its status counts, not its arrays
+        counts = ", ".join(f"{status}: {n}" for status, n in self.counts().items() if n)
+        points = "" if self.t is None else f", n_points={self.t.size}"
+        return (
+            f"BatchResult(method={self.method!r}, runs={len(self)}, t_final={self.t_final:g} s{points}, "
+            f"status={{{counts}}}, controller={type(self.controller).__name__})"
+        )
+
     def counts(self) -> dict[str, int]:
         """Number of runs of each status, in the order of :data:`STATUSES` (example: :class:`BatchResult`)."""
         return {name: int(np.count_nonzero(self.status == name)) for name in STATUSES}

@@ -193,6 +193,16 @@ class Trajectory:
         state["_u"] = self.u  # pickle the force, not the callable that computes it
         return state
 
+    def __repr__(self) -> str:
+        # Short: the run in one line, not its arrays (a 20 s run printed 2001 x 4 numbers)
+        limits = "".join(
+            f", {name}={value:g}" for name, value in (("u_max", self.u_max), ("x_max", self.x_max)) if value is not None
+        )
+        return (
+            f"Trajectory(method={self.method!r}, t=[{self.t[0]:g}, {self.t[-1]:g}] s, n_points={self.t.size}, "
+            f"status={self.status!r}{limits}, controller={type(self.controller).__name__})"
+        )
+
     @property
     def warnings(self) -> tuple[str, ...]:
         """The messages of the run's :class:`~pendulum.simulation.AccuracyWarning` (empty if none)."""

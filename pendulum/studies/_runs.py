@@ -644,13 +644,50 @@ def settings_attrs(settings: RunSettings, **extra) -> dict:
     return attrs
 
 
+#: CF-style ``(units, long_name)`` of the coordinates a study sweeps (xarray's own plots label axes with them).
+COORDINATE_ATTRS = {
+    "x0": ("m", "initial cart position"),
+    "theta0": ("rad", "initial pendulum angle (0 upright)"),
+    "xdot0": ("m/s", "initial cart velocity"),
+    "thetadot0": ("rad/s", "initial angular velocity"),
+    "M": ("kg", "cart mass"),
+    "m": ("kg", "pendulum mass"),
+    "l": ("m", "pivot to centre of mass"),
+    "beta": ("N s/m", "cart friction coefficient"),
+    "J": ("kg m2", "pendulum inertia about its centre of mass"),
+    "u_max": ("N", "force limit"),
+    "x_max": ("m", "track half-length"),
+    "sample": ("1", "Monte Carlo sample"),
+}
+
+#: CF-style ``long_name`` of the per-run variables (definitions in this module's docstring).
+RUN_LONG_NAMES = {
+    "status": "outcome of the run",
+    "success": "converged to upright at x_ref and stayed on the track",
+    "swing_up_time": "time after which the pendulum stays in the upper half-plane",
+    "settling_time": "2 % settling time of x - x_ref and the wrapped angle",
+    "peak_force": "largest |u| (saturated force)",
+    "peak_x": "largest |x|",
+    "final_error": "distance from upright at x_ref at t_final",
+    "t_stop": "time the integration stopped",
+}
+
+
 def add_run_variables(dataset, values: dict[str, np.ndarray], dims: tuple[str, ...], shape: tuple[int, ...]) -> None:
-    """Put the per-run arrays on ``dataset`` with dims ``dims`` (reshaped to ``shape``) and their units."""
+    """Put the per-run arrays on ``dataset`` with dims ``dims`` (reshaped to ``shape``), with CF-style ``units``
+    and ``long_name`` on them and on the study's coordinates."""
     for name, array in values.items():
         dataset[name] = (dims, np.asarray(array).reshape(shape))
         unit = RUN_VARIABLES.get(name)
         if unit:
             dataset[name].attrs["units"] = unit
+        if name in RUN_LONG_NAMES:
+            dataset[name].attrs["long_name"] = RUN_LONG_NAMES[name]
+    for name in dataset.coords:
+        if name in COORDINATE_ATTRS:
+            units, long_name = COORDINATE_ATTRS[name]
+            dataset[name].attrs.setdefault("units", units)
+            dataset[name].attrs.setdefault("long_name", long_name)
 
 
 def state_rows(base: Sequence[float], columns: dict[str, np.ndarray]) -> np.ndarray:

@@ -1,0 +1,26 @@
+"""Every coordinate and per-run variable of a study carries CF-style ``units`` and ``long_name``, saved and loaded."""
+
+import pytest
+
+from pendulum import studies
+
+
+@pytest.mark.parametrize(
+    "make",
+    [
+        lambda: studies.basin((3, 3), t_final=1.0, progress=False),
+        lambda: studies.robustness((2, 2, 2), t_final=1.0, progress=False),
+        lambda: studies.limits(u_max=[20.0], x_max=[1.0], shape=(2, 2), t_final=1.0, progress=False),
+    ],
+    ids=["basin", "robustness", "limits"],
+)
+def test_every_swept_coordinate_and_run_variable_has_units_and_a_long_name(make, tmp_path):
+    dataset = make()
+    named = [*dataset.coords, *studies.RUN_VARIABLES]
+    for name in named:
+        attrs = dataset[name].attrs
+        assert "long_name" in attrs, name
+        assert "units" in attrs or name in ("status", "success"), name  # strings and booleans have no unit
+    loaded = studies.load(studies.save(dataset, tmp_path / "study.nc"))
+    for name in named:
+        assert loaded[name].attrs == dataset[name].attrs, name
