@@ -95,9 +95,22 @@ def check_controller(value: object, name: str = "controller") -> Controller:
     if type(value) in _CONFORMING:  # the runtime Protocol check costs ~15 us: once per class of ours
         return value
     if isinstance(value, Params) or not isinstance(value, Controller):
+        remedy = ""
+        if callable(value) and not isinstance(value, type):
+            remedy = (
+                "; a Python function cannot be compiled: write the law with CasADi symbols, e.g. "
+                "x, k, p = ca.SX.sym('x', 4), ca.SX.sym('k', 4), ca.SX.sym('p', 6); "
+                "pendulum.CasadiController(ca.Function('law', [x, k, p], [k.T @ x]), gains)"
+            )
+        elif isinstance(value, (np.ndarray, list, tuple)):
+            remedy = (
+                "; for linear state feedback u = -K x, wrap the gains: "
+                "x, k, p = ca.SX.sym('x', 4), ca.SX.sym('k', 4), ca.SX.sym('p', 6); "
+                "pendulum.CasadiController(ca.Function('lqr', [x, k, p], [-k.T @ x]), np.ravel(K))"
+            )
         raise TypeError(
             f"{name} must be a controller (pendulum.Unified, pendulum.CasadiController, ...), "
-            f"got {type(value).__name__}"
+            f"got {type(value).__name__}{remedy}"
         )
     if type(value).__module__.startswith("pendulum."):
         _CONFORMING.add(type(value))  # the package's classes define every member on every instance

@@ -104,6 +104,11 @@ def _weights(Q, R) -> tuple[np.ndarray, float]:
         raise ValueError("Q must be symmetric")
     if np.linalg.eigvalsh(Q).min() < -1e-12 * max(1.0, np.abs(Q).max()):
         raise ValueError("Q must be positive semidefinite")
+    if R is not None and np.ndim(R) > 0:  # control.lqr's (1, 1) matrix form, or a (1,) vector
+        array = finite_array("R", R, "of shape (1, 1)")
+        if array.size != 1 or array.ndim > 2:
+            raise ValueError(f"EnergyLQR.R weighs the one force: a number or a (1, 1) matrix, got shape {array.shape}")
+        R = float(array.reshape(()))
     R = LQR_R if R is None else real_number("EnergyLQR", "R", R)
     if R <= 0:
         raise ValueError(f"EnergyLQR.R must be positive (the weight on the force, 1/N^2), got {R!r}")

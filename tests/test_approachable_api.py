@@ -1,0 +1,43 @@
+"""Small frictions of a new user: short reprs, and controllers from plain gains or a function get a remedy that runs."""
+
+import numpy as np
+
+import pendulum
+
+
+def test_a_trajectory_prints_its_method_span_size_and_status_in_one_line():
+    text = repr(pendulum.simulate([0.01, np.pi, 0.0, 0.0], 20.0, u_max=50.0))
+    assert "\n" not in text and len(text) < 200, text
+    for part in ("t=[0, 20] s", "n_points=2001", "status='ok'", "u_max=50"):
+        assert part in text, text
+
+
+def test_a_batch_prints_its_size_and_status_counts_in_one_line():
+    x0 = np.zeros((1000, 4))
+    x0[:, 1] = np.linspace(-0.1, 0.1, 1000)
+    text = repr(pendulum.simulate_batch(x0, 2.0, n_points=201))
+    assert "\n" not in text and len(text) < 200, text
+    assert "runs=1000" in text and "n_points=201" in text and "status={" in text, text
+
+
+def test_a_gain_vector_or_a_python_function_as_controller_gets_the_remedy_that_wraps_it():
+    import casadi as ca
+    import control
+    import pytest
+
+    for given, words in ((np.array([1.0, 2.0, 3.0, 4.0]), "np.ravel(K)"), (lambda x: 0.0, "ca.Function('law'")):
+        with pytest.raises(TypeError, match="must be a controller") as error:
+            pendulum.simulate([0.0, 0.1, 0.0, 0.0], 1.0, controller=given)
+        assert words in str(error.value)
+    # the remedy, as written, runs: an LQR of python-control through the product, against the linear model
+    A, B = pendulum.open_loop_linearization("up")
+    K, _, _ = control.lqr(A, B.reshape(-1, 1), np.eye(4), 1.0)
+    x, k, p = ca.SX.sym("x", 4), ca.SX.sym("k", 4), ca.SX.sym("p", 6)
+    lqr = pendulum.CasadiController(ca.Function("lqr", [x, k, p], [-k.T @ x]), np.ravel(K))
+    assert np.linalg.eigvals(A - B.reshape(-1, 1) @ K).real.max() < 0  # the linear closed loop is stable ...
+    final = pendulum.simulate([0.0, 0.05, 0.0, 0.0], 10.0, controller=lqr).states[-1]
+    assert np.abs(final).max() < 1e-2  # ... and the simulated nonlinear one decays from near upright
+
+
+def test_energy_lqr_takes_r_as_a_number_or_as_control_lqrs_one_by_one_matrix():
+    assert pendulum.EnergyLQR(R=np.array([[0.11]])).R == pendulum.EnergyLQR(R=0.11).R == 0.11
