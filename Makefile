@@ -13,7 +13,11 @@ $(PY):
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 
+# The distribution was called "pendulum" (the name of PyPI's datetime library) before 0.1.0 became
+# pendulum-swingup: an older .venv has that one too, which would claim the same import package.
 $(STAMP): pyproject.toml | $(PY)
+	@$(PY) -m pip show pendulum 2>/dev/null | grep -q "^Editable project location: $(CURDIR)$$" && \
+	  $(PY) -m pip uninstall --quiet -y pendulum || true
 	$(PY) -m pip install --quiet -e ".[dev]"
 	touch $@
 

@@ -417,7 +417,7 @@ def test_the_driver_ships_in_the_wheel(tmp_path):
         [sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "--wheel-dir", str(tmp_path),
          str(ROOT)], check=True, capture_output=True, timeout=300,
     )  # fmt: skip
-    (wheel,) = tmp_path.glob("pendulum-*.whl")
+    (wheel,) = tmp_path.glob("pendulum_swingup-*.whl")
     with zipfile.ZipFile(wheel) as archive:
         shipped = archive.read("pendulum/simulation/adaptive.c").decode()
     assert shipped == (ROOT / "pendulum" / "simulation" / "adaptive.c").read_text()

@@ -1,8 +1,11 @@
 """generated/ ships inside the package: from this (editable) install and from a built wheel."""
 
+import json
+import math
 import subprocess
 import sys
 import sysconfig
+import tarfile
 import venv
 import zipfile
 from pathlib import Path
@@ -43,7 +46,7 @@ def wheel(tmp_path_factory) -> Path:
         capture_output=True,
         timeout=300,
     )
-    (path,) = out.glob("pendulum-*.whl")
+    (path,) = out.glob("pendulum_swingup-*.whl")
     return path
 
 
@@ -79,3 +82,38 @@ def test_wheel_installed_in_a_fresh_venv_imports_and_computes(wheel, tmp_path):
     assert Path(package_file).is_relative_to(env_dir)
     assert Path(generated_file).is_relative_to(Path(site) / "pendulum" / "generated")
     assert float(value) == pytest.approx((4 * 140 - 3 * 9.81) / 5, rel=1e-12)  # eq. (11), A_1[3, 2]
+    # the command line from the wheel, outside the repository: the paper's case 1 swings up
+    run = subprocess.run(
+        [str(python), "-m", "pendulum", "simulate", "--case", "1", "--json"],
+        capture_output=True, text=True, cwd=tmp_path, timeout=300,
+    )  # fmt: skip
+    assert run.returncode == 0, run.stderr
+    report = json.loads(run.stdout)
+    theta = report["final_state"]["theta"]
+    assert report["status"] == "ok" and abs(math.remainder(theta, 2 * math.pi)) < 0.01, report  # upright
+
+
+def test_the_wheel_declares_the_distribution_name_and_the_pendulum_command(wheel):
+    with zipfile.ZipFile(wheel) as archive:
+        info = next(name for name in archive.namelist() if name.endswith(".dist-info/METADATA"))
+        metadata = archive.read(info).decode()
+        entry_points = archive.read(info.replace("METADATA", "entry_points.txt")).decode()
+    assert "Name: pendulum-swingup" in metadata.splitlines()
+    assert "pendulum = pendulum.cli:main" in entry_points
+
+
+def test_the_sdist_holds_the_generated_code_and_builds_the_same_wheel_contents(wheel, tmp_path):
+    subprocess.run(
+        [sys.executable, "-m", "build", "--sdist", "--no-isolation", "--outdir", str(tmp_path), str(ROOT)],
+        check=True, capture_output=True, timeout=300,
+    )  # fmt: skip
+    (sdist,) = tmp_path.glob("pendulum_swingup-*.tar.gz")
+    with tarfile.open(sdist) as archive:
+        names = {name.split("/", 1)[1] for name in archive.getnames() if "/" in name}
+    for path in (
+        "pyproject.toml",
+        "generated/functions.py",
+        "generated/conditions.py",
+        "pendulum/simulation/adaptive.c",
+    ):
+        assert path in names, path

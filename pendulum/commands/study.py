@@ -190,7 +190,7 @@ def _executor(args):
         import dask
         from dask.distributed import Client, LocalCluster
     except ImportError:
-        raise ValueError("--workers and --dask-scheduler need dask: pip install 'pendulum[dask]'") from None
+        raise ValueError("--workers and --dask-scheduler need dask: pip install 'pendulum-swingup[dask]'") from None
     import logging
 
     # distributed and tornado log tracebacks of a lost scheduler on stderr (distributed.client, tornado.application)
