@@ -41,3 +41,11 @@ def test_a_gain_vector_or_a_python_function_as_controller_gets_the_remedy_that_w
 
 def test_energy_lqr_takes_r_as_a_number_or_as_control_lqrs_one_by_one_matrix():
     assert pendulum.EnergyLQR(R=np.array([[0.11]])).R == pendulum.EnergyLQR(R=0.11).R == 0.11
+
+
+def test_the_upright_target_of_the_angle_panel_is_labelled():
+    from pendulum.paper import response_figure
+
+    fig = response_figure(pendulum.simulate([0.01, np.pi, 0.0, 0.0], 5.0))
+    labels = [text.get_text() for text in fig.axes[1].get_legend().get_texts()]
+    assert labels == ["upright, θ = 2πk"]

@@ -63,7 +63,10 @@ def response_figure(traj: Trajectory, title: str | None = None) -> Figure:
     low = math.ceil((traj.theta.min() - 0.5) / (2 * math.pi))
     high = math.floor((traj.theta.max() + 0.5) / (2 * math.pi))
     for k in range(low, high + 1):  # the upright angles within the plotted range
-        axes[0, 1].axhline(2 * math.pi * k, color="k", ls=":", lw=0.8)
+        label = "upright, θ = 2πk" if k == low else None
+        axes[0, 1].axhline(2 * math.pi * k, color="k", ls=":", lw=0.8, label=label)
+    if high >= low:
+        axes[0, 1].legend(loc="best", fontsize=8)
     gains = ", ".join(f"{name}={value:g}" for name, value in zip(c.gain_names, c.vector(), strict=True))
     fig.suptitle(title or f"{c.name}: {gains}, x_ref={c.x_ref:g} m ({traj.method})")
     return fig
