@@ -49,3 +49,14 @@ def test_the_upright_target_of_the_angle_panel_is_labelled():
     fig = response_figure(pendulum.simulate([0.01, np.pi, 0.0, 0.0], 5.0))
     labels = [text.get_text() for text in fig.axes[1].get_legend().get_texts()]
     assert labels == ["upright, θ = 2πk"]
+
+
+def test_the_basin_figure_draws_its_stars_whole_and_its_caption_outside_the_cells():
+    from pendulum import studies
+
+    fig = studies.basin_figure(studies.basin((5, 5), t_final=1.0, progress=False))
+    for ax in fig.axes[:2]:
+        stars = [line for line in ax.get_lines() if line.get_marker() == "*"]
+        assert len(stars) == 2 and not any(star.get_clip_on() for star in stars)
+        assert not ax.texts  # no caption box over the bottom row of cells
+    assert fig.get_supxlabel().startswith("☆ hanging")

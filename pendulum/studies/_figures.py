@@ -64,18 +64,24 @@ def _status_image(ax, dataset, xname: str, yname: str):
     )  # fmt: skip
 
 
-def _mark_paper_start(ax, dataset, xname: str, yname: str) -> None:
-    """Mark theta0 = +-pi, thetadot0 = 0 (hanging; the paper's case 1 is this with x0 = 0.01)."""
+def _mark_paper_start(ax, dataset, xname: str, yname: str) -> bool:
+    """Mark theta0 = +-pi, thetadot0 = 0 (hanging; the paper's case 1 is this with x0 = 0.01); whether it did.
+
+    The stars stand on the plot's edges (theta0 = +-pi): drawn unclipped, so that they are whole.
+    """
     if (xname, yname) != ("theta0", "thetadot0"):
-        return
+        return False
+    marked = False
     for theta in (-math.pi, math.pi):
         if dataset.theta0.min() <= theta <= dataset.theta0.max():
-            ax.plot([theta], [0.0], marker="*", ms=14, mec="white", mfc="none", mew=1.5, ls="none")
-    ax.annotate(
-        "★ hanging (θ₀ = ±π, θ̇₀ = 0); paper's case 1 adds x₀ = 0.01 m",
-        (0.01, 0.01), xycoords="axes fraction", fontsize=8, color="white",
-        bbox={"facecolor": "black", "alpha": 0.5, "pad": 2},
-    )  # fmt: skip
+            ax.plot([theta], [0.0], marker="*", ms=14, mec="white", mfc="none", mew=1.5, ls="none", clip_on=False,
+                    zorder=5)  # fmt: skip
+            marked = True
+    return marked
+
+
+#: The caption of the stars, under the plots (inside them it covered the bottom row of cells).
+PAPER_START_CAPTION = "☆ hanging (θ₀ = ±π, θ̇₀ = 0); the paper's case 1 adds x₀ = 0.01 m"
 
 
 def basin_figure(dataset) -> Figure:
@@ -113,8 +119,8 @@ def basin_figure(dataset) -> Figure:
         times = dataset.swing_up_time.where(dataset.success).transpose(yname, xname)
         mesh = right.pcolormesh(dataset[xname].values, dataset[yname].values, times.values, shading="nearest")
         right.set_facecolor("#dddddd")
-        for ax in (left, right):
-            _mark_paper_start(ax, dataset, xname, yname)
+        if any([_mark_paper_start(ax, dataset, xname, yname) for ax in (left, right)]):
+            fig.supxlabel(PAPER_START_CAPTION, fontsize=8)
     else:
         xname, yname = "theta0", "thetadot0"
         colours = [STATUS_COLOURS[s] for s in dataset.status.values]
