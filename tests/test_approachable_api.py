@@ -60,3 +60,31 @@ def test_the_basin_figure_draws_its_stars_whole_and_its_caption_outside_the_cell
         assert len(stars) == 2 and not any(star.get_clip_on() for star in stars)
         assert not ax.texts  # no caption box over the bottom row of cells
     assert fig.get_supxlabel().startswith("☆ hanging")
+
+
+def test_animate_takes_the_run_options_of_simulate_and_animates_that_run(tmp_path):
+    from PIL import Image
+
+    from pendulum.cli import main
+
+    gif = tmp_path / "run.gif"
+    argv = ["animate", "--t-final", "1", "--dpi", "30", "-o", str(gif), "--x0=0,3.1,0,0", "--params", "m=1.2"]
+    assert main([*argv, "--gains", "k2=150", "--u-max", "60", "--quiet"]) == 0
+    with Image.open(gif) as image:
+        assert image.n_frames == 31
+    # on a short track the run, and so the animation, ends where the cart leaves it (CVODES's event)
+    assert main(["animate", "--t-final", "3", "--dpi", "30", "--x-max", "0.5", "-o", str(gif), "--quiet"]) == 0
+    reference = pendulum.simulate([0.01, np.pi, 0, 0], 3.0, x_max=0.5, method="dop853", rtol=1e-10, atol=1e-10)
+    with Image.open(gif) as image:
+        assert image.n_frames == int(reference.t[-1] * 30) + 1
+
+
+def test_a_progress_bar_of_the_frames_shows_on_a_terminal(tmp_path, monkeypatch, capsys):
+    import sys
+
+    from pendulum.paper import save_animation
+
+    traj = pendulum.simulate([0.01, np.pi, 0.0, 0.0], 0.5, n_points=151)
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: True, raising=False)
+    save_animation([("law (9)", traj)], str(tmp_path / "a.gif"), fps=10.0, dpi=30.0, progress=True)
+    assert "frames" in capsys.readouterr().err

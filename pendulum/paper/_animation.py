@@ -12,10 +12,12 @@ to a temporary name and moved into place when complete.
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING
 
 import numpy as np
+from tqdm import tqdm
 
 from pendulum._figure import agg_figure
 from pendulum._files import atomic_path
@@ -213,7 +215,7 @@ class _GifStream:
 
 
 def save_animation(
-    runs: Sequence[tuple[str, Trajectory]], path: str, *, fps: float = 30.0, dpi: float = 80.0
+    runs: Sequence[tuple[str, Trajectory]], path: str, *, fps: float = 30.0, dpi: float = 80.0, progress: bool = False
 ) -> np.ndarray:
     """Write an animation of one or more runs, one row each (track, cart, pole, time and force), as a GIF.
 
@@ -232,6 +234,8 @@ def save_animation(
         Frames per second; the frames are :func:`animation_frame_times`.
     dpi : float
         Resolution of the frames (at most :data:`MAX_FRAME_PIXELS` pixels a frame).
+    progress : bool
+        Show a progress bar of the frames on stderr (tqdm; only if stderr is a terminal).
 
     Returns
     -------
@@ -268,10 +272,13 @@ def save_animation(
     fig.set_layout_engine("none")
     with atomic_path(path) as temporary, open(temporary, "wb") as file:
         gif = _GifStream(file, fps)
-        for i in frames:
-            draw(int(i))
-            fig.canvas.draw()
-            gif.add(np.asarray(fig.canvas.buffer_rgba()))
+        with tqdm(total=len(frames), desc="frames", unit="frame", disable=not (progress and sys.stderr.isatty()),
+                  leave=False) as bar:  # fmt: skip
+            for i in frames:
+                draw(int(i))
+                fig.canvas.draw()
+                gif.add(np.asarray(fig.canvas.buffer_rgba()))
+                bar.update()
         gif.close()
     return frames
 
