@@ -176,7 +176,7 @@ def test_with_scipys_controller_the_steps_are_scipys(method, scipy_method):
 def saturated_feedback(u_max: float) -> tuple[pendulum.CasadiController, np.ndarray]:
     """u = -K (x - [0.5, 0, 0, 0]) clipped to |u| <= u_max with if_else; K places the poles -2..-5."""
     A, B = pendulum.open_loop_linearization("up", params=PLANT)
-    K = place_poles(A, B[:, None], [-2.0, -3.0, -4.0, -5.0]).gain_matrix[0]
+    K = place_poles(A, B, [-2.0, -3.0, -4.0, -5.0]).gain_matrix[0]
     state, gains, params = ca.SX.sym("state", 4), ca.SX.sym("gains", 5), ca.SX.sym("params", 6)
     u = -ca.dot(gains[:4], state - ca.vertcat(gains[4], 0, 0, 0))
     u = ca.if_else(u > u_max, u_max, ca.if_else(u < -u_max, -u_max, u))

@@ -31,10 +31,10 @@ def test_a_gain_vector_or_a_python_function_as_controller_gets_the_remedy_that_w
         assert words in str(error.value)
     # the remedy, as written, runs: an LQR of python-control through the product, against the linear model
     A, B = pendulum.open_loop_linearization("up")
-    K, _, _ = control.lqr(A, B.reshape(-1, 1), np.eye(4), 1.0)
+    K, _, _ = control.lqr(A, B, np.eye(4), 1.0)  # B is (4, 1), as control.lqr takes it
     x, k, p = ca.SX.sym("x", 4), ca.SX.sym("k", 4), ca.SX.sym("p", 6)
     lqr = pendulum.CasadiController(ca.Function("lqr", [x, k, p], [-k.T @ x]), np.ravel(K))
-    assert np.linalg.eigvals(A - B.reshape(-1, 1) @ K).real.max() < 0  # the linear closed loop is stable ...
+    assert np.linalg.eigvals(A - B @ K).real.max() < 0  # the linear closed loop is stable ...
     final = pendulum.simulate([0.0, 0.05, 0.0, 0.0], 10.0, controller=lqr).states[-1]
     assert np.abs(final).max() < 1e-2  # ... and the simulated nonlinear one decays from near upright
 

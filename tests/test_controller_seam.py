@@ -29,7 +29,7 @@ def private_cache(tmp_path_factory, monkeypatch):
 @pytest.fixture(scope="module")
 def gain_vector() -> np.ndarray:
     A, B = pendulum.open_loop_linearization("up", params=PLANT)
-    K = place_poles(A, B[:, None], POLES).gain_matrix[0]
+    K = place_poles(A, B, POLES).gain_matrix[0]
     return np.append(K, X_REF)
 
 
@@ -130,7 +130,7 @@ def test_batches_match_scipy_and_take_per_run_gains(gain_vector, method):
 
 def _ab():
     A, B = pendulum.open_loop_linearization("up", params=PLANT)
-    return A, B[:, None]
+    return A, B
 
 
 def test_a_saturated_switching_law_integrates_like_scipy_with_clip(gain_vector):

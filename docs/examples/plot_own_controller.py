@@ -22,7 +22,7 @@ u = -ca.dot(gains[:4], state - ca.vertcat(gains[4], 0, 0, 0))
 law = ca.Function("linear_feedback", [state, gains, params], [u])
 
 A, B = pendulum.open_loop_linearization("up")
-K = control.place(A, B.reshape(4, 1), [-2.0, -3.0, -4.0, -5.0]).ravel()
+K = control.place(A, B, [-2.0, -3.0, -4.0, -5.0]).ravel()
 mine = pendulum.CasadiController(law, [*K, 0.5], gain_names=("Kx", "Kth", "Kxd", "Kthd", "x_ref"))
 print("K =", np.round(K, 2))
 print("upright eigenvalues:", np.round(pendulum.eigenvalues([0.5, 0, 0, 0], controller=mine), 3))

@@ -257,7 +257,8 @@ def open_loop_linearization(equilibrium: str = "up", *, params: Params = Params(
     Returns
     -------
     A : numpy.ndarray, shape (4, 4)
-    B : numpy.ndarray, shape (4,)
+    B : numpy.ndarray, shape (4, 1)
+        One column per input (the force), as ``control.lqr`` and ``control.ss`` take it.
 
     Raises
     ------
@@ -269,7 +270,7 @@ def open_loop_linearization(equilibrium: str = "up", *, params: Params = Params(
     Examples
     --------
     >>> A, B = open_loop_linearization("up", params=Params(beta=0.0))
-    >>> round(float(A[3, 1]), 4), round(float(B[2]), 4)  # 3 g (M + m) / (l (4 M + m)), 4 / (4 M + m)
+    >>> round(float(A[3, 1]), 4), round(float(B[2, 0]), 4)  # 3 g (M + m) / (l (4 M + m)), 4 / (4 M + m)
     (39.24, 0.8)
     """
     params = check_params(params)
@@ -277,4 +278,4 @@ def open_loop_linearization(equilibrium: str = "up", *, params: Params = Params(
         raise ValueError(f"equilibrium must be one of {', '.join(OPEN_LOOP_EQUILIBRIA)}, got {equilibrium!r}")
     (A,) = evaluate(f"A_open_{equilibrium}", params.vector())
     (B,) = evaluate(f"B_open_{equilibrium}", params.vector())
-    return A, B
+    return A, np.reshape(B, (-1, 1))

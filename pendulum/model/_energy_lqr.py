@@ -85,7 +85,7 @@ def statespace(*, params: Params = Params(), equilibrium: str = "up") -> control
     n = len(STATE_NAMES)
     return control.StateSpace(
         A,
-        B[:, None],
+        B,
         np.eye(n),
         np.zeros((n, 1)),
         inputs=["F"],
@@ -233,7 +233,7 @@ class EnergyLQR:
         A, B = open_loop_linearization("up", params=self.params)
         try:
             with np.errstate(invalid="ignore", over="ignore", divide="ignore"):  # SciPy's solver on extreme weights
-                K, P, _ = control.lqr(A, B[:, None], self.Q, self.R)
+                K, P, _ = control.lqr(A, B, self.Q, self.R)
         except np.linalg.LinAlgError as error:
             diagonal = np.array_equal(self.Q, np.diag(np.diag(self.Q)))
             weights = f"Q = diag({np.diag(self.Q).tolist()})" if diagonal else f"Q = {self.Q.tolist()}"
