@@ -300,10 +300,11 @@ def test_from_hanging_on_the_papers_plant_it_swings_up_settles_and_hands_over_on
     np.testing.assert_allclose(traj.states, states, rtol=0, atol=5e-5)  # README, Accuracy: 1e-6 / 5e-5 at 1e-10
 
 
-def test_a_pendulum_20_percent_heavier_than_designed_for_defeats_the_swing_up_but_not_law_9():
+def test_a_swing_up_modelled_at_1_kg_never_brings_a_1_2_kg_pendulum_to_the_catch_while_law_9_swings_it_up():
     # The PFL force and E_p use the model; law (9) uses none.  With m = 1.2 kg in the plant and the paper's
-    # m = 1 kg in the energy-LQR, the swing-up never reaches the catch region in 30 s (the pendulum keeps turning
-    # over the top); law (9) swings up and holds it.
+    # m = 1 kg in the energy-LQR's swing-up *and* LQR (a law written here: the product's EnergyLQR takes the
+    # simulated plant in its swing-up, tests/test_findings.py), the swing-up never reaches the catch region in
+    # 30 s (the pendulum keeps turning over the top); law (9) swings up and holds it.
     true = pendulum.Params(m=1.2).vector()
     t = np.linspace(0.0, 30.0, 301)
     states, t_catch, _, _ = HybridReference(PLANT.vector(), true_plant=true).solve(HANGING, 30.0, t)

@@ -6,7 +6,8 @@ Law (9) at the paper's gains asks for up to 443 N during the swing-up. What if t
 saturates? :func:`pendulum.studies.limits` reruns the swing-up from the paper's start, and a
 coarse basin, for each force limit ``u_max`` (the force clipped inside the closed loop) and track
 half-length; :func:`pendulum.studies.limits_figure` draws the swing-up time, the cart's travel
-and the share of starts that still succeed.
+and the share of starts that still succeed. The runs last the studies' 30 s: over 10 s the
+swing-up from hanging under 100 N and 50 N is still "unsettled", not yet failed.
 """
 
 import numpy as np
@@ -14,7 +15,7 @@ import numpy as np
 from pendulum import studies
 
 limited = studies.limits(
-    u_max=[np.inf, 200.0, 100.0, 50.0], x_max=[np.inf, 2.0], shape=(11, 11), t_final=10.0, progress=False
+    u_max=[np.inf, 200.0, 100.0, 50.0], x_max=[np.inf, 2.0], shape=(11, 11), t_final=30.0, progress=False
 )
 print(limited)
 fig = studies.limits_figure(limited)
