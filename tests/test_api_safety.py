@@ -21,6 +21,7 @@ SUBPACKAGES = (
     "pendulum.stability",
     "pendulum.paper",
     "pendulum.studies",
+    "pendulum.envs",
 )
 
 # Valid values of the other arguments, by name (small, so that every call is fast).

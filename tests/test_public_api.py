@@ -10,7 +10,14 @@ import pytest
 import pendulum
 
 #: The public subpackages of the runtime (private modules re-exported, SciPy's convention).
-SUBPACKAGES = ("pendulum.model", "pendulum.simulation", "pendulum.stability", "pendulum.paper", "pendulum.studies")
+SUBPACKAGES = (
+    "pendulum.model",
+    "pendulum.simulation",
+    "pendulum.stability",
+    "pendulum.paper",
+    "pendulum.studies",
+    "pendulum.envs",
+)
 MODULES = ("pendulum", *SUBPACKAGES, "pendulum.errors")
 
 

@@ -32,9 +32,9 @@ DOCS = Path(__file__).resolve().parent.parent
 ROOT = DOCS.parent
 
 #: The public modules, in the order a re-exported name is looked up for its canonical page.
-#: pendulum.studies is listed when it exists (it is being written alongside these docs).
+#: pendulum.studies and pendulum.envs (the Gymnasium extra) are listed when they exist.
 BASE_MODULES = ("pendulum", "pendulum.model", "pendulum.simulation", "pendulum.stability", "pendulum.paper")
-OPTIONAL_MODULES = ("pendulum.studies",)
+OPTIONAL_MODULES = ("pendulum.studies", "pendulum.envs")
 
 #: The MathJax bundle: SVG output needs no web fonts.
 MATHJAX_FILE = "tex-svg.js"
