@@ -1,6 +1,7 @@
 """Small frictions of a new user: short reprs, and controllers from plain gains or a function get a remedy that runs."""
 
 import numpy as np
+import pytest
 
 import pendulum
 
@@ -25,18 +26,41 @@ def test_a_gain_vector_or_a_python_function_as_controller_gets_the_remedy_that_w
     import control
     import pytest
 
-    for given, words in ((np.array([1.0, 2.0, 3.0, 4.0]), "np.ravel(K)"), (lambda x: 0.0, "ca.Function('law'")):
+    for given, words in (
+        (np.array([1.0, 2.0, 3.0, 4.0]), "pendulum.LinearFeedback(K"),
+        (lambda x: 0.0, "ca.Function('law'"),
+    ):
         with pytest.raises(TypeError, match="must be a controller") as error:
             pendulum.simulate([0.0, 0.1, 0.0, 0.0], 1.0, controller=given)
         assert words in str(error.value)
-    # the remedy, as written, runs: an LQR of python-control through the product, against the linear model
+    # the remedy runs: python-control's LQR through the product, against the linear model
     A, B = pendulum.open_loop_linearization("up")
     K, _, _ = control.lqr(A, B, np.eye(4), 1.0)  # B is (4, 1), as control.lqr takes it
-    x, k, p = ca.SX.sym("x", 4), ca.SX.sym("k", 4), ca.SX.sym("p", 6)
-    lqr = pendulum.CasadiController(ca.Function("lqr", [x, k, p], [-k.T @ x]), np.ravel(K))
     assert np.linalg.eigvals(A - B @ K).real.max() < 0  # the linear closed loop is stable ...
-    final = pendulum.simulate([0.0, 0.05, 0.0, 0.0], 10.0, controller=lqr).states[-1]
+    final = pendulum.simulate([0.0, 0.05, 0.0, 0.0], 10.0, controller=pendulum.LinearFeedback(K)).states[-1]
     assert np.abs(final).max() < 1e-2  # ... and the simulated nonlinear one decays from near upright
+    x, k, p = ca.SX.sym("x", 4), ca.SX.sym("k", 4), ca.SX.sym("p", 6)  # the same law written by hand
+    mine = pendulum.CasadiController(ca.Function("lqr", [x, k, p], [-k.T @ x]), np.ravel(K))
+    np.testing.assert_allclose(
+        pendulum.simulate([0.0, 0.05, 0.0, 0.0], 10.0, controller=mine).states[-1], final, rtol=0, atol=1e-9
+    )
+
+
+def test_linear_feedback_from_control_lqr_matches_the_linear_closed_loops_eigenvalues_and_takes_per_run_rows():
+    import control
+
+    A, B = pendulum.open_loop_linearization("up")
+    K, _, closed = control.lqr(A, B, np.diag([1.0, 10.0, 1.0, 1.0]), 0.1)
+    lqr = pendulum.LinearFeedback(K, x_ref=0.5)
+    eigenvalues = pendulum.eigenvalues([0.5, 0.0, 0.0, 0.0], controller=lqr)
+    np.testing.assert_allclose(np.sort_complex(eigenvalues), np.sort_complex(closed), rtol=1e-9)
+    rows = np.column_stack([np.tile(np.ravel(K), (3, 1)), [0.0, 0.5, 1.0]])  # per-run x_ref
+    batch = pendulum.simulate_batch(np.tile([0.0, 0.2, 0.0, 0.0], (3, 1)), 10.0, controller=lqr, gains=rows)
+    assert batch.status.tolist() == ["converged"] * 3
+    np.testing.assert_allclose(batch.final[:, 0], [0.0, 0.5, 1.0], atol=1e-3)
+    assert lqr.with_gains(rows[2]).x_ref == 1.0 and isinstance(lqr.with_gains(rows[2]), pendulum.LinearFeedback)
+    with pytest.raises(ValueError, match="K must be 4 gains"):
+        pendulum.LinearFeedback(np.ones((2, 4)))
 
 
 def test_energy_lqr_takes_r_as_a_number_or_as_control_lqrs_one_by_one_matrix():

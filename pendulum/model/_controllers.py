@@ -27,6 +27,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, fields, replace
+from functools import lru_cache
 from typing import ClassVar, Protocol, runtime_checkable
 
 import casadi as ca
@@ -36,7 +37,17 @@ from pendulum._validate import finite_array, real_number
 from pendulum.model._functions import EMITTED_CONTROLLERS, PARAM_NAMES, STATE_NAMES, casadi_function
 from pendulum.model._params import Params
 
-__all__ = ["GAIN_NAMES", "CasadiController", "Controller", "Unified", "check_controller", "gain_rows", "x_refs"]
+__all__ = [
+    "GAIN_NAMES",
+    "LINEAR_GAIN_NAMES",
+    "CasadiController",
+    "Controller",
+    "LinearFeedback",
+    "Unified",
+    "check_controller",
+    "gain_rows",
+    "x_refs",
+]
 
 #: Order of the gains vector of law (9), as emitted by derive/.
 GAIN_NAMES: tuple[str, ...] = tuple(EMITTED_CONTROLLERS["unified"]["gains"])
@@ -104,9 +115,7 @@ def check_controller(value: object, name: str = "controller") -> Controller:
             )
         elif isinstance(value, (np.ndarray, list, tuple)):
             remedy = (
-                "; for linear state feedback u = -K x, wrap the gains: "
-                "x, k, p = ca.SX.sym('x', 4), ca.SX.sym('k', 4), ca.SX.sym('p', 6); "
-                "pendulum.CasadiController(ca.Function('lqr', [x, k, p], [-k.T @ x]), np.ravel(K))"
+                "; for linear state feedback u = -K (x - [x_ref, 0, 0, 0]) use pendulum.LinearFeedback(K, x_ref=0.0)"
             )
         raise TypeError(
             f"{name} must be a controller (pendulum.Unified, pendulum.CasadiController, ...), "
@@ -301,6 +310,75 @@ class CasadiController:
     def __repr__(self) -> str:
         values = ", ".join(f"{n}={v:g}" for n, v in zip(self.gain_names, self._gains, strict=True))
         return f"CasadiController({self.name}: {values})"
+
+
+#: Gain names of :class:`LinearFeedback`: the four feedback gains, then the commanded cart position.
+LINEAR_GAIN_NAMES = ("K_x", "K_theta", "K_xdot", "K_thetadot", "x_ref")
+
+
+@lru_cache(maxsize=1)
+def _linear_law() -> ca.Function:
+    """``u = -K (x - [x_ref, 0, 0, 0])`` with gains ``[K, x_ref]``: built once, so every LinearFeedback shares
+    one compiled library whatever its K."""
+    state, gains, params = ca.SX.sym("state", 4), ca.SX.sym("gains", 5), ca.SX.sym("params", 6)
+    error = state - ca.vertcat(gains[4], 0, 0, 0)
+    return ca.Function("linear_feedback", [state, gains, params], [-ca.dot(gains[:4], error)])
+
+
+class LinearFeedback(CasadiController):
+    """Linear state feedback ``u = -K (x - [x_ref, 0, 0, 0])``, from plain gains (e.g. ``control.lqr``'s K).
+
+    A :class:`CasadiController` of one shared CasADi law whose gains are ``K`` and ``x_ref``, so it
+    runs through every simulator (compiled once for any K), batch (per-run rows of
+    :data:`LINEAR_GAIN_NAMES`), study and eigenvalue analysis like the other laws.
+
+    Parameters
+    ----------
+    K : array_like, shape (4,), (1, 4) or (4, 1)
+        Gains on ``[x, theta, xdot, thetadot]``, with the sign convention of ``control.lqr``
+        (``u = -K x``).
+    x_ref : float
+        Commanded cart position, m (default 0).
+
+    Raises
+    ------
+    ValueError
+        If ``K`` is not 4 finite numbers.
+
+    Examples
+    --------
+    >>> import control, numpy as np, pendulum
+    >>> A, B = pendulum.open_loop_linearization("up")
+    >>> K, _, _ = control.lqr(A, B, np.diag([1.0, 10.0, 1.0, 1.0]), 0.1)
+    >>> lqr = LinearFeedback(K, x_ref=0.5)
+    >>> lqr.gain_names[-1], lqr.x_ref, bool(np.all(pendulum.eigenvalues([0.5, 0, 0, 0], controller=lqr).real < 0))
+    ('x_ref', 0.5, True)
+    """
+
+    def __init__(self, K, *, x_ref: float = 0.0) -> None:
+        gains = finite_array("K", K, "of shape (4,) or (1, 4)")
+        if gains.size != len(STATE_NAMES) or (gains.ndim == 2 and 1 not in gains.shape) or gains.ndim > 2:
+            raise ValueError(
+                f"K must be 4 gains on [{', '.join(STATE_NAMES)}] (shape (4,) or control.lqr's (1, 4)), "
+                f"got shape {gains.shape}"
+            )
+        x_ref = real_number("LinearFeedback", "x_ref", x_ref)
+        super().__init__(_linear_law(), [*gains.ravel(), x_ref], gain_names=LINEAR_GAIN_NAMES, name="linear_feedback")
+
+    @property
+    def K(self) -> np.ndarray:
+        """The feedback gains, shape (4,)."""
+        return self.vector()[:4]
+
+    def with_gains(self, gains) -> LinearFeedback:
+        """The same feedback with the gain vector ``gains`` (``[K, x_ref]``)."""
+        values = finite_array("gains", gains, "of shape (5,)").ravel()
+        if values.size != len(LINEAR_GAIN_NAMES):
+            raise ValueError(f"gains must be 5 numbers {', '.join(LINEAR_GAIN_NAMES)}, got shape {values.shape}")
+        return LinearFeedback(values[:4], x_ref=values[4])
+
+    def __repr__(self) -> str:
+        return f"LinearFeedback(K=[{', '.join(f'{k:.6g}' for k in self.K)}], x_ref={self.x_ref:g})"
 
 
 def gain_rows(controller: Controller, gains=None, *, complete: bool = True) -> tuple[np.ndarray, bool]:
