@@ -112,3 +112,32 @@ def test_a_progress_bar_of_the_frames_shows_on_a_terminal(tmp_path, monkeypatch,
     monkeypatch.setattr(sys.stderr, "isatty", lambda: True, raising=False)
     save_animation([("law (9)", traj)], str(tmp_path / "a.gif"), fps=10.0, dpi=30.0, progress=True)
     assert "frames" in capsys.readouterr().err
+
+
+def test_a_new_law_says_once_on_a_terminal_that_it_is_compiling_and_quiet_silences_it(tmp_path, monkeypatch, capsys):
+    import sys
+
+    import casadi as ca
+
+    from pendulum.simulation import set_compile_notes
+
+    monkeypatch.setenv("PENDULUM_CACHE_DIR", str(tmp_path / "cache"))  # cold: this law is compiled here
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: True, raising=False)
+    x, k, p = ca.SX.sym("x", 4), ca.SX.sym("k", 4), ca.SX.sym("p", 6)
+    law = pendulum.CasadiController(ca.Function("noted_law", [x, k, p], [-k.T @ x + 1e-3 * x[1] ** 3]), [1, 40, 2, 8])
+    pendulum.simulate([0.0, 0.1, 0.0, 0.0], 1.0, controller=law, method="dop853")
+    first = capsys.readouterr().err
+    assert "pendulum: compiling" in first and "(once: cached in" in first and first.rstrip().endswith(" s"), first
+    pendulum.simulate([0.0, 0.1, 0.0, 0.0], 1.0, controller=law, method="dop853")
+    assert capsys.readouterr().err == ""  # cached: nothing to say
+    set_compile_notes(False)
+    try:
+        other = law.with_gains([1, 41, 2, 8])  # same law: still cached; a new one, silenced
+        new = pendulum.CasadiController(
+            ca.Function("quiet_law", [x, k, p], [-k.T @ x - 1e-3 * x[0] ** 3]), [1, 40, 2, 8]
+        )
+        pendulum.simulate([0.0, 0.1, 0.0, 0.0], 1.0, controller=other, method="dop853")
+        pendulum.simulate([0.0, 0.1, 0.0, 0.0], 1.0, controller=new, method="dop853")
+    finally:
+        set_compile_notes(True)
+    assert capsys.readouterr().err == ""

@@ -62,6 +62,10 @@ def register(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.quiet:  # no progress bar, and no note when a new law is compiled
+        from pendulum.simulation import set_compile_notes
+
+        set_compile_notes(False)
     if args.still is None:
         _gif_path(args.output)
     else:

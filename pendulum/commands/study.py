@@ -349,6 +349,10 @@ def _build(args):
 
 
 def run_study(args: argparse.Namespace) -> int:
+    if args.quiet:  # no progress bar, and no note when a new law is compiled
+        from pendulum.simulation import set_compile_notes
+
+        set_compile_notes(False)
     from pendulum.studies import check_study_path, plot_study
 
     if args.output is not None:

@@ -38,6 +38,7 @@ from pendulum.simulation._cache import (
     find_compiler,
     library_path,
     load_function,
+    set_compile_notes,
 )
 from pendulum.simulation._compiled import MAX_FOLD, rk4_compiled, rk4_graph, rk4_numpy, rk4_source, track_events
 from pendulum.simulation._limits import (
@@ -103,6 +104,7 @@ __all__ = [
     "rk4_numpy",
     "rk4_source",
     "rk4_unstable",
+    "set_compile_notes",
     "simulate",
     "simulate_batch",
     "track_events",

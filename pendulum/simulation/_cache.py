@@ -42,8 +42,10 @@ import os
 import re
 import shutil
 import subprocess
+import sys
 import tempfile
 import threading
+import time
 import warnings
 from collections.abc import Callable, Iterator, Sequence
 from functools import lru_cache
@@ -58,7 +60,16 @@ try:
 except ImportError:  # pragma: no cover - Windows: no cross-process lock; publication stays atomic
     fcntl = None
 
-__all__ = ["CFLAGS", "CompilerError", "cache_dir", "compiled_library", "find_compiler", "library_path", "load_function"]
+__all__ = [
+    "CFLAGS",
+    "CompilerError",
+    "cache_dir",
+    "compiled_library",
+    "find_compiler",
+    "library_path",
+    "load_function",
+    "set_compile_notes",
+]
 
 #: Flags the generated C is compiled with.  No ``-march=native`` (a cached
 #: library must run on any machine sharing the cache directory) and no
@@ -437,8 +448,61 @@ def _repair(
             raise CompilerError(f"{compiler} built {path}, but {what} cannot be loaded: {bad}") from None
 
 
+#: Whether a compile says so on stderr (a terminal only); see :func:`set_compile_notes`.
+_COMPILE_NOTES = [True]
+
+
+def set_compile_notes(enabled: bool) -> None:
+    """Say, or not, on stderr when a new law is compiled (once per law; the library is then cached).
+
+    The note appears only where stderr is a terminal and the compile takes more than half a second,
+    with the time it took (a new law takes ~1-10 s, a cached one nothing); the command line's
+    ``--quiet`` turns it off.
+
+    Parameters
+    ----------
+    enabled : bool
+        True to print the note (the default), False for silence.
+
+    Examples
+    --------
+    >>> set_compile_notes(False); set_compile_notes(True)
+    """
+    if not isinstance(enabled, bool):
+        raise TypeError(f"enabled must be True or False, got {type(enabled).__name__}")
+    _COMPILE_NOTES[0] = enabled
+
+
 def _build(path: Path, name: str, source: str, compiler: str, flags: tuple[str, ...] = ()) -> None:
     """Compile ``source`` into ``path`` and record its checksum (the caller holds the entry's lock)."""
+    if not (_COMPILE_NOTES[0] and sys.stderr is not None and sys.stderr.isatty()):
+        _compile(path, name, source, compiler, flags)
+        return
+    # The first run of a new law waits for the compiler (a second, up to ~10 s): say why, once, if it takes
+    # more than half a second (the small probes finish before that and say nothing).
+    lock, state, start = threading.Lock(), {"done": False, "said": False}, time.perf_counter()
+
+    def announce() -> None:
+        with lock:
+            if not state["done"]:
+                print(f"pendulum: compiling {name} (once: cached in {path.parent}) ...", end="", file=sys.stderr,
+                      flush=True)  # fmt: skip
+                state["said"] = True
+
+    timer = threading.Timer(0.5, announce)
+    timer.daemon = True
+    timer.start()
+    try:
+        _compile(path, name, source, compiler, flags)
+    finally:
+        timer.cancel()
+        with lock:
+            state["done"] = True
+            if state["said"]:
+                print(f" {time.perf_counter() - start:.1f} s", file=sys.stderr, flush=True)
+
+
+def _compile(path: Path, name: str, source: str, compiler: str, flags: tuple[str, ...]) -> None:
     with tempfile.TemporaryDirectory(dir=path.parent, prefix=".build-") as build:
         c_file, library, record = Path(build) / f"{name}.c", Path(build) / path.name, Path(build) / "record.json"
         c_file.write_text(source)
