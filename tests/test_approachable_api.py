@@ -1,5 +1,8 @@
 """Small frictions of a new user: short reprs, and controllers from plain gains or a function get a remedy that runs."""
 
+import os
+import shutil
+
 import numpy as np
 import pytest
 
@@ -141,3 +144,29 @@ def test_a_new_law_says_once_on_a_terminal_that_it_is_compiling_and_quiet_silenc
     finally:
         set_compile_notes(True)
     assert capsys.readouterr().err == ""
+
+
+@pytest.mark.skipif(shutil.which("ffprobe") is None, reason="ffmpeg/ffprobe are not installed (Debian: ffmpeg)")
+def test_animate_writes_an_mp4_with_every_frame_where_ffmpeg_is_installed(tmp_path):
+    import subprocess
+
+    from pendulum.cli import main
+
+    target = tmp_path / "run.mp4"
+    assert main(["animate", "--t-final", "2", "--dpi", "30", "-o", str(target), "--quiet"]) == 0
+    probe = subprocess.run(
+        ["ffprobe", "-v", "error", "-count_frames", "-select_streams", "v:0", "-show_entries",
+         "stream=nb_read_frames,r_frame_rate,codec_name", "-of", "csv=p=0", str(target)],
+        capture_output=True, text=True, check=True,
+    )  # fmt: skip
+    assert probe.stdout.strip() == "h264,30/1,61"
+    assert os.listdir(tmp_path) == ["run.mp4"]  # written through a temporary name, none left
+
+
+def test_an_mp4_without_ffmpeg_is_refused_before_the_simulation_naming_the_remedy(tmp_path, monkeypatch, capsys):
+    from pendulum.cli import main
+
+    monkeypatch.setattr(shutil, "which", lambda name: None)
+    assert main(["animate", "-o", str(tmp_path / "run.mp4")]) == 2
+    assert "an .mp4 needs ffmpeg" in capsys.readouterr().err
+    assert not os.listdir(tmp_path)

@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import shutil
 import sys
 
 from pendulum._files import check_writable, save_figure
@@ -57,7 +58,7 @@ def register(subparsers) -> None:
     parser.add_argument("--fps", type=float, default=30.0, help="frames per second, 1 to 60 (default: 30)")
     parser.add_argument("--dpi", type=int, default=80, help="resolution (default: %(default)s)")
     parser.add_argument("--still", type=float, metavar="T", help="write only the frame at time T s (e.g. to a PNG)")
-    parser.add_argument("-o", "--output", required=True, metavar="FILE", help="file to write (a .gif)")
+    parser.add_argument("-o", "--output", required=True, metavar="FILE", help="a .gif, or an .mp4 with ffmpeg")
     parser.set_defaults(run=run)
 
 
@@ -156,6 +157,11 @@ def _gif_path(path: str) -> str:
     folder = os.path.dirname(path) or "."
     if not os.path.isdir(folder):
         raise ValueError(f"--output: the directory {folder!r} does not exist")
-    if os.path.splitext(path)[1].lower() != ".gif":
-        raise ValueError(f"--output: the animation is written as a GIF; give a .gif name (or --still T), got {path!r}")
+    extension = os.path.splitext(path)[1].lower()
+    if extension not in (".gif", ".mp4"):
+        raise ValueError(f"--output: the animation is a .gif or an .mp4 (or --still T for one frame), got {path!r}")
+    if extension == ".mp4" and shutil.which("ffmpeg") is None:
+        raise ValueError(
+            "--output: an .mp4 needs ffmpeg, which is not installed (Debian: apt-get install ffmpeg); give a .gif name"
+        )
     return check_writable(path, "--output")

@@ -12,6 +12,8 @@ to a temporary name and moved into place when complete.
 
 from __future__ import annotations
 
+import contextlib
+import shutil
 import sys
 from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING
@@ -214,10 +216,46 @@ class _GifStream:
         self.file.write(b";")  # the GIF trailer
 
 
+class _Mp4Stream:
+    """An H.264 MP4 written frame by frame through ffmpeg's standard input (raw RGBA frames, no copies kept)."""
+
+    def __init__(self, path: str, fps: float, width: int, height: int) -> None:
+        import subprocess
+
+        ffmpeg = shutil.which("ffmpeg")
+        if ffmpeg is None:
+            raise OSError("an .mp4 needs ffmpeg, which is not installed (Debian: apt-get install ffmpeg)")
+        self.process = subprocess.Popen(
+            [ffmpeg, "-y", "-loglevel", "error", "-f", "rawvideo", "-pix_fmt", "rgba", "-s", f"{width}x{height}",
+             "-r", f"{fps:g}", "-i", "-", "-vf", "pad=ceil(iw/2)*2:ceil(ih/2)*2", "-pix_fmt", "yuv420p",
+             "-c:v", "libx264", "-f", "mp4", path],
+            stdin=subprocess.PIPE, stderr=subprocess.PIPE,
+        )  # fmt: skip
+
+    def add(self, rgba: np.ndarray) -> None:
+        """Send one (H, W, 4) uint8 frame."""
+        self.process.stdin.write(memoryview(np.ascontiguousarray(rgba)).cast("B"))
+
+    def close(self) -> None:
+        """Finish the file; OSError with ffmpeg's message if it failed."""
+        self.process.stdin.close()
+        with self.process.stderr:
+            error = self.process.stderr.read().decode(errors="replace").strip()
+        if self.process.wait() != 0:
+            raise OSError(f"ffmpeg failed: {error.splitlines()[-1] if error else 'no message'}")
+
+    def abort(self) -> None:
+        self.process.kill()
+        self.process.wait()
+        for pipe in (self.process.stdin, self.process.stderr):
+            with contextlib.suppress(OSError):  # a broken pipe to the killed ffmpeg
+                pipe.close()
+
+
 def save_animation(
     runs: Sequence[tuple[str, Trajectory]], path: str, *, fps: float = 30.0, dpi: float = 80.0, progress: bool = False
 ) -> np.ndarray:
-    """Write an animation of one or more runs, one row each (track, cart, pole, time and force), as a GIF.
+    """Write an animation of one or more runs, one row each (track, cart, pole, time and force): GIF or MP4.
 
     Each frame is drawn (matplotlib, Agg), put on the first frame's palette and written at once,
     so memory stays that of one frame whatever their number.  The GIF is written to a temporary
@@ -229,7 +267,7 @@ def save_animation(
     runs : sequence of (str, Trajectory)
         Row titles and runs; the runs must share their output times.
     path : str
-        The file to write (a ``.gif``).
+        The file to write: a ``.gif``, or an ``.mp4`` (H.264, through ffmpeg, which must be installed).
     fps : float
         Frames per second; the frames are :func:`animation_frame_times`.
     dpi : float
@@ -270,16 +308,26 @@ def save_animation(
     # is drawn once (FuncAnimation would draw it three times).
     fig.draw_without_rendering()
     fig.set_layout_engine("none")
+    mp4 = str(path).lower().endswith(".mp4")
     with atomic_path(path) as temporary, open(temporary, "wb") as file:
-        gif = _GifStream(file, fps)
-        with tqdm(total=len(frames), desc="frames", unit="frame", disable=not (progress and sys.stderr.isatty()),
-                  leave=False) as bar:  # fmt: skip
-            for i in frames:
-                draw(int(i))
-                fig.canvas.draw()
-                gif.add(np.asarray(fig.canvas.buffer_rgba()))
-                bar.update()
-        gif.close()
+        if mp4:
+            width, height = (int(v) for v in fig.canvas.get_width_height())
+            stream = _Mp4Stream(temporary, fps, width, height)
+        else:
+            stream = _GifStream(file, fps)
+        try:
+            with tqdm(total=len(frames), desc="frames", unit="frame", disable=not (progress and sys.stderr.isatty()),
+                      leave=False) as bar:  # fmt: skip
+                for i in frames:
+                    draw(int(i))
+                    fig.canvas.draw()
+                    stream.add(np.asarray(fig.canvas.buffer_rgba()))
+                    bar.update()
+        except BaseException:
+            if mp4:
+                stream.abort()
+            raise
+        stream.close()
     return frames
 
 
