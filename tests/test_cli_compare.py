@@ -73,7 +73,7 @@ def test_compare_prints_the_table_and_writes_the_overlay(tmp_path, capsys):
         (["compare", "--u-max", "-50"], "--u-max must be a positive finite force in N"),
         (["compare", "-o", "/no/such/dir/c.png"], "does not exist"),
         (["compare", "--t-final", "-1"], "--t-final must be a positive number"),
-        (["animate", "--case", "1", "-o", "swingup.mp4"], "give a .gif name"),
+        (["animate", "--case", "1", "-o", "swingup.avi"], "the animation is a .gif or an .mp4"),
         (["animate", "--case", "1", "--fps", "0", "-o", "a.gif"], "--fps must be from 1 to 60"),
         (["animate", "--compare", "--controller", "energy-lqr", "-o", "a.gif"], "leave out --controller"),
         (["animate", "--controller", "lqr", "-o", "a.gif"], "invalid choice: 'lqr'"),
