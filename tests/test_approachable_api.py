@@ -70,12 +70,20 @@ def test_energy_lqr_takes_r_as_a_number_or_as_control_lqrs_one_by_one_matrix():
     assert pendulum.EnergyLQR(R=np.array([[0.11]])).R == pendulum.EnergyLQR(R=0.11).R == 0.11
 
 
-def test_the_upright_target_of_the_angle_panel_is_labelled():
+def test_the_angle_panel_shows_the_wrapped_angle_and_its_labelled_upright_target():
     from pendulum.paper import response_figure
 
-    fig = response_figure(pendulum.simulate([0.01, np.pi, 0.0, 0.0], 5.0))
+    traj = pendulum.simulate([0.01, np.pi, 0.0, 0.0], 5.0)
+    fig = response_figure(traj)
     labels = [text.get_text() for text in fig.axes[1].get_legend().get_texts()]
-    assert labels == ["upright, θ = 2πk"]
+    assert labels == ["upright, θ = 0"]
+    line = fig.axes[1].get_lines()[0]
+    shown = np.asarray(line.get_ydata(), dtype=float)
+    assert np.nanmax(np.abs(shown)) <= np.pi and fig.axes[1].get_ylim() == (-np.pi, np.pi)
+    # the same angle, modulo 2 pi, with the line broken (NaN) where it wraps
+    finite = shown[np.isfinite(shown)]
+    np.testing.assert_allclose(np.cos(finite), np.cos(traj.theta), atol=1e-12)
+    np.testing.assert_allclose(np.sin(finite), np.sin(traj.theta), atol=1e-12)
 
 
 def test_the_basin_figure_draws_its_stars_whole_and_its_caption_outside_the_cells():
