@@ -63,10 +63,16 @@ def register(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    if args.quiet:  # no progress bar, and no note when a new law is compiled
-        from pendulum.simulation import set_compile_notes
+    from pendulum.simulation import set_compile_notes
 
-        set_compile_notes(False)
+    before = set_compile_notes(not args.quiet)  # --quiet: no progress bar, and no note when a law is compiled
+    try:
+        return _run(args)
+    finally:
+        set_compile_notes(before)
+
+
+def _run(args: argparse.Namespace) -> int:
     if args.still is None:
         _gif_path(args.output)
     else:

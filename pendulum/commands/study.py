@@ -349,10 +349,16 @@ def _build(args):
 
 
 def run_study(args: argparse.Namespace) -> int:
-    if args.quiet:  # no progress bar, and no note when a new law is compiled
-        from pendulum.simulation import set_compile_notes
+    from pendulum.simulation import set_compile_notes
 
-        set_compile_notes(False)
+    before = set_compile_notes(not args.quiet)  # --quiet: no progress bar, and no note when a law is compiled
+    try:
+        return _run_study(args)
+    finally:
+        set_compile_notes(before)
+
+
+def _run_study(args: argparse.Namespace) -> int:
     from pendulum.studies import check_study_path, plot_study
 
     if args.output is not None:

@@ -452,7 +452,7 @@ def _repair(
 _COMPILE_NOTES = [True]
 
 
-def set_compile_notes(enabled: bool) -> None:
+def set_compile_notes(enabled: bool) -> bool:
     """Say, or not, on stderr when a new law is compiled (once per law; the library is then cached).
 
     The note appears only where stderr is a terminal and the compile takes more than half a second,
@@ -464,13 +464,21 @@ def set_compile_notes(enabled: bool) -> None:
     enabled : bool
         True to print the note (the default), False for silence.
 
+    Returns
+    -------
+    bool
+        The setting before, to restore it.
+
     Examples
     --------
-    >>> set_compile_notes(False); set_compile_notes(True)
+    >>> before = set_compile_notes(False)
+    >>> set_compile_notes(before)
+    False
     """
     if not isinstance(enabled, bool):
         raise TypeError(f"enabled must be True or False, got {type(enabled).__name__}")
-    _COMPILE_NOTES[0] = enabled
+    before, _COMPILE_NOTES[0] = _COMPILE_NOTES[0], enabled
+    return before
 
 
 def _build(path: Path, name: str, source: str, compiler: str, flags: tuple[str, ...] = ()) -> None:
