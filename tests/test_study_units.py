@@ -16,11 +16,12 @@ from pendulum import studies
 )
 def test_every_swept_coordinate_and_run_variable_has_units_and_a_long_name(make, tmp_path):
     dataset = make()
-    named = [*dataset.coords, *studies.RUN_VARIABLES]
+    named = list(dataset.variables)  # every coordinate and variable, the study-specific ones too
     for name in named:
         attrs = dataset[name].attrs
         assert "long_name" in attrs, name
-        assert "units" in attrs or name in ("status", "success"), name  # strings and booleans have no unit
+        unitless = name.endswith(("status", "success", "admissible"))  # strings and booleans have no unit
+        assert "units" in attrs or unitless, name
     loaded = studies.load(studies.save(dataset, tmp_path / "study.nc"))
     for name in named:
         assert loaded[name].attrs == dataset[name].attrs, name

@@ -152,9 +152,11 @@ def _dataset(base, u_values, x_values, axes, values, shape, plane, ranges, start
     add_run_variables(dataset, grid, ("u_max", "x_max", *axes), (*pairs, *shape))
     for key, v in reshaped.items():
         dataset[f"hanging_{key}"] = (("u_max", "x_max"), v[:, :, 0])
-        if "units" in dataset[key].attrs:
-            dataset[f"hanging_{key}"].attrs["units"] = dataset[key].attrs["units"]
+        dataset[f"hanging_{key}"].attrs.update(dataset[key].attrs)
+        if "long_name" in dataset[key].attrs:
+            dataset[f"hanging_{key}"].attrs["long_name"] = f"{dataset[key].attrs['long_name']}, from hanging"
     dataset["basin_success_rate"] = dataset.success.mean(dim=tuple(axes))
+    dataset["basin_success_rate"].attrs = {"units": "1", "long_name": "fraction of the coarse basin that succeeds"}
     dataset["u_max"].attrs["units"] = "N"
     dataset["x_max"].attrs["units"] = "m"
     hanging = {key: v[:, :, 0].ravel() for key, v in reshaped.items()}

@@ -670,6 +670,7 @@ RUN_LONG_NAMES = {
     "peak_x": "largest |x|",
     "final_error": "distance from upright at x_ref at t_final",
     "t_stop": "time the integration stopped",
+    "admissible": "meets the exact local (Routh-Hurwitz) conditions at upright",
 }
 
 
