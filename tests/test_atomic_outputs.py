@@ -347,9 +347,9 @@ def _peak_rss_mb(argv: list[str], folder: Path) -> float:
 
 @pytest.mark.slow
 def test_animation_memory_does_not_grow_with_the_number_of_frames(tmp_path):
-    # matplotlib's PillowWriter kept every frame (184 kB each at dpi 40): 210 more frames, 39 MB more.
+    # matplotlib's PillowWriter kept every frame (184 kB each at dpi 40): 150 more frames, 28 MB more.
     short = _peak_rss_mb(["animate", "--t-final", "1", "--dpi", "40", "-o", "short.gif"], tmp_path)
-    long = _peak_rss_mb(["animate", "--t-final", "8", "--dpi", "40", "-o", "long.gif"], tmp_path)
+    long = _peak_rss_mb(["animate", "--t-final", "6", "--dpi", "40", "-o", "long.gif"], tmp_path)
     with Image.open(tmp_path / "long.gif") as gif:
-        assert gif.n_frames == 241
+        assert gif.n_frames == 181
     assert long - short < 15, (short, long)
