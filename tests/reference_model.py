@@ -5,6 +5,8 @@ D(q) qddot = rhs is assembled and solved with numpy.linalg.solve.  It accepts
 complex states, so complex-step differentiation gives exact Jacobians.
 """
 
+import math
+
 import numpy as np
 
 
@@ -80,3 +82,28 @@ def random_gains(rng, n):
             rng.uniform(-3, 3, n),
         ]
     )
+
+
+def scalar_closed_loop(params, gains, u_max=None):
+    """``f(t, s)`` of one run for ``scipy.integrate.solve_ivp``: eqs. (1)-(2) under law (9), in plain floats.
+
+    The same equations as :func:`closed_loop` (tests/test_studies.py checks them against it), written
+    for one state at a time, since SciPy's long runs call it millions of times; the force clipped to
+    ``+-u_max`` if given (np.clip of one number).
+    """
+    M, m, l, g, beta, J = (float(v) for v in params)
+    k1, k2, k3, k4, c, x_ref = (float(v) for v in gains)
+
+    def f(_t, s):
+        x, th, xd, thd = s
+        u = k1 * (x - x_ref) + k2 * math.sin(th) + (k3 - c * thd * thd) * xd + k4 * thd
+        if u_max is not None:
+            u = min(max(u, -u_max), u_max)
+        # D qddot = r with D = [[M + m, m l cos], [m l cos, J + m l^2]]
+        d11, d12, d22 = M + m, m * l * math.cos(th), J + m * l * l
+        r1 = u - beta * xd + m * l * math.sin(th) * thd * thd
+        r2 = m * g * l * math.sin(th)
+        det = d11 * d22 - d12 * d12
+        return [xd, thd, (d22 * r1 - d12 * r2) / det, (d11 * r2 - d12 * r1) / det]
+
+    return f

@@ -33,28 +33,7 @@ TOL_X, TOL_THETA, TOL_XDOT, TOL_THETADOT, RUNAWAY = 0.5, 0.05, 0.5, 0.5, 100.0
 STUDY = dict(method="dopri5", rtol=1e-7, atol=1e-8)  # how every study runs (pendulum/studies/_runs.py)
 
 
-@pytest.fixture(autouse=True)
-def private_cache(tmp_path_factory, monkeypatch):
-    monkeypatch.setenv("PENDULUM_CACHE_DIR", str(tmp_path_factory.getbasetemp() / "pendulum-cache"))
-
-
-def rhs(params, gains=GAINS, u_max=None):
-    """Scalar closed loop of eqs. (1)-(2) under law (9), the force clipped to +-u_max if given."""
-    M, m, l, g, beta, J = params
-    k1, k2, k3, k4, c, x_ref = gains
-
-    def f(_t, s):
-        x, th, xd, thd = s
-        u = k1 * (x - x_ref) + k2 * math.sin(th) + (k3 - c * thd * thd) * xd + k4 * thd
-        if u_max is not None:
-            u = min(max(u, -u_max), u_max)  # np.clip of one number
-        d11, d12, d22 = M + m, m * l * math.cos(th), J + m * l * l
-        r1 = u - beta * xd + m * l * math.sin(th) * thd * thd
-        r2 = m * g * l * math.sin(th)
-        det = d11 * d22 - d12 * d12
-        return [xd, thd, (d22 * r1 - d12 * r2) / det, (d11 * r2 - d12 * r1) / det]
-
-    return f
+rhs = reference_model.scalar_closed_loop  # eqs. (1)-(2) under law (9), one state at a time
 
 
 def wrap(theta):
@@ -70,7 +49,7 @@ class Run:
 
         runaway.terminal = True
         self.solution = solve_ivp(
-            rhs(params, u_max=u_max), (0.0, t_final), x0, method="DOP853", rtol=tol, atol=tol,
+            rhs(params, GAINS, u_max=u_max), (0.0, t_final), x0, method="DOP853", rtol=tol, atol=tol,
             dense_output=True, events=runaway,
         )  # fmt: skip
         assert self.solution.status in (0, 1), self.solution.message
@@ -103,11 +82,7 @@ class Run:
         return float(np.abs(self.state(t)[0]).max())
 
 
-def test_the_test_rhs_equals_the_reference_model(rng):
-    p, k = reference_model.random_params(rng, 20), reference_model.random_gains(rng, 20)
-    s = reference_model.random_states(rng, 20)
-    got = np.array([rhs(p[i], k[i])(0.0, s[i]) for i in range(20)])
-    np.testing.assert_allclose(got, reference_model.closed_loop(s, k, p), rtol=1e-12, atol=1e-12)
+def test_the_paper_plant_and_gains_are_the_products_defaults():
     assert Params().vector().tolist() == pytest.approx(PAPER) and Unified().vector().tolist() == list(GAINS)
 
 

@@ -33,24 +33,7 @@ OUTPUT_DT = 0.02  # the studies' default output grid: swing-up times are resolve
 HANGING = [0.01, math.pi, 0.0, 0.0]
 
 
-def rhs(params, gains, u_max=None):
-    """Scalar closed loop f(x, u(x)) of eqs. (1)-(2) with law (9), the force clipped to u_max if given."""
-    M, m, l, g, beta, J = params
-    k1, k2, k3, k4, c, x_ref = gains
-
-    def f(_t, s):
-        x, th, xd, thd = s
-        u = k1 * (x - x_ref) + k2 * math.sin(th) + (k3 - c * thd * thd) * xd + k4 * thd
-        if u_max is not None:
-            u = min(max(u, -u_max), u_max)
-        # D qddot = r with D = [[M + m, m l cos], [m l cos, J + m l^2]]
-        d11, d12, d22 = M + m, m * l * math.cos(th), J + m * l * l
-        r1 = u - beta * xd + m * l * math.sin(th) * thd * thd
-        r2 = m * g * l * math.sin(th)
-        det = d11 * d22 - d12 * d12
-        return [xd, thd, (d22 * r1 - d12 * r2) / det, (d11 * r2 - d12 * r1) / det]
-
-    return f
+rhs = reference_model.scalar_closed_loop  # eqs. (1)-(2) under law (9), one state at a time
 
 
 def test_the_test_rhs_equals_the_reference_model(rng):
