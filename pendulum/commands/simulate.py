@@ -10,7 +10,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import re
 import warnings
 
 from pendulum.commands._options import (
@@ -113,7 +112,13 @@ def run(args: argparse.Namespace) -> int:
     from pendulum.errors import SimulationError
     from pendulum.model import STATE_NAMES, Params
     from pendulum.paper import paper_case
-    from pendulum.simulation import MAX_OUTPUT_VALUES, AccuracyWarning, check_output_size, simulate
+    from pendulum.simulation import (
+        MAX_OUTPUT_VALUES,
+        AccuracyWarning,
+        check_output_size,
+        simulate,
+        tolerance_problems,
+    )
 
     case = paper_case(args.case or 1)
     if args.plot is not None:
@@ -150,6 +155,11 @@ def run(args: argparse.Namespace) -> int:
         if given:
             raise ValueError(f"--{given[0]} applies to the adaptive methods only (rk4 takes fixed steps; set --dt)")
         options = {"dt": 1e-3 if args.dt is None else args.dt}
+    # The library's tolerance warnings, as this command's options name them (the same formula, its prefix "--")
+    renamed = {}
+    if "rtol" in options:
+        tolerances = (options["rtol"], options["atol"])
+        renamed = dict(zip(tolerance_problems(*tolerances), tolerance_problems(*tolerances, option="--"), strict=True))
     try:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always", AccuracyWarning)
@@ -167,11 +177,8 @@ def run(args: argparse.Namespace) -> int:
     except SimulationError as error:  # the remedies the command line has (it has no max_steps)
         raise SimulationError(_command_line_remedy(error), error.t_reached) from None
     finally:
-        for warning in caught:  # the library's warnings, its tolerances named as this command's options
-            message = str(warning.message)
-            if issubclass(warning.category, AccuracyWarning):
-                message = re.sub(r"\b(rtol|atol)\b", r"--\1", message)
-            warnings.warn(message, warning.category, stacklevel=1)
+        for warning in caught:
+            warnings.warn(renamed.get(str(warning.message), str(warning.message)), warning.category, stacklevel=1)
     off_track = traj.status == "off-track"
     metrics = traj.metrics()
     if args.plot:

@@ -50,6 +50,7 @@ from pendulum.simulation._limits import (
     AccuracyWarning,
     check_output_size,
     rk4_unstable,
+    tolerance_problems,
 )
 from pendulum.simulation._metrics import (
     METRIC_NAMES,
@@ -107,6 +108,7 @@ __all__ = [
     "set_compile_notes",
     "simulate",
     "simulate_batch",
+    "tolerance_problems",
     "track_events",
     "wrap_angle",
 ]

@@ -44,9 +44,9 @@ _RK4_RADIUS, _RK4_SAFE_RADIUS = 2.785, 2.5
 
 #: Most numbers a result may hold (runs x output times x 4 states): 5e7 float64, 400 MB.  Chosen so that
 #: a run at the limit fits the working memory of a small machine with its metrics: measured peak RSS above
-#: the ~60-250 MB of the interpreter, numpy and casadi, at the limit, is 1.1 to 2.1 times the states' bytes
-#: for every method of simulate and simulate_batch (tests/test_memory_limits.py), and about 4 times with
-#: the force and the metrics that `pendulum simulate` computes.
+#: the ~60 MB of the interpreter, numpy and casadi, at the limit, is 1.0 to 1.6 times the states' bytes for
+#: every method of simulate and simulate_batch, and 1.8 times the trajectory (t, states, u) with the metrics
+#: that `pendulum simulate` computes (tests/test_memory_limits.py).
 MAX_OUTPUT_VALUES = 50_000_000
 
 #: Most fixed RK4 steps of one run (about a quarter of an hour of compiled stepping).
@@ -127,7 +127,24 @@ def check_steps(t_final: float, dt: float) -> int:
 def tolerance_problems(rtol: float, atol: float, option: str = "") -> list[str]:
     """The messages for ``rtol``/``atol`` above :data:`MAX_TOLERANCE` (empty if both are sane).
 
-    ``option`` is the prefix of the names in the message (``"--"`` on the command line).
+    Parameters
+    ----------
+    rtol, atol : float
+        The tolerances of a run.
+    option : str
+        The prefix of the names in the message (``"--"`` on the command line).
+
+    Returns
+    -------
+    list of str
+        One message per tolerance above the limit, as :class:`AccuracyWarning` says it.
+
+    Examples
+    --------
+    >>> tolerance_problems(1e-8, 1e-8)
+    []
+    >>> tolerance_problems(1.0, 1e-8, option="--")[0].split(":")[0]
+    '--rtol = 1 is above 0.01'
     """
     problems = []
     for name, value in (("rtol", rtol), ("atol", atol)):
