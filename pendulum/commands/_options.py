@@ -113,3 +113,18 @@ def check_force_limit(u_max: float | str | None, option: str = "--u-max") -> flo
 def check_track_limit(x_max: float | None, option: str = "--x-max") -> float | None:
     """``x_max`` if None or a positive finite track half-length (m), else ValueError naming the option."""
     return limit("", option, x_max, unit="m", allow_inf=False)
+
+
+def with_compile_notes(run, args) -> int:
+    """``run(args)`` with the compile notes on, or off under ``--quiet``; the setting is restored afterwards.
+
+    ``--quiet`` silences a command's progress bar and the note that a new law is being compiled
+    (:func:`pendulum.simulation.set_compile_notes`) for that command only, also when it is called in-process.
+    """
+    from pendulum.simulation import set_compile_notes
+
+    before = set_compile_notes(not args.quiet)
+    try:
+        return run(args)
+    finally:
+        set_compile_notes(before)

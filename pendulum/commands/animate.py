@@ -24,6 +24,7 @@ from pendulum.commands._options import (
     figure_path,
     parse_assignments,
     parse_vector,
+    with_compile_notes,
 )
 from pendulum.commands._runs import CONTROLLERS, TOLERANCE, case_controller, check_t_final
 
@@ -63,13 +64,7 @@ def register(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from pendulum.simulation import set_compile_notes
-
-    before = set_compile_notes(not args.quiet)  # --quiet: no progress bar, and no note when a law is compiled
-    try:
-        return _run(args)
-    finally:
-        set_compile_notes(before)
+    return with_compile_notes(_run, args)  # --quiet: no progress bar, and no note when a law is compiled
 
 
 def _run(args: argparse.Namespace) -> int:

@@ -18,7 +18,7 @@ import time
 
 from pendulum._files import save_figure
 from pendulum._validate import limit
-from pendulum.commands._options import check_dpi, figure_path
+from pendulum.commands._options import check_dpi, figure_path, with_compile_notes
 from pendulum.commands._runs import CONTROLLERS, check_t_final
 
 #: Largest --workers of a local cluster.
@@ -349,13 +349,7 @@ def _build(args):
 
 
 def run_study(args: argparse.Namespace) -> int:
-    from pendulum.simulation import set_compile_notes
-
-    before = set_compile_notes(not args.quiet)  # --quiet: no progress bar, and no note when a law is compiled
-    try:
-        return _run_study(args)
-    finally:
-        set_compile_notes(before)
+    return with_compile_notes(_run_study, args)  # --quiet: no progress bar, and no note when a law is compiled
 
 
 def _run_study(args: argparse.Namespace) -> int:
