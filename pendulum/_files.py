@@ -106,8 +106,9 @@ def check_writable(path: str | os.PathLike, option: str = "", *, directory: bool
         raise ValueError(f"{prefix}the directory {folder!r} does not exist")
     probe = os.path.join(folder, f".{name}.probe-{secrets.token_hex(4)}")
     try:
-        os.close(os.open(probe, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600))
-        os.unlink(probe)
+        with deferred_interrupts():  # a Ctrl-C between the two calls left the probe behind
+            os.close(os.open(probe, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600))
+            os.unlink(probe)
     except OSError as error:
         raise ValueError(f"{prefix}cannot write {path!r}: {error.strerror or error}") from None
     return path
