@@ -1,5 +1,8 @@
 """The adaptive DOPRI5 and DOP853 integrators in compiled C, each checked against SciPy or the OS.
 
+(Method "bdf" is checked step by step against SciPy's BDF in tests/test_bdf.py; here it shares the tests of
+runs that stop early and of batches.)
+
 References: SciPy's DOP853 at rtol = atol = 1e-12 on the hand-written model of tests/reference_model.py
 (the printed eqs. (1)-(2)), SciPy's own RK45/DOP853 steps and dense outputs, SciPy event location for
 kinks and runaways, and the resident memory the operating system reports.  Nothing is compared with
@@ -7,10 +10,12 @@ an earlier output of this code.
 """
 
 import math
+import re
 import subprocess
 import sys
 import zipfile
 from pathlib import Path
+from types import SimpleNamespace
 
 import casadi as ca
 import numpy as np
@@ -27,6 +32,9 @@ from tests.peak_memory import VM_HWM_SOURCE
 
 ROOT = Path(__file__).resolve().parents[1]
 METHODS = ("dopri5", "dop853")
+STOPPING_METHODS = (*METHODS, "bdf")  # the tests of runs that stop early and of threaded batches
+DRIVER = ROOT / "pendulum" / "simulation"
+PARTS = re.findall(r'^#include "(adaptive_\w+\.c)"$', (DRIVER / "adaptive.c").read_text(), re.MULTILINE)
 SCIPY_METHOD = {"dopri5": RK45, "dop853": DOP853}
 PLANT = pendulum.Params()
 
@@ -55,13 +63,15 @@ def paper_references():
     return t, out
 
 
-def traced_run(loop, method, x0, gains, t_out, tol, beta=None):
-    """One run through the driver with its accepted steps recorded (and, optionally, another PI beta)."""
+def traced_run(loop, method, x0, gains, t_out, tol, beta=None, samples=1, x_max=math.inf, capacity=200_000):
+    """One run through the driver with its accepted steps recorded, ``samples`` rows each (and, optionally,
+    another PI beta)."""
     library = adaptive._library(loop, find_compiler())
     return adaptive._run(
         library, method, 1, np.atleast_2d(np.asarray(x0, dtype=float)), np.atleast_2d(gains),
         PLANT.vector()[None, :], np.zeros(1), np.asarray(t_out, dtype=float), tol, tol, 10**6, math.inf,
-        library.beta[method] if beta is None else beta, 1, 1, trace_capacity=200_000,
+        library.beta[method] if beta is None else beta, 1, 1, trace_capacity=capacity, x_max=x_max,
+        trace_samples=samples,
     )  # fmt: skip
 
 
@@ -130,7 +140,7 @@ def test_dense_output_at_the_step_times_equals_the_step_values(method):
     loop, gains = closed_loop_of(pendulum.Unified()), pendulum.Unified().vector()
     run = traced_run(loop, method, [0.01, math.pi, 0.0, 0.0], gains, [2.0], 1e-8)
     t_steps = np.concatenate([[0.0], run.trace[:, 0]])
-    y_steps = np.vstack([[0.01, math.pi, 0.0, 0.0], run.trace[:, 1:]])
+    y_steps = np.vstack([[0.01, math.pi, 0.0, 0.0], run.trace[:, 1:5]])
     assert t_steps[-1] == 2.0 and len(t_steps) > 50
     for k in range(len(t_steps) - 1):
         y_new, _, dense = one_step(loop, method, y_steps[k], gains, t_steps[k + 1] - t_steps[k], 1e-8, [0.0, 1.0])
@@ -150,7 +160,7 @@ def test_output_times_are_interpolated_and_do_not_change_the_steps(method):
     # between the steps, the outputs are as accurate as the steps themselves
     expected = reference(x0, np.linspace(0.0, 5.0, 2001), gains).y.T[1:]
     at_steps = reference(x0, np.concatenate([[0.0], bare.trace[:, 0]]), gains).y.T[1:]
-    step_error = np.abs(bare.trace[:, 1:] - at_steps).max()
+    step_error = np.abs(bare.trace[:, 1:5] - at_steps).max()
     assert np.abs(dense.states[0] - expected).max() < 3 * step_error
 
 
@@ -250,7 +260,7 @@ def test_a_bang_bang_law_integrates_through_its_switches_like_scipy(method):
 # --- runs that stop early ---------------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("method", STOPPING_METHODS)
 def test_a_runaway_run_is_stopped_where_scipy_sees_it_run_away_and_flagged_diverged(method):
     # theta0 = -2.414 lies in one of the narrow bands where the cart runs away (the sweep of tests/test_batch.py)
     x0 = [[0.01, math.pi, 0, 0], [0.01, -2.414, 0, 0]]
@@ -265,11 +275,15 @@ def test_a_runaway_run_is_stopped_where_scipy_sees_it_run_away_and_flagged_diver
     (t_event,) = seen.t_events[0]
     t_reached = result.info["t_reached"]
     assert t_reached[0] == 10.0 and t_event <= t_reached[1] < t_event + 0.05
-    assert np.isnan(result.final[1]).all() and np.isnan(result.states[1][result.t > t_reached[1]]).all()
+    # the final state is where it stopped, at the bound; the outputs after it are NaN
+    assert max(abs(result.final[1, 0]), abs(result.final[1, 2])) >= 100.0
+    assert np.isnan(result.states[1][result.t > t_reached[1]]).all()
     assert np.isfinite(result.states[1][result.t < t_event]).all()
+    single = pendulum.simulate(x0[1], 10.0, method=method, rtol=1e-9, atol=1e-9, n_points=101)
+    assert single.status == "diverged" and single.t[-1] == t_reached[1] and single.message.startswith("diverged: ")
 
 
-@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("method", STOPPING_METHODS)
 def test_a_law_that_turns_nan_stops_the_run_where_it_does_and_flags_it_non_finite(method):
     # u = 5 sqrt(1 - x): the cart is pushed right and coasts past x = 1, where the law is NaN
     state, gains, params = ca.SX.sym("state", 4), ca.SX.sym("gains", 1), ca.SX.sym("params", 6)
@@ -285,17 +299,17 @@ def test_a_law_that_turns_nan_stops_the_run_where_it_does_and_flags_it_non_finit
     past_one.terminal = True
     seen = solve_ivp(rhs, (0.0, 5.0), np.zeros(4), method="DOP853", rtol=1e-12, atol=1e-12, events=past_one)
     assert result.info["t_reached"][0] == pytest.approx(seen.t_events[0][0], abs=1e-3)
-    with pytest.raises(pendulum.SimulationError, match=r"non-finite") as caught:
-        pendulum.simulate([0.0, 0.0, 0.0, 0.0], 5.0, controller=controller, method=method)
-    assert caught.value.t_reached == pytest.approx(seen.t_events[0][0], abs=1e-3)
+    single = pendulum.simulate([0.0, 0.0, 0.0, 0.0], 5.0, controller=controller, method=method)
+    assert single.status == "non-finite" and single.message.startswith("non-finite: ")
+    assert single.info["t_reached"] == pytest.approx(seen.t_events[0][0], abs=1e-3)
 
 
-@pytest.mark.parametrize("method", METHODS)
-def test_a_finite_time_blow_up_raises_simulation_error_naming_the_time_reached(method):
+@pytest.mark.parametrize("method", STOPPING_METHODS)
+def test_a_finite_time_blow_up_ends_the_run_naming_the_time_reached(method):
     # c < 0 turns the coupled dissipation into a cubic positive feedback (as in tests/test_simulate.py)
-    with pytest.raises(pendulum.SimulationError, match=r"failed at t = [0-9.]+ s \(of 20 s\)") as caught:
-        pendulum.simulate([0.01, math.pi, 0, 0], 20.0, controller=pendulum.Unified(c=-100.0), method=method)
-    assert 0.0 < caught.value.t_reached < 1.0
+    traj = pendulum.simulate([0.01, math.pi, 0, 0], 20.0, controller=pendulum.Unified(c=-100.0), method=method)
+    assert traj.status in ("diverged", "non-finite", "failed") and 0.0 < traj.info["t_reached"] < 1.0
+    assert f"at t = {traj.info['t_reached']:.6g} s of 20 s" in traj.message, traj.message
 
 
 def sliding_mode() -> pendulum.CasadiController:
@@ -305,17 +319,22 @@ def sliding_mode() -> pendulum.CasadiController:
     return pendulum.CasadiController(ca.Function("sliding", [state, gains, params], [u]), [20.0], gain_names=("F",))
 
 
-@pytest.mark.parametrize("method", METHODS)
-@pytest.mark.parametrize(("controller", "max_steps"), [(pendulum.Unified(), 50), (sliding_mode(), 5000)],
-                         ids=["paper-law", "sliding-mode"])  # fmt: skip
+# (BDF gives up on the sliding mode long before 5000 steps, where SciPy's BDF does: see tests/test_bdf.py)
+@pytest.mark.parametrize(
+    ("method", "controller", "max_steps"),
+    [*((method, pendulum.Unified(), 50) for method in STOPPING_METHODS),
+     *((method, sliding_mode(), 5000) for method in METHODS)],
+    ids=[*(f"paper-law-{method}" for method in STOPPING_METHODS), *(f"sliding-mode-{method}" for method in METHODS)],
+)  # fmt: skip
 def test_exhausting_max_steps_is_a_failed_run_not_a_hang(method, controller, max_steps):
     x0 = [[0.01, math.pi, 0.0, 0.0], [0.3, 0.0, 0.0, 0.0]]
     result = pendulum.simulate_batch(x0, 10.0, controller=controller, method=method, max_steps=max_steps, n_points=11)
     assert result.status.tolist() == ["failed", "failed"]
     np.testing.assert_array_equal(result.info["nsteps"] + result.info["netfails"], [max_steps, max_steps])
-    assert (result.info["t_reached"] < 10.0).all() and np.isnan(result.final).all()
-    with pytest.raises(pendulum.SimulationError, match=rf"max_steps = {max_steps} steps were not enough"):
-        pendulum.simulate(x0[0], 10.0, controller=controller, method=method, max_steps=max_steps)
+    assert (result.info["t_reached"] < 10.0).all() and np.isfinite(result.final).all()  # where each gave up
+    single = pendulum.simulate(x0[0], 10.0, controller=controller, method=method, max_steps=max_steps)
+    assert single.status == "failed" and f"used its max_steps = {max_steps} steps" in single.message
+    assert single.message == result.message(0)
 
 
 # --- batches ----------------------------------------------------------------------------------------------
@@ -335,12 +354,13 @@ def test_batch_runs_equal_single_runs_run_by_run(method, rng):
             rtol=1e-9, atol=1e-9, n_points=31,
         )  # fmt: skip
         np.testing.assert_array_equal(batch.states[i], single.states)
-        assert batch.trajectory(i).info == {**single.info, "t_reached": 3.0}
+        counts = ("nsteps", "nfevals", "netfails", "njevals", "t_reached")
+        assert batch.trajectory(i).info == {key: single.info[key] for key in counts if key in single.info}
         assert batch.trajectory(i).method == method
 
 
 @pytest.mark.skipif(not adaptive.openmp_available(find_compiler() or "cc"), reason="needs OpenMP for threads")
-@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("method", STOPPING_METHODS)
 def test_serial_and_threaded_batches_are_identical(method):
     theta = np.linspace(-math.pi, math.pi, 97)  # several chunks of runs per thread
     theta[[10, 50]] = -2.414, 2.414  # and two that run away (the sweep of tests/test_batch.py)
@@ -386,14 +406,14 @@ def test_a_1000_s_run_with_two_outputs_keeps_memory_bounded():
 @pytest.mark.parametrize(
     ("call", "kwargs", "message"),
     [
-        (pendulum.simulate, dict(method="dopri5", dt=1e-3), "dt applies to method='rk4' only"),
+        (pendulum.simulate, dict(method="dopri5", dt=1e-3), "dt applies to fixed-step method='rk4' only"),
         (pendulum.simulate, dict(method="dop853", rtol=0.0), "rtol must be positive"),
         (pendulum.simulate, dict(method="dopri5", rtol=1e-16), "100 machine epsilons"),
         (pendulum.simulate, dict(method="dop853", max_steps=0), "max_steps must be a positive integer"),
-        (pendulum.simulate, dict(method="rk4", rtol=1e-9), "rtol applies to method='cvodes' only"),
-        (pendulum.simulate_batch, dict(method="dopri5", dt=1e-3), "dt applies to the RK4 methods"),
-        (pendulum.simulate_batch, dict(method="compiled", rtol=1e-9), "rtol applies to the adaptive methods"),
-        (pendulum.simulate_batch, dict(method="numpy", max_steps=10), "max_steps applies to the adaptive methods"),
+        (pendulum.simulate, dict(method="rk4", rtol=1e-9), "rtol applies to the adaptive methods only"),
+        (pendulum.simulate_batch, dict(method="dopri5", dt=1e-3), "dt applies to fixed-step method='rk4' only"),
+        (pendulum.simulate_batch, dict(method="rk4", rtol=1e-9), "rtol applies to the adaptive methods"),
+        (pendulum.simulate_batch, dict(method="rk4-numpy", max_steps=10), "max_steps applies to the adaptive methods"),
         (pendulum.simulate_batch, dict(method="dop853", max_steps=1.5), "max_steps must be a positive integer"),
         (pendulum.simulate_batch, dict(method="dopri5", atol=-1.0), "atol must be positive"),
     ],
@@ -412,16 +432,105 @@ def test_without_a_compiler_the_adaptive_methods_raise_a_one_line_compiler_error
     assert "\n" not in str(caught.value) and "method='cvodes'" in str(caught.value)
 
 
-def test_the_driver_ships_in_the_wheel(tmp_path):
+def test_the_driver_and_all_its_parts_ship_in_the_wheel(tmp_path):
     subprocess.run(
         [sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "--wheel-dir", str(tmp_path),
          str(ROOT)], check=True, capture_output=True, timeout=300,
     )  # fmt: skip
     (wheel,) = tmp_path.glob("pendulum_swingup-*.whl")
     with zipfile.ZipFile(wheel) as archive:
-        shipped = archive.read("pendulum/simulation/adaptive.c").decode()
-    assert shipped == (ROOT / "pendulum" / "simulation" / "adaptive.c").read_text()
-    assert shipped in adaptive.adaptive_source(closed_loop_of(pendulum.Unified()))
+        for name in ("adaptive.c", *PARTS):
+            assert archive.read(f"pendulum/simulation/{name}").decode() == (DRIVER / name).read_text(), name
+
+
+def test_every_part_of_the_driver_is_in_the_translation_unit_and_so_in_the_hash_that_names_the_library(
+    tmp_path, monkeypatch
+):
+    assert len(PARTS) >= 5 and sorted(PARTS) == sorted(path.name for path in DRIVER.glob("adaptive_*.c"))
+    source = adaptive.adaptive_source(closed_loop_of(pendulum.Unified()))
+    for name in PARTS:
+        assert (DRIVER / name).read_text().rstrip("\n") in source, name
+    assert not re.search(r'^#include "adaptive_', source, re.MULTILINE)
+    # a change in any part changes the driver's text (read afresh for every law)
+    for name in ("adaptive.c", *PARTS):
+        (tmp_path / name).write_text((DRIVER / name).read_text())
+    monkeypatch.setattr(adaptive, "resources", SimpleNamespace(files=lambda _package: tmp_path))
+    assert adaptive._driver() in source
+    (tmp_path / PARTS[-1]).write_text((DRIVER / PARTS[-1]).read_text() + "/* changed */\n")
+    assert adaptive._driver() not in source and "/* changed */" in adaptive._driver()
+
+
+def test_the_c_codes_of_methods_and_statuses_are_generated_from_the_python_tuples():
+    source = adaptive.adaptive_source(closed_loop_of(pendulum.Unified()))
+    driver = source[source.index('#line 1 "adaptive.c"') :]
+    for prefix, names in (("METHOD", adaptive.ADAPTIVE_METHODS), ("STATUS", adaptive.RUN_STATUSES)):
+        defined = re.findall(rf"^\s*({prefix}_\w+) = (\d+),$", source, re.MULTILINE)
+        symbols = [prefix + "_" + re.sub(r"\W", "_", name).upper() for name in names]  # "non-finite": NON_FINITE
+        assert defined == [(symbol, str(code)) for code, symbol in enumerate(symbols)]
+        assert not re.search(rf"{prefix}_\w+ =", driver)  # no hand-written copy in the driver
+    assert "STATUS_NON_FINITE" in driver and "METHOD_BDF" in driver  # which uses them by name
+
+
+# --- the trace of the accepted steps ----------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(("method", "scipy_method"), [("dopri5", RK45), ("dop853", DOP853)])
+def test_trace_samples_are_scipys_dense_output_of_each_step_and_end_on_the_step_itself(method, scipy_method):
+    loop, gains, x0 = closed_loop_of(pendulum.Unified()), pendulum.Unified().vector(), [0.01, math.pi, 0.0, 0.0]
+    sampled = traced_run(loop, method, x0, gains, [2.0], 1e-8, samples=4)
+    stepped = traced_run(loop, method, x0, gains, [2.0], 1e-8)
+    rows = sampled.trace.reshape(-1, 4, 6)
+    np.testing.assert_array_equal(rows[:, -1], stepped.trace)  # the same steps, each ending on its own end
+    assert sampled.trace_complete and stepped.trace_complete and (sampled.trace[:, 5] == 0).all()
+    starts = np.vstack([[0.0, *x0], stepped.trace[:-1, :5]])
+    theta = np.arange(1, 4) / 4
+    for k in range(0, len(starts), 20):  # SciPy's step from the same state, of the same size (loose tolerances:
+        t, t_new = starts[k, 0], stepped.trace[k, 0]  # it accepts it), and its dense output
+        solver = scipy_method(
+            lambda _t, s: ref.closed_loop(s, gains, PLANT.vector()), t, starts[k, 1:], t_new, first_step=t_new - t,
+            rtol=1e-2, atol=1e-2,
+        )  # fmt: skip
+        solver.step()
+        assert solver.t == t_new
+        np.testing.assert_array_equal(rows[k, :-1, 0], t + theta * (t_new - t))
+        np.testing.assert_allclose(rows[k, :-1, 1:5], solver.dense_output()(rows[k, :-1, 0]).T, rtol=1e-12, atol=1e-12)
+
+
+def test_auto_traces_its_dop853_steps_as_order_0_and_its_bdf_steps_with_their_orders():
+    law = pendulum.Unified(k1=2.0, k2=1400.0, k3=6.0, k4=600.0, c=3.0)  # stiff: switches after about 40 steps
+    sampled = traced_run(closed_loop_of(law), "auto", [0.1, 0.3, 0.0, 0.0], law.vector(), [3.0], 1e-8, samples=2)
+    stepped = traced_run(closed_loop_of(law), "auto", [0.1, 0.3, 0.0, 0.0], law.vector(), [3.0], 1e-8)
+    np.testing.assert_array_equal(sampled.trace[1::2], stepped.trace)
+    orders = stepped.trace[:, 5]
+    switch = int(np.argmax(orders > 0))
+    assert 20 < switch < 100 and (orders[:switch] == 0).all() and set(orders[switch:]) <= {1, 2, 3, 4, 5}
+    assert orders[switch] == 5  # a BDF stretch starts at order 5 from DOP853's history
+    np.testing.assert_array_equal(sampled.trace[0::2, 5], orders)
+
+
+@pytest.mark.parametrize("method", adaptive.ADAPTIVE_METHODS)
+def test_a_traced_run_that_leaves_the_track_ends_its_last_step_at_the_event(method):
+    loop, gains, x0 = closed_loop_of(pendulum.Unified()), pendulum.Unified().vector(), [0.01, math.pi, 0.0, 0.0]
+    run = traced_run(loop, method, x0, gains, [3.0], 1e-10, samples=3, x_max=0.5)
+    assert run.status[0] == "off-track" and run.trace.shape == (3 * run.accepted[0], 6)
+    np.testing.assert_array_equal(run.trace[-1, :5], [run.t_reached[0], *run.final[0]])
+    t_start = run.trace[-4, 0]  # the end of the step before: the last step's samples are thirds of the way there
+    np.testing.assert_allclose(np.diff(run.trace[-4:, 0]), (run.t_reached[0] - t_start) / 3, rtol=1e-9)
+    assert np.all(np.abs(run.trace[:-1, 1]) < 0.5)
+
+
+def test_a_trace_beyond_its_capacity_holds_its_first_rows_and_says_it_is_incomplete():
+    loop, gains, x0 = closed_loop_of(pendulum.Unified()), pendulum.Unified().vector(), [0.01, math.pi, 0.0, 0.0]
+    full = traced_run(loop, "dopri5", x0, gains, [1.0], 1e-8, samples=2)
+    cut = traced_run(loop, "dopri5", x0, gains, [1.0], 1e-8, samples=2, capacity=11)
+    assert full.trace_complete and not cut.trace_complete
+    np.testing.assert_array_equal(cut.trace, full.trace[:11])
+    np.testing.assert_array_equal(cut.states, full.states)
+    with pytest.raises(ValueError, match="trace_samples must be an integer of at least 1"):
+        adaptive._run_one(
+            loop, find_compiler(), "dopri5", np.array(x0), gains, PLANT.vector(), np.array([1.0]), 1e-8, 1e-8, 1000,
+            trace_capacity=10, trace_samples=0,
+        )  # fmt: skip
 
 
 # --- method "auto": DOP853 that switches to BDF where the problem is stiff ------------------------------------
@@ -539,12 +648,12 @@ def test_auto_dense_output_between_bdf_steps_is_as_accurate_as_the_steps():
     )
     for k, t_mid, dense in zip(starts, midpoints, runs.states[0], strict=True):
         local = solve_ivp(
-            lambda _t, s: ref.closed_loop(s, gains, PLANT.vector()), (steps[k, 0], steps[k + 1, 0]), steps[k, 1:],
+            lambda _t, s: ref.closed_loop(s, gains, PLANT.vector()), (steps[k, 0], steps[k + 1, 0]), steps[k, 1:5],
             method="DOP853", rtol=1e-13, atol=1e-13, t_eval=[t_mid, steps[k + 1, 0]],
         )  # fmt: skip
-        scale = tol * (1.0 + np.abs(steps[k, 1:]))
+        scale = tol * (1.0 + np.abs(steps[k, 1:5]))
         assert np.all(np.abs(dense - local.y[:, 0]) < 3 * scale)
-        assert np.all(np.abs(steps[k + 1, 1:] - local.y[:, 1]) < 3 * scale)
+        assert np.all(np.abs(steps[k + 1, 1:5] - local.y[:, 1]) < 3 * scale)
 
 
 def test_auto_batches_equal_single_runs_whatever_the_threads():

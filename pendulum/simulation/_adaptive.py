@@ -1,23 +1,31 @@
-"""Adaptive integration of any closed loop in compiled C: DOPRI5, DOP853, and DOP853 switching to BDF.
+"""Adaptive integration of any closed loop in compiled C: DOPRI5, DOP853, BDF, and DOP853 switching to BDF.
 
 The right-hand side is the composed closed loop ``f(x, u(x))``
 (:func:`pendulum.model.closed_loop_of`), turned into C by CasADi's code
 generator; it is compiled together with the hand-written driver
-``pendulum/simulation/adaptive.c`` into one shared library, kept in the
-verified cache of :mod:`pendulum.simulation._cache`
-(:func:`~pendulum.simulation.compiled_library`) and called through ``ctypes``.
-One library serves every plant, gain vector, tolerance and output grid of a
-law: they are arguments, not constants.
+``pendulum/simulation/adaptive.c`` and its parts ``adaptive_*.c`` beside it
+into one shared library, kept in the verified cache of
+:mod:`pendulum.simulation._cache` (:func:`~pendulum.simulation.compiled_library`)
+and called through ``ctypes``.  One library serves every plant, gain vector,
+tolerance and output grid of a law: they are arguments, not constants.  The
+method and status codes of the C are generated from :data:`ADAPTIVE_METHODS`
+and :data:`RUN_STATUSES`.
 
 The driver (see the comment at the top of ``adaptive.c``) holds the two
 explicit methods as Butcher tableaux with one stepping loop and a separate
-step-size controller:
+step-size controller, and SciPy's BDF with its own:
 
 - ``"dopri5"``: Dormand-Prince 5(4) with FSAL and its 4th-order continuous
   extension (Hairer, Norsett and Wanner; SciPy's ``RK45``), PI step control
   with beta = 0.04 as in Hairer's ``dopri5.f``;
 - ``"dop853"``: Dormand-Prince 8(5,3) with FSAL and its 7th-order dense
   output (Hairer's ``dop853.f``; SciPy's ``DOP853``), beta = 0;
+- ``"bdf"``: SciPy's variable-order BDF (``scipy.integrate.BDF``: orders 1
+  to 5, started at order 1 with SciPy's first step, simplified Newton
+  iterations with the exact Jacobian CasADi emits, evaluated again only when
+  they do not converge, and SciPy's step and order control) from the start to
+  the end, with SciPy's dense output (the interpolating polynomial of each
+  step); it takes SciPy's steps, to the rounding of the arithmetic;
 - ``"auto"``: DOP853 while the run is not stiff, and SciPy's variable-order
   BDF (``scipy.integrate.BDF``, orders 1 to 5, simplified Newton iterations
   with the exact Jacobian CasADi emits, evaluated again only when they do not
@@ -28,7 +36,7 @@ step-size controller:
   explicit steps by stability, not accuracy; there BDF takes steps of 25 to
   60 ms (case 1 at rtol = atol = 1e-10) for about two evaluations each, where
   DOP853 spends 12 to 15 on a step of at most 50 ms.  BDF runs at a twentieth
-  of the tolerances, so that both phases are about as accurate (see adaptive.c).
+  of the tolerances, so that both phases are about as accurate (see adaptive_auto.c).
   Until it first switches, ``"auto"`` takes exactly DOP853's steps.
 
 ``rtol`` and ``atol`` mean what they mean in ``scipy.integrate.solve_ivp``
@@ -65,6 +73,7 @@ import casadi as ca
 import numpy as np
 
 from pendulum._validate import limit
+from pendulum.errors import InputError, InputTypeError
 from pendulum.model import PARAM_NAMES, STATE_NAMES, ClosedLoop
 from pendulum.simulation._cache import CompilerError, compiled_library, find_compiler
 from pendulum.simulation._limits import check_max_steps
@@ -80,11 +89,13 @@ __all__ = [
     "track_limit",
 ]
 
-#: The adaptive methods: Dormand-Prince 5(4) and 8(5,3), both with dense output, and "auto": DOP853 that
-#: switches to SciPy's variable-order BDF where the problem is stiff, and back (see adaptive.c).
-ADAPTIVE_METHODS = ("dopri5", "dop853", "auto")
+#: The adaptive methods: Dormand-Prince 5(4) and 8(5,3), both with dense output, SciPy's variable-order BDF, and
+#: "auto": DOP853 that switches to BDF where the problem is stiff, and back (see adaptive.c).  A method's
+#: position is its code in the C (METHOD_DOPRI5, ...: generated from this tuple).
+ADAPTIVE_METHODS = ("dopri5", "dop853", "bdf", "auto")
 
-#: Outcome of a run of :func:`integrate_adaptive`, indexed by the driver's status code.
+#: Outcome of a run of :func:`integrate_adaptive`; a status's position is its code in the C (STATUS_OK,
+#: STATUS_NON_FINITE, ...: generated from this tuple).
 RUN_STATUSES = ("ok", "non-finite", "runaway", "max_steps", "step_too_small", "off-track")
 
 #: Compiler options of the adaptive library, after :data:`~pendulum.simulation.CFLAGS` (plus
@@ -103,6 +114,8 @@ _LANES, _CHUNK = 4, 16
 _MIN_RTOL = 100 * np.finfo(float).eps
 
 _NX, _NP = len(STATE_NAMES), len(PARAM_NAMES)
+# A line of adaptive.c that stands for one of its parts, pendulum/simulation/adaptive_<part>.c.
+_PART = re.compile(r'^#include "(adaptive_\w+\.c)"$', re.MULTILINE)
 _STATUS_NAMES = np.array(RUN_STATUSES)
 _COMPILERS: dict = {}  # (finder, PATH) -> what the finder found, for _compiler_for
 
@@ -139,9 +152,30 @@ class AdaptiveRuns:
         Accepted and rejected steps, and evaluations of the right-hand side
         (the initial-step choice and the dense outputs included).
     jacobians : numpy.ndarray of int, shape (B,)
-        Evaluations of the Jacobian (``"auto"``'s BDF stretches; 0 otherwise).
-    trace : numpy.ndarray, shape (steps, 5), or None
-        ``(t, state)`` after each accepted step of a single run, if asked for.
+        Evaluations of the Jacobian (``"bdf"``, and ``"auto"``'s BDF stretches; 0 otherwise).
+    trace : numpy.ndarray, shape (rows, 6), or None
+        The accepted steps of a single run, if asked for (``trace_capacity``
+        of :func:`_run_one`): with S = ``trace_samples``, S rows per accepted
+        step, in order, row ``n`` being sample ``n % S + 1`` of accepted step
+        ``n // S + 1``.  Sample ``k`` of the step from ``(t, y)`` of size
+        ``h`` is ``(t + theta h, y(t + theta h), order)`` at ``theta = k / S``
+        (``t + theta h`` in floating point), evaluated by the method's own
+        dense output, the one that gives the output times (for BDF, SciPy's
+        ``BdfDenseOutput``: where the order changes after a step, its
+        polynomial is of the new order); the last sample (``k = S``) is
+        exactly the step's end ``(t_new, y_new)``, the state the method
+        carries on.  ``order`` is the BDF order of the step (1 to 5) and 0 for
+        a step of DOPRI5 or DOP853.  The step that reaches the track's edge
+        (``"off-track"``) ends at the event: its samples are at
+        ``theta = theta_event k / S``, the last one the event state
+        (``t_reached``, ``final``).  The initial state is not a row.  At most
+        ``trace_capacity`` rows: the first ones, if the run had more.  The
+        samples leave the steps as they are; with S > 1, DOPRI5 and DOP853
+        form their dense output on every step (DOP853's three extra stages
+        count in ``evaluations``).
+    trace_complete : bool or None
+        Whether ``trace`` holds every row of the run: it had ``accepted[0] * S``
+        rows, which a capacity of that many holds.  None without a trace.
 
     Examples
     --------
@@ -164,10 +198,30 @@ class AdaptiveRuns:
     evaluations: np.ndarray
     jacobians: np.ndarray
     trace: np.ndarray | None = None
+    trace_complete: bool | None = None
 
 
 def _driver() -> str:
-    return resources.files("pendulum.simulation").joinpath("adaptive.c").read_text()
+    """``adaptive.c`` with each line ``#include "adaptive_<part>.c"`` replaced by that part, under ``#line`` directives
+    (so that the compiler names the file it reports on); every part is in the text, and so in its hash."""
+    package = resources.files("pendulum.simulation")
+    main = package.joinpath("adaptive.c").read_text()
+    pieces, end = ['#line 1 "adaptive.c"\n'], 0
+    for match in _PART.finditer(main):
+        name = match.group(1)
+        part = package.joinpath(name).read_text()
+        after = main.count("\n", 0, match.end()) + 2  # the number of the line after the #include
+        pieces += [main[end : match.start()], f'#line 1 "{name}"\n', part.rstrip("\n"), f'\n#line {after} "adaptive.c"']
+        end = match.end()
+    pieces.append(main[end:])
+    return "".join(pieces)
+
+
+def _codes(prefix: str, names: tuple[str, ...]) -> str:
+    """A C enum of ``prefix_NAME = position`` for ``names`` (``"non-finite"`` -> ``STATUS_NON_FINITE``)."""
+    symbols = (prefix + "_" + re.sub(r"\W", "_", name).upper() for name in names)
+    members = "".join(f"    {symbol} = {code},\n" for code, symbol in enumerate(symbols))
+    return f"enum {{\n{members}}};\n"
 
 
 @lru_cache(maxsize=128)  # bounded: one entry per law
@@ -192,16 +246,24 @@ def _source(loop: ClosedLoop) -> str:
         "PENDULUM_IXDOT": STATE_NAMES.index("xdot"),
     }
     header = "".join(f"#define {name} {value}\n" for name, value in sizes.items())
-    return f"{generator.dump()}\n/* sizes of pendulum_rhs, pendulum_force and pendulum_jac */\n{header}\n{_driver()}"
+    codes = _codes("METHOD", ADAPTIVE_METHODS) + _codes("STATUS", RUN_STATUSES)
+    return (
+        f"{generator.dump()}\n/* sizes of pendulum_rhs, pendulum_force and pendulum_jac */\n{header}\n"
+        "/* the codes of the methods and statuses: their positions in pendulum.simulation._adaptive's\n"
+        f" * ADAPTIVE_METHODS and RUN_STATUSES */\n{codes}\n{_driver()}"
+    )
 
 
 def adaptive_source(loop: ClosedLoop) -> str:
     """The C translation unit of the adaptive integrators of a closed loop.
 
-    CasADi's C of ``pendulum_rhs:(state, gains, params) -> state_dot`` and
-    ``pendulum_force:(state, gains, params) -> u`` (the closed loop's ``rhs``
-    and ``force``), their sizes as macros, then the driver ``adaptive.c``.
-    Its SHA-256 names the cached library.
+    CasADi's C of ``pendulum_rhs:(state, gains, params) -> state_dot``,
+    ``pendulum_force:(state, gains, params) -> u`` and
+    ``pendulum_jac:(state, gains, params) -> J`` (the closed loop's ``rhs``,
+    ``force`` and ``jacobian``), their sizes as macros, the method and status
+    codes as C enums generated from :data:`ADAPTIVE_METHODS` and
+    :data:`RUN_STATUSES`, then the driver ``adaptive.c`` with its parts
+    ``adaptive_*.c`` in place.  Its SHA-256 names the cached library.
 
     Parameters
     ----------
@@ -220,9 +282,11 @@ def adaptive_source(loop: ClosedLoop) -> str:
     >>> source = adaptive_source(closed_loop_of(Unified()))
     >>> "pendulum_rhs" in source and "pendulum_adaptive_run" in source
     True
+    >>> [line.strip() for line in source.splitlines() if line.strip().startswith("METHOD_")]
+    ['METHOD_DOPRI5 = 0,', 'METHOD_DOP853 = 1,', 'METHOD_BDF = 2,', 'METHOD_AUTO = 3,']
     """
     if not isinstance(loop, ClosedLoop):
-        raise TypeError(f"loop must be a ClosedLoop (pendulum.model.closed_loop_of), got {type(loop).__name__}")
+        raise InputTypeError(f"loop must be a ClosedLoop (pendulum.model.closed_loop_of), got {type(loop).__name__}")
     return _source(loop)
 
 
@@ -268,12 +332,29 @@ def openmp_available(compiler: str) -> bool:
     Returns
     -------
     bool
+        True if the probe compiled with ``-fopenmp``, linked and ran; False
+        for a compiler without OpenMP, or a program that compiles nothing
+        (then a batch runs on one thread, whatever ``threads`` asks for, with
+        the same results).
 
     Examples
     --------
+    Whether or not the batch below runs on two threads, it gives what one
+    thread gives, bit for bit:
+
+    >>> import numpy as np
+    >>> from pendulum import Params, Unified
+    >>> from pendulum.model import closed_loop_of
     >>> from pendulum.simulation import find_compiler
-    >>> isinstance(openmp_available(find_compiler()), bool)
+    >>> compiler = find_compiler()
+    >>> threads = 2 if openmp_available(compiler) else 1
+    >>> x0 = [[0.01, theta, 0.0, 0.0] for theta in np.linspace(-3.0, 3.0, 8)]
+    >>> one, many = (integrate_adaptive(closed_loop_of(Unified()), x0, Unified().vector(), Params().vector(),
+    ...                                 [2.0], compiler=compiler, threads=n) for n in (1, threads))
+    >>> np.array_equal(one.states, many.states)
     True
+    >>> openmp_available("no-such-compiler")  # nothing to build with
+    False
     """
     return bool(_openmp_flags(compiler))
 
@@ -293,7 +374,7 @@ class _Library:
             f64, f64, i64,  # rtol, atol, max_steps
             f64, f64, f64, f64,  # safety, min_factor, max_factor, beta
             i32, i32, i64,  # threads, lanes, chunk
-            p, p, p, p, p, p, i64,  # out, status, stats, t_reached, final, trace, trace_capacity
+            p, p, p, p, p, p, i64, i32,  # out, status, stats, t_reached, final, trace, trace_capacity, samples
         ]  # fmt: skip
         self.step = library.pendulum_adaptive_step
         self.step.restype = i32
@@ -319,7 +400,7 @@ def _rows(name: str, value, size: int, names: tuple[str, ...]) -> np.ndarray:
     if array.ndim == 1:
         array = array[None, :]
     if array.ndim != 2 or array.shape[1] != size or array.shape[0] == 0:
-        raise ValueError(
+        raise InputError(
             f"{name} must have shape ({size},) or (B, {size}) ordered [{', '.join(names)}], got {np.shape(value)}"
         )
     return np.ascontiguousarray(array)
@@ -327,12 +408,12 @@ def _rows(name: str, value, size: int, names: tuple[str, ...]) -> np.ndarray:
 
 def _tolerance(name: str, value, smallest: float) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise ValueError(f"{name} must be a positive number, got {value!r}")
+        raise InputError(f"{name} must be a positive number, got {value!r}")
     value = float(value)
     if not (math.isfinite(value) and value > 0):
-        raise ValueError(f"{name} must be positive and finite, got {value!r}")
+        raise InputError(f"{name} must be positive and finite, got {value!r}")
     if value < smallest:
-        raise ValueError(f"{name} = {value:g} is below {smallest:.3g} (100 machine epsilons), which no step can meet")
+        raise InputError(f"{name} = {value:g} is below {smallest:.3g} (100 machine epsilons), which no step can meet")
     return value
 
 
@@ -379,7 +460,7 @@ def integrate_adaptive(
     threads: int = 1,
     x_max: float = math.inf,
 ) -> AdaptiveRuns:
-    """Integrate runs of a closed loop from t = 0 with DOPRI5 or DOP853 in compiled C.
+    """Integrate runs of a closed loop from t = 0 with DOPRI5, DOP853, BDF or "auto" in compiled C.
 
     The library is compiled on first use (a second or two) and cached on
     disk; later calls only load it.  Each run chooses its own steps; the
@@ -399,8 +480,9 @@ def integrate_adaptive(
         Output times, s: increasing, all after 0; the last is the end time.
     compiler : str
         Path of the C compiler (see :func:`pendulum.simulation.find_compiler`).
-    method : {"dopri5", "dop853", "auto"}
-        The embedded pair, or ``"auto"``: DOP853 switching to BDF where the run is stiff.
+    method : {"dopri5", "dop853", "bdf", "auto"}
+        The embedded pair, SciPy's BDF (``"bdf"``, for stiff runs), or
+        ``"auto"``: DOP853 switching to BDF where the run is stiff.
     rtol, atol : float
         Relative and absolute tolerances, as in ``scipy.integrate.solve_ivp``
         (``rtol`` at least 100 machine epsilons).
@@ -460,35 +542,35 @@ def integrate_adaptive(
     (['off-track'], 0.2574, 0.5)
     """
     if not isinstance(loop, ClosedLoop):
-        raise TypeError(f"loop must be a ClosedLoop (pendulum.model.closed_loop_of), got {type(loop).__name__}")
+        raise InputTypeError(f"loop must be a ClosedLoop (pendulum.model.closed_loop_of), got {type(loop).__name__}")
     if method not in ADAPTIVE_METHODS:
-        raise ValueError(f"unknown adaptive method {method!r}; expected one of {', '.join(ADAPTIVE_METHODS)}")
+        raise InputError(f"unknown adaptive method {method!r}; expected one of {', '.join(ADAPTIVE_METHODS)}")
     rtol = _tolerance("rtol", rtol, _MIN_RTOL)
     atol = _tolerance("atol", atol, 0.0)
     max_steps = check_max_steps(max_steps, "integrate_adaptive")
     if isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1:
-        raise ValueError(f"threads must be a positive integer, got {threads!r}")
+        raise InputError(f"threads must be a positive integer, got {threads!r}")
     runaway = float(runaway)
     if not runaway > 0:
-        raise ValueError(f"runaway must be positive, got {runaway!r}")
+        raise InputError(f"runaway must be positive, got {runaway!r}")
     x_max = track_limit(x_max)
     times = np.ascontiguousarray(t_out, dtype=float)
     if times.ndim != 1 or times.size == 0 or not np.isfinite(times).all():
-        raise ValueError(f"t_out must be a non-empty 1-D array of finite times, got shape {times.shape}")
+        raise InputError(f"t_out must be a non-empty 1-D array of finite times, got shape {times.shape}")
     if times[0] <= 0 or np.any(np.diff(times) <= 0):
-        raise ValueError("t_out must increase strictly, from a first time after 0")
+        raise InputError("t_out must increase strictly, from a first time after 0")
     states0 = _rows("x0", x0, _NX, STATE_NAMES)
     gain_rows = _rows("gains", gains, loop.n_gains, tuple(f"gains[{j}]" for j in range(loop.n_gains)))
     plant_rows = _rows("plants", plants, _NP, PARAM_NAMES)
     refs = np.ascontiguousarray(np.atleast_1d(np.asarray(x_ref, dtype=float)))
     if refs.ndim != 1:
-        raise ValueError(f"x_ref must be a number or a 1-D array, got shape {refs.shape}")
+        raise InputError(f"x_ref must be a number or a 1-D array, got shape {refs.shape}")
     arrays = {"x0": states0, "gains": gain_rows, "plants": plant_rows, "x_ref": refs}
     sizes = {name: a.shape[0] for name, a in arrays.items() if a.shape[0] != 1}
     if len(set(sizes.values())) > 1:
-        raise ValueError("batch sizes differ: " + ", ".join(f"{k} has {v} rows" for k, v in sizes.items()))
+        raise InputError("batch sizes differ: " + ", ".join(f"{k} has {v} rows" for k, v in sizes.items()))
     if not all(np.isfinite(a).all() for a in arrays.values()):
-        raise ValueError("x0, gains, plants and x_ref must be finite")
+        raise InputError("x0, gains, plants and x_ref must be finite")
     batch = next(iter(sizes.values()), 1)
     library = _library(loop, compiler)
     return _run(library, method, batch, states0, gain_rows, plant_rows, refs, times, rtol, atol, int(max_steps),
@@ -518,15 +600,26 @@ def _run_one(
     max_steps: int,
     x_max: float = math.inf,
     out: np.ndarray | None = None,
+    trace_capacity: int = 0,
+    trace_samples: int = 1,
 ) -> AdaptiveRuns:
-    """One run for :func:`pendulum.simulate`, which has validated everything but the adaptive tolerances (``out``:
-    where the (n_out, 4) states go, C-contiguous)."""
+    """One run for :func:`pendulum.simulate`, which has validated everything but the adaptive tolerances and the
+    trace (``out``: where the (n_out, 4) states go, C-contiguous).  ``trace_capacity`` > 0 records up to that many
+    rows of the accepted steps, ``trace_samples`` rows per step (see :class:`AdaptiveRuns`, ``trace``)."""
     rtol, atol = _tolerance("rtol", rtol, _MIN_RTOL), _tolerance("atol", atol, 0.0)
+    trace_capacity = _count("trace_capacity", trace_capacity, 0)
+    trace_samples = _count("trace_samples", trace_samples, 1)
     library = _library(loop, compiler)
     return _run(library, method, 1, np.ascontiguousarray(state0[None, :]), np.ascontiguousarray(gains[None, :]),
                 np.ascontiguousarray(plant[None, :]), np.zeros(1), np.ascontiguousarray(t_out), rtol, atol,
-                max_steps, math.inf, library.beta[method], 1, 1, x_max=x_max,
-                out=None if out is None else out[None])  # fmt: skip
+                max_steps, math.inf, library.beta[method], 1, 1, trace_capacity=trace_capacity, x_max=x_max,
+                out=None if out is None else out[None], trace_samples=trace_samples)  # fmt: skip
+
+
+def _count(name: str, value, smallest: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < smallest:
+        raise InputError(f"{name} must be an integer of at least {smallest}, got {value!r}")
+    return int(value)
 
 
 def _run(
@@ -548,15 +641,17 @@ def _run(
     trace_capacity: int = 0,
     x_max: float = math.inf,
     out: np.ndarray | None = None,
+    trace_samples: int = 1,
 ) -> AdaptiveRuns:
-    """The call into the driver (validated inputs; ``beta``, ``lanes`` and the trace are for tests; ``out``, a
-    C-contiguous (batch, n_out, 4) array to write the states into)."""
+    """The call into the driver (validated inputs; ``beta`` and ``lanes`` are for tests; ``out``, a C-contiguous
+    (batch, n_out, 4) array to write the states into; the trace, ``trace_capacity`` rows of ``trace_samples``
+    per accepted step, is for a batch of one run: see :class:`AdaptiveRuns`)."""
     out = np.empty((batch, times.size, _NX)) if out is None else out
     status = np.empty(batch, dtype=np.intc)
     stats = np.empty((batch, 4), dtype=np.int64)
     t_reached = np.empty(batch)
     final = np.empty((batch, _NX))
-    trace = np.zeros((trace_capacity, 1 + _NX)) if trace_capacity else None
+    trace = np.zeros((trace_capacity, 2 + _NX)) if trace_capacity and batch == 1 else None
 
     def stride(rows: np.ndarray) -> int:
         return 0 if rows.shape[0] == 1 else rows.shape[1] if rows.ndim == 2 else 1
@@ -570,12 +665,14 @@ def _run(
         _SAFETY, _MIN_FACTOR, _MAX_FACTOR, beta,
         threads, lanes, _CHUNK,
         out.ctypes.data, status.ctypes.data, stats.ctypes.data, t_reached.ctypes.data, final.ctypes.data,
-        None if trace is None else trace.ctypes.data, trace_capacity,
+        None if trace is None else trace.ctypes.data, 0 if trace is None else trace_capacity, trace_samples,
     )  # fmt: skip
     if code != 0:  # pragma: no cover - the arguments were validated above
         raise RuntimeError(f"pendulum_adaptive_run returned {code}")
+    complete = None
     if trace is not None:
-        trace = trace[: min(int(stats[0, 0]), trace_capacity)]
+        rows = int(stats[0, 0]) * trace_samples
+        trace, complete = trace[: min(rows, trace_capacity)], rows <= trace_capacity
     return AdaptiveRuns(
         states=out,
         status=_STATUS_NAMES[status],
@@ -586,4 +683,5 @@ def _run(
         evaluations=stats[:, 2].copy(),
         jacobians=stats[:, 3].copy(),
         trace=trace,
+        trace_complete=complete,
     )
