@@ -3,9 +3,14 @@
 Each subcommand lives in a module of :mod:`pendulum.commands` that provides
 ``register(subparsers)``; heavy imports happen inside the command, so
 ``pendulum --help`` and ``pendulum conditions`` start fast.  Errors are one
-line on stderr: exit status 2 for usage errors and bad values (including a
-wrong type), 1 for a failed computation, 3 for an internal error (a bug),
-which says so in one line and shows its traceback only under ``--debug``.
+line on stderr, and the exit status says whose they are (:mod:`pendulum.errors`):
+
+- 2: a usage error (argparse) or bad input (:class:`~pendulum.errors.InputError`);
+- 1: a computation that could not be done on valid input
+  (:class:`~pendulum.errors.PendulumError`, e.g. a failed integration), running out of
+  memory, or an internal error: any other exception is a bug in pendulum, which the
+  line says, and ``--traceback`` (anywhere on the line) shows its traceback;
+- 130: interrupted (Ctrl-C); 0 when the output pipe closes early (``| head``).
 """
 
 from __future__ import annotations
@@ -17,7 +22,7 @@ import traceback
 import warnings
 from collections.abc import Sequence
 
-from pendulum.errors import PendulumError
+from pendulum.errors import InputError, PendulumError
 
 COMMAND_MODULES = (
     "pendulum.commands.equilibria",
@@ -44,7 +49,10 @@ def build_parser() -> argparse.ArgumentParser:
     """The full argument parser, with every available subcommand registered."""
     parser = _Parser(prog="pendulum", description="Inverted pendulum on a cart under the unified swing-up controller.")
     parser.add_argument("--version", action="version", version=_version())
-    parser.add_argument("--debug", action="store_true", help="show the traceback of an internal error")
+    parser.add_argument(
+        "--traceback", action="store_true", help="print the traceback of an error (may also come after the command)"
+    )
+    parser.add_argument("--debug", action="store_true", dest="traceback", help=argparse.SUPPRESS)  # the old name
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     subparsers.required = True
     for module_name in COMMAND_MODULES:
@@ -65,16 +73,21 @@ def _version() -> str:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line; return the exit status."""
-    argv = list(sys.argv[1:] if argv is None else argv)
+    """Run the command line; return the exit status (see the module docstring)."""
+    argv, show_traceback = _without_traceback_flag(sys.argv[1:] if argv is None else argv)
     warnings.showwarning = _show_warning
     try:
         args = build_parser().parse_args(argv)
         return int(args.run(args) or 0)
-    except (UsageError, ValueError, TypeError) as error:
+    except UsageError as error:
+        print(f"error: {_one_line(error)}", file=sys.stderr)
+        return 2
+    except InputError as error:
+        _print_traceback(show_traceback)
         print(f"error: {_one_line(error)}", file=sys.stderr)
         return 2
     except PendulumError as error:
+        _print_traceback(show_traceback)
         print(f"error: {_one_line(error)}", file=sys.stderr)
         return 1
     except BrokenPipeError:
@@ -88,14 +101,34 @@ def main(argv: Sequence[str] | None = None) -> int:
         )
         return 1
     except Exception as error:  # a bug: say so in one line, the traceback only on request
-        if "--debug" in argv:
-            traceback.print_exc()
+        _print_traceback(show_traceback)
         print(
             f"internal error (a bug in pendulum, please report it): {type(error).__name__}: {_one_line(error)}"
-            + ("" if "--debug" in argv else "; rerun with --debug for the traceback"),
+            + ("" if show_traceback else "; rerun with --traceback to see where it happened"),
             file=sys.stderr,
         )
-        return 3
+        return 1
+
+
+#: The options that ask for the traceback (``--debug``: its former name, still accepted).
+TRACEBACK_FLAGS = ("--traceback", "--debug")
+
+
+def _without_traceback_flag(argv: Sequence[str]) -> tuple[list[str], bool]:
+    """``argv`` without :data:`TRACEBACK_FLAGS` (before any ``--``), and whether one was given.
+
+    Taken out before parsing so that the flag works after the command too (``pendulum simulate
+    ... --traceback``), where the message of an internal error tells the user to add it.
+    """
+    argv = list(argv)
+    end = argv.index("--") if "--" in argv else len(argv)
+    kept = [arg for arg in argv[:end] if arg not in TRACEBACK_FLAGS]
+    return kept + argv[end:], len(kept) < end
+
+
+def _print_traceback(show: bool) -> None:
+    if show:
+        traceback.print_exc()
 
 
 def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:

@@ -62,7 +62,7 @@ def test_an_overflowing_force_is_one_line_without_casadi_warnings():
     argv = ["simulate", "--k2", "1e308", "--t-final", "1", "--method", "cvodes"]
     out = subprocess.run([sys.executable, "-m", "pendulum", *argv], capture_output=True, text=True)
     assert out.returncode == 1
-    assert out.stderr.count("\n") == 1 and "CVODES integration failed" in out.stderr, out.stderr
+    assert out.stderr.count("\n") == 1 and "error: non-finite: " in out.stderr, out.stderr
     default = subprocess.run([sys.executable, "-m", "pendulum", *argv[:-2]], capture_output=True, text=True)
     assert default.returncode == 1 and default.stderr.count("\n") == 1, default.stderr
 
@@ -74,10 +74,10 @@ def test_an_internal_error_says_it_is_a_bug_and_shows_the_traceback_only_under_d
         raise KeyError("oops")
 
     monkeypatch.setattr(equilibria, "run", broken)
-    assert main(["equilibria"]) == 3
+    assert main(["equilibria"]) == 1
     err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "internal error (a bug in pendulum" in err and "--debug" in err
-    assert main(["--debug", "equilibria"]) == 3
+    assert err.count("\n") == 1 and "internal error (a bug in pendulum" in err and "--traceback" in err
+    assert main(["--traceback", "equilibria"]) == 1
     assert "Traceback" in capsys.readouterr().err
 
 

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 import pendulum
+from pendulum.errors import InputError
 from pendulum.model import plant_rows
 
 
@@ -16,7 +17,7 @@ def test_a_subnormal_value_is_rejected_naming_the_field_and_the_range(field):
 
 
 def test_the_smallest_normal_float_is_the_limit():
-    assert sys.float_info.min == pytest.approx(2.2250738585072014e-308, rel=0)
+    assert sys.float_info.min == 2.0**-1022  # IEEE 754 binary64: the smallest normal number
     pendulum.Params(beta=sys.float_info.min)  # normal: accepted
 
 
@@ -51,4 +52,4 @@ def test_extreme_lqr_weights_raise_one_value_error_naming_them(Q, R):
     with pytest.raises(ValueError, match=r"^EnergyLQR: the Riccati equation .* R = 1e-300 .*use weights") as info:
         pendulum.EnergyLQR(Q=Q, R=R)
     assert "\n" not in str(info.value)
-    assert type(info.value) is ValueError  # not SciPy's LinAlgError
+    assert type(info.value) is InputError  # not SciPy's LinAlgError

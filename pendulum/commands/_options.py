@@ -6,6 +6,7 @@ import math
 from collections.abc import Iterable
 
 from pendulum._validate import limit
+from pendulum.errors import InputError
 
 
 def parse_number(raw: str, what: str) -> float:
@@ -13,9 +14,9 @@ def parse_number(raw: str, what: str) -> float:
     try:
         value = float(raw)
     except ValueError:
-        raise ValueError(f"{what} is not a number") from None
+        raise InputError(f"{what} is not a number") from None
     if not math.isfinite(value):
-        raise ValueError(f"{what} is not finite")
+        raise InputError(f"{what} is not finite")
     return value
 
 
@@ -35,11 +36,11 @@ def parse_assignments(text: str, allowed: Iterable[str], option: str) -> dict[st
         name, sep, raw = piece.partition("=")
         name, raw = name.strip(), raw.strip()
         if not sep or not name or not raw:
-            raise ValueError(f"{option}: expected name=value, got {piece!r}")
+            raise InputError(f"{option}: expected name=value, got {piece!r}")
         if name not in allowed:
-            raise ValueError(f"{option}: unknown name {name!r}; expected one of {', '.join(allowed)}")
+            raise InputError(f"{option}: unknown name {name!r}; expected one of {', '.join(allowed)}")
         if name in values:
-            raise ValueError(f"{option}: {name} given twice")
+            raise InputError(f"{option}: {name} given twice")
         values[name] = parse_number(raw, f"{option}: {name}={raw!r}")
     return values
 
@@ -52,7 +53,7 @@ def parse_vector(text: str, names: tuple[str, ...], option: str) -> list[float]:
     """``"0.01,3.14,0,0"`` as one finite number per name, else ValueError naming the option and the piece."""
     pieces = [p.strip() for p in text.split(",")]
     if len(pieces) != len(names) or not all(pieces):
-        raise ValueError(f"{option}: expected {len(names)} comma-separated numbers {','.join(names)}, got {text!r}")
+        raise InputError(f"{option}: expected {len(names)} comma-separated numbers {','.join(names)}, got {text!r}")
     return [parse_number(piece, f"{option}: {name}={piece!r}") for name, piece in zip(names, pieces, strict=True)]
 
 
@@ -70,24 +71,24 @@ def figure_path(path: str, option: str) -> str:
     from pendulum._files import check_writable
 
     if not path or not path.strip():
-        raise ValueError(f"{option}: give a file name, e.g. figure.png")
+        raise InputError(f"{option}: give a file name, e.g. figure.png")
     if os.path.isdir(path):
         example = os.path.join(path, "figure.png")
-        raise ValueError(f"{option}: {path!r} is a directory; give a file name, e.g. {example}")
+        raise InputError(f"{option}: {path!r} is a directory; give a file name, e.g. {example}")
     folder = os.path.dirname(path) or "."
     if not os.path.isdir(folder):
-        raise ValueError(f"{option}: the directory {folder!r} does not exist")
+        raise InputError(f"{option}: the directory {folder!r} does not exist")
     extension = os.path.splitext(path)[1].lstrip(".").lower()
     formats = FigureCanvasBase.get_supported_filetypes()
     if extension not in formats:
-        raise ValueError(f"{option}: cannot write {path!r}: the extension must be one of {', '.join(sorted(formats))}")
+        raise InputError(f"{option}: cannot write {path!r}: the extension must be one of {', '.join(sorted(formats))}")
     return check_writable(path, option)
 
 
 def check_dpi(dpi: int, option: str = "--dpi") -> int:
     """``dpi`` if 10 <= dpi <= :data:`MAX_DPI`, else ValueError naming the option."""
     if not 10 <= dpi <= MAX_DPI:
-        raise ValueError(f"{option} must be from 10 to {MAX_DPI}, got {dpi}")
+        raise InputError(f"{option} must be from 10 to {MAX_DPI}, got {dpi}")
     return dpi
 
 
@@ -104,7 +105,7 @@ def check_force_limit(u_max: float | str | None, option: str = "--u-max") -> flo
         try:
             u_max = float(text)
         except ValueError:
-            raise ValueError(f"{option} must be a positive force in N, or inf/none (no limit), got {u_max!r}") from None
+            raise InputError(f"{option} must be a positive force in N, or inf/none (no limit), got {u_max!r}") from None
     if u_max == math.inf:
         return None
     return limit("", option, u_max, unit="N", allow_inf=False)

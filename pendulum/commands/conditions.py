@@ -14,6 +14,7 @@ import json
 import re
 
 from pendulum.commands._options import parse_assignments
+from pendulum.errors import InputError
 from pendulum.model import GAIN_NAMES, PARAM_NAMES
 
 _WHERE = {
@@ -92,7 +93,7 @@ def _plant(form: str, given: dict | None, gains: dict | None):
     given = dict(given or {})
     if form == "paper":
         if {"beta", "J"} & set(given):
-            raise ValueError("--params: --form paper fixes beta = 0 and J = m l^2/3; drop them or use --form general")
+            raise InputError("--params: --form paper fixes beta = 0 and J = m l^2/3; drop them or use --form general")
         given["beta"] = 0.0
     return Params(**given)
 

@@ -7,6 +7,7 @@ import json
 import math
 
 from pendulum.commands._options import check_force_limit, check_track_limit, parse_assignments
+from pendulum.errors import InputError
 from pendulum.model import GAIN_NAMES, PARAM_NAMES
 
 
@@ -68,20 +69,20 @@ def parse_ranges(text: str) -> dict[str, tuple[float, float]]:
         name = name.strip()
         low, colon, high = bounds.partition(":")
         if not sep or not colon or not name:
-            raise ValueError(f"--ranges: expected name=low:high, got {piece!r}")
+            raise InputError(f"--ranges: expected name=low:high, got {piece!r}")
         if name not in GAIN_NAMES:
-            raise ValueError(f"--ranges: unknown name {name!r}; expected one of {', '.join(GAIN_NAMES)}")
+            raise InputError(f"--ranges: unknown name {name!r}; expected one of {', '.join(GAIN_NAMES)}")
         if name in ranges:
-            raise ValueError(f"--ranges: {name} given twice")
+            raise InputError(f"--ranges: {name} given twice")
         try:
             pair = (float(low), float(high))
         except ValueError:
-            raise ValueError(f"--ranges: {piece!r} needs two numbers low:high") from None
+            raise InputError(f"--ranges: {piece!r} needs two numbers low:high") from None
         if not all(math.isfinite(v) for v in pair) or pair[0] > pair[1]:
-            raise ValueError(f"--ranges: {piece!r} needs finite low <= high")
+            raise InputError(f"--ranges: {piece!r} needs finite low <= high")
         ranges[name] = pair
     if not ranges:
-        raise ValueError("--ranges: name at least one gain, e.g. k2=0:300")
+        raise InputError("--ranges: name at least one gain, e.g. k2=0:300")
     return ranges
 
 
@@ -93,18 +94,18 @@ def run(args: argparse.Namespace) -> int:
     ranges = parse_ranges(args.ranges)
     fixed = parse_assignments(args.fix, GAIN_NAMES, "--fix")
     if set(fixed) & set(ranges):
-        raise ValueError(f"--fix: {', '.join(sorted(set(fixed) & set(ranges)))} also in --ranges")
+        raise InputError(f"--fix: {', '.join(sorted(set(fixed) & set(ranges)))} also in --ranges")
     if args.samples < 1:
-        raise ValueError(f"-n/--samples must be positive, got {args.samples}")
+        raise InputError(f"-n/--samples must be positive, got {args.samples}")
     if args.top < 0:
-        raise ValueError(f"--top must be >= 0, got {args.top}")
+        raise InputError(f"--top must be >= 0, got {args.top}")
     u_max, x_max = check_force_limit(args.u_max), check_track_limit(args.x_max)
     if not (math.isfinite(args.t_final) and args.t_final > 0):
-        raise ValueError(f"--t-final must be a positive number of seconds, got {args.t_final}")
+        raise InputError(f"--t-final must be a positive number of seconds, got {args.t_final}")
     given = [option for option, value in (("--u-max", u_max), ("--x-max", x_max)) if value is not None]
     if given and args.rank_by in (None, "decay_rate"):
         verb = "act" if len(given) > 1 else "acts"
-        raise ValueError(
+        raise InputError(
             f"{' and '.join(given)} {verb} on the simulated swing-up: give --rank-by swing_up_time, peak_force or "
             "settling_time"
         )

@@ -6,6 +6,7 @@ import argparse
 import math
 
 from pendulum.commands._options import MAX_DPI, check_dpi, figure_path, parse_assignments
+from pendulum.errors import InputError
 from pendulum.model import GAIN_NAMES, PARAM_NAMES
 
 _GAINS = GAIN_NAMES[:4]
@@ -62,7 +63,7 @@ def _span(text: str | None, option: str) -> tuple[float, float] | None:
     except ValueError:
         pair = None
     if not colon or pair is None or not all(math.isfinite(v) for v in pair) or pair[0] >= pair[1]:
-        raise ValueError(f"{option}: expected low:high with finite low < high, got {text!r}")
+        raise InputError(f"{option}: expected low:high with finite low < high, got {text!r}")
     return pair
 
 
@@ -72,7 +73,7 @@ def _inputs(args: argparse.Namespace, axes: tuple[str, ...]):
     _check_output(args)
     fixed = parse_assignments(args.fix, GAIN_NAMES, "--fix")
     if set(fixed) & set(axes):
-        raise ValueError(f"--fix: {', '.join(sorted(set(fixed) & set(axes)))} is on an axis; fix only the other gains")
+        raise InputError(f"--fix: {', '.join(sorted(set(fixed) & set(axes)))} is on an axis; fix only the other gains")
     return (
         Params(**parse_assignments(args.params, PARAM_NAMES, "--params")),
         Unified(**fixed),
@@ -97,7 +98,7 @@ def run_region(args: argparse.Namespace) -> int:
     from pendulum.stability import region_figure
 
     if args.x == args.y:
-        raise ValueError(f"--x and --y must be different gains, got {args.x} twice")
+        raise InputError(f"--x and --y must be different gains, got {args.x} twice")
     params, controller = _inputs(args, (args.x, args.y))
     fig = region_figure(
         args.x,
@@ -118,7 +119,7 @@ def run_rootlocus(args: argparse.Namespace) -> int:
 
     params, controller = _inputs(args, (args.gain,))
     if not 2 <= args.points <= MAX_POINTS:
-        raise ValueError(f"--points must be from 2 to {MAX_POINTS}, got {args.points}")
+        raise InputError(f"--points must be from 2 to {MAX_POINTS}, got {args.points}")
     span = _span(args.span, "--range")
     values = None if span is None else np.linspace(*span, args.points)
     fig = rootlocus_figure(args.gain, values, params=params, controller=controller)

@@ -23,6 +23,7 @@ from pendulum.envs._task import (
     start_states,
     swingup_reward,
 )
+from pendulum.errors import InputError
 from pendulum.model import Params
 
 __all__ = ["CartPole", "action_space", "observation_space"]
@@ -142,7 +143,7 @@ class CartPole(gymnasium.Env):
     ) -> None:
         self.task = check_task(task)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"unknown render_mode {render_mode!r}; expected None or 'rgb_array'")
+            raise InputError(f"unknown render_mode {render_mode!r}; expected None or 'rgb_array'")
         self.render_mode = render_mode
         self.u_max = positive("CartPole", "u_max", u_max, "N")
         x_max, period = positive("CartPole", "x_max", x_max, "m"), positive("CartPole", "period", period, "s")

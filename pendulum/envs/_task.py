@@ -17,7 +17,7 @@ import casadi as ca
 import numpy as np
 
 from pendulum._validate import finite_array, real_number
-from pendulum.errors import SimulationError
+from pendulum.errors import InputError, SimulationError
 from pendulum.model import PARAM_NAMES, STATE_NAMES, CasadiController, Params, check_params, closed_loop_of
 from pendulum.simulation import CompilerError, find_compiler, integrate_adaptive
 
@@ -199,18 +199,18 @@ def tolerance(x, *, margin: float, sigmoid: str = "gaussian", value_at_margin: f
     [0.75, 0.0]
     """
     if not margin > 0:
-        raise ValueError(f"margin must be positive, got {margin!r}")
+        raise InputError(f"margin must be positive, got {margin!r}")
     d = np.asarray(x, dtype=float) / margin
     if sigmoid == "gaussian":
         if not 0 < value_at_margin < 1:
-            raise ValueError(f"value_at_margin must be in (0, 1) for the gaussian, got {value_at_margin!r}")
+            raise InputError(f"value_at_margin must be in (0, 1) for the gaussian, got {value_at_margin!r}")
         return np.exp(-0.5 * (d * math.sqrt(-2.0 * math.log(value_at_margin))) ** 2)
     if sigmoid == "quadratic":
         if not 0 <= value_at_margin < 1:
-            raise ValueError(f"value_at_margin must be in [0, 1) for the quadratic, got {value_at_margin!r}")
+            raise InputError(f"value_at_margin must be in [0, 1) for the quadratic, got {value_at_margin!r}")
         scaled = d * math.sqrt(1.0 - value_at_margin)
         return np.where(np.abs(scaled) < 1.0, 1.0 - scaled**2, 0.0)
-    raise ValueError(f"unknown sigmoid {sigmoid!r}; expected 'gaussian' or 'quadratic'")
+    raise InputError(f"unknown sigmoid {sigmoid!r}; expected 'gaussian' or 'quadratic'")
 
 
 def swingup_reward(states, actions):
@@ -316,7 +316,7 @@ def start_states(task: str, rng: np.random.Generator, n: int) -> np.ndarray:
         position = rng.uniform(-0.1, 0.1, n)
         angle = rng.uniform(-0.034, 0.034, n)
     else:
-        raise ValueError(f"unknown task {task!r}; expected one of {', '.join(TASKS)}")
+        raise InputError(f"unknown task {task!r}; expected one of {', '.join(TASKS)}")
     velocities = 0.01 * rng.standard_normal((n, 2))
     return np.column_stack([position, angle, velocities])
 
@@ -328,12 +328,12 @@ def given_states(value, n: int, x_max: float, owner: str) -> np.ndarray:
     if states.shape == (_NX,):
         states = np.broadcast_to(states, (n, _NX))
     if states.shape != (n, _NX):
-        raise ValueError(
+        raise InputError(
             f'{owner}.reset: options["state"] must have shape {shape} ordered [{", ".join(STATE_NAMES)}], '
             f"got {states.shape}"
         )
     if np.any(np.abs(states[:, 0]) > x_max):
-        raise ValueError(f'{owner}.reset: options["state"] puts a cart off the track |x| <= x_max = {x_max:g} m')
+        raise InputError(f'{owner}.reset: options["state"] puts a cart off the track |x| <= x_max = {x_max:g} m')
     return np.array(states, dtype=float)
 
 
@@ -341,14 +341,14 @@ def positive(owner: str, name: str, value: object, unit: str) -> float:
     """``value`` as a positive finite float, else ValueError naming ``owner.name`` and its unit."""
     number = real_number(owner, name, value)
     if not number > 0:
-        raise ValueError(f"{owner}.{name} must be positive ({unit}), got {value!r}")
+        raise InputError(f"{owner}.{name} must be positive ({unit}), got {value!r}")
     return number
 
 
 def check_task(task: str) -> str:
     """``task`` if it is one of :data:`TASKS`, else ValueError naming them."""
     if task not in TASKS:
-        raise ValueError(f"unknown task {task!r}; expected one of {', '.join(TASKS)}")
+        raise InputError(f"unknown task {task!r}; expected one of {', '.join(TASKS)}")
     return task
 
 
@@ -356,11 +356,11 @@ def forces_of(actions, n: int, u_max: float, owner: str) -> tuple[np.ndarray, np
     """The actions as (n,) numbers clipped to [-1, 1], and the forces ``u_max a``, N; ValueError if not finite."""
     values = np.asarray(actions, dtype=float)
     if values.size != n:
-        raise ValueError(
+        raise InputError(
             f"{owner}.step: expected {n} action{'s' if n > 1 else ''} in [-1, 1], got shape {values.shape}"
         )
     values = values.reshape(n)
     if not np.isfinite(values).all():
-        raise ValueError(f"{owner}.step: the action must be finite, got {values.tolist()[:4]}")
+        raise InputError(f"{owner}.step: the action must be finite, got {values.tolist()[:4]}")
     values = np.clip(values, -1.0, 1.0)
     return values, u_max * values

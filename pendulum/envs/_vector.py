@@ -25,6 +25,7 @@ from pendulum.envs._task import (
     start_states,
     swingup_reward,
 )
+from pendulum.errors import InputError
 from pendulum.model import Params
 from pendulum.simulation import available_threads
 
@@ -111,10 +112,10 @@ class CartPoleVector(VectorEnv):
     ) -> None:
         for name, value in (("num_envs", num_envs), ("max_episode_steps", max_episode_steps), ("threads", threads)):
             if value is not None and (isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1):
-                raise ValueError(f"CartPoleVector.{name} must be a positive integer, got {value!r}")
+                raise InputError(f"CartPoleVector.{name} must be a positive integer, got {value!r}")
         self.task = check_task(task)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"unknown render_mode {render_mode!r}; expected None or 'rgb_array'")
+            raise InputError(f"unknown render_mode {render_mode!r}; expected None or 'rgb_array'")
         self.num_envs, self.max_episode_steps, self.render_mode = int(num_envs), int(max_episode_steps), render_mode
         self.u_max = positive("CartPoleVector", "u_max", u_max, "N")
         x_max, period = (

@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from pendulum._validate import vector_or_batch
+from pendulum.errors import InputError
 from pendulum.model._closed_loop import closed_loop_of
 from pendulum.model._controllers import Controller, Unified, check_controller
 from pendulum.model._functions import STATE_NAMES, evaluate, evaluate_function
@@ -39,15 +40,15 @@ def _state(state) -> np.ndarray:
 def _force(u, state: np.ndarray) -> np.ndarray:
     u = np.asarray(u, dtype=float)
     if not np.all(np.isfinite(u)):
-        raise ValueError("u contains NaN or infinite values")
+        raise InputError("u contains NaN or infinite values")
     if state.ndim == 1:
         if u.size != 1:
-            raise ValueError(f"u must be a scalar for a single state, got shape {u.shape}")
+            raise InputError(f"u must be a scalar for a single state, got shape {u.shape}")
         return u.reshape(1)
     if u.ndim == 0:
         return u.reshape(1)
     if u.shape != (state.shape[0],):
-        raise ValueError(f"u must be a scalar or have shape ({state.shape[0]},), got {u.shape}")
+        raise InputError(f"u must be a scalar or have shape ({state.shape[0]},), got {u.shape}")
     return u[:, None]
 
 
@@ -275,7 +276,7 @@ def open_loop_linearization(equilibrium: str = "up", *, params: Params = Params(
     """
     params = check_params(params)
     if equilibrium not in OPEN_LOOP_EQUILIBRIA:
-        raise ValueError(f"equilibrium must be one of {', '.join(OPEN_LOOP_EQUILIBRIA)}, got {equilibrium!r}")
+        raise InputError(f"equilibrium must be one of {', '.join(OPEN_LOOP_EQUILIBRIA)}, got {equilibrium!r}")
     (A,) = evaluate(f"A_open_{equilibrium}", params.vector())
     (B,) = evaluate(f"B_open_{equilibrium}", params.vector())
     return A, np.reshape(B, (-1, 1))

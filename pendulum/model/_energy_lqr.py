@@ -18,6 +18,7 @@ import casadi as ca
 import numpy as np
 
 from pendulum._validate import finite_array, real_number
+from pendulum.errors import InputError
 from pendulum.model._dynamics import OPEN_LOOP_EQUILIBRIA, open_loop_linearization
 from pendulum.model._functions import EMITTED_CONTROLLERS, STATE_NAMES, casadi_function
 from pendulum.model._params import Params, check_params
@@ -80,7 +81,7 @@ def statespace(*, params: Params = Params(), equilibrium: str = "up") -> control
 
     params = check_params(params)
     if equilibrium not in OPEN_LOOP_EQUILIBRIA:
-        raise ValueError(f"equilibrium must be one of {', '.join(OPEN_LOOP_EQUILIBRIA)}, got {equilibrium!r}")
+        raise InputError(f"equilibrium must be one of {', '.join(OPEN_LOOP_EQUILIBRIA)}, got {equilibrium!r}")
     A, B = open_loop_linearization(equilibrium, params=params)
     n = len(STATE_NAMES)
     return control.StateSpace(
@@ -99,26 +100,26 @@ def _weights(Q, R) -> tuple[np.ndarray, float]:
     n = len(STATE_NAMES)
     Q = LQR_Q.copy() if Q is None else finite_array("Q", Q, f"of shape ({n}, {n})")
     if Q.shape != (n, n):
-        raise ValueError(f"Q must be a ({n}, {n}) matrix ordered [{', '.join(STATE_NAMES)}], got shape {Q.shape}")
+        raise InputError(f"Q must be a ({n}, {n}) matrix ordered [{', '.join(STATE_NAMES)}], got shape {Q.shape}")
     if not np.allclose(Q, Q.T, rtol=1e-12, atol=0.0):
-        raise ValueError("Q must be symmetric")
+        raise InputError("Q must be symmetric")
     if np.linalg.eigvalsh(Q).min() < -1e-12 * max(1.0, np.abs(Q).max()):
-        raise ValueError("Q must be positive semidefinite")
+        raise InputError("Q must be positive semidefinite")
     if R is not None and np.ndim(R) > 0:  # control.lqr's (1, 1) matrix form, or a (1,) vector
         array = finite_array("R", R, "of shape (1, 1)")
         if array.size != 1 or array.ndim > 2:
-            raise ValueError(f"EnergyLQR.R weighs the one force: a number or a (1, 1) matrix, got shape {array.shape}")
+            raise InputError(f"EnergyLQR.R weighs the one force: a number or a (1, 1) matrix, got shape {array.shape}")
         R = float(array.reshape(()))
     R = LQR_R if R is None else real_number("EnergyLQR", "R", R)
     if R <= 0:
-        raise ValueError(f"EnergyLQR.R must be positive (the weight on the force, 1/N^2), got {R!r}")
+        raise InputError(f"EnergyLQR.R must be positive (the weight on the force, 1/N^2), got {R!r}")
     return Q, R
 
 
 def _positive(name: str, value, *, allow_zero: bool = False) -> float:
     value = real_number("EnergyLQR", name, value)
     if value < 0 or (value == 0 and not allow_zero):
-        raise ValueError(f"EnergyLQR.{name} must be {'non-negative' if allow_zero else 'positive'}, got {value!r}")
+        raise InputError(f"EnergyLQR.{name} must be {'non-negative' if allow_zero else 'positive'}, got {value!r}")
     return value
 
 
@@ -226,7 +227,7 @@ class EnergyLQR:
         self.x_ref = real_number("EnergyLQR", "x_ref", x_ref)
         self.theta_catch = _positive("theta_catch", theta_catch)
         if self.theta_catch >= math.pi / 2:
-            raise ValueError(
+            raise InputError(
                 f"EnergyLQR.theta_catch must be below pi/2 (the pendulum is uncontrollable at horizontal), "
                 f"got {self.theta_catch!r}"
             )
@@ -237,12 +238,12 @@ class EnergyLQR:
         except np.linalg.LinAlgError as error:
             diagonal = np.array_equal(self.Q, np.diag(np.diag(self.Q)))
             weights = f"Q = diag({np.diag(self.Q).tolist()})" if diagonal else f"Q = {self.Q.tolist()}"
-            raise ValueError(
+            raise InputError(
                 f"EnergyLQR: the Riccati equation of the LQR has no finite solution for {weights}, R = {self.R!r} "
                 f"({error}); use weights within a few orders of magnitude of each other"
             ) from None
         if not (np.all(np.isfinite(K)) and np.all(np.isfinite(P))):
-            raise ValueError(
+            raise InputError(
                 f"EnergyLQR: the LQR gain overflows for Q = {self.Q.tolist()}, R = {self.R!r}; "
                 "use weights within a few orders of magnitude of each other"
             )
@@ -269,7 +270,7 @@ class EnergyLQR:
         n = len(ENERGY_LQR_GAIN_NAMES)
         values = finite_array("gains", gains, f"of shape ({n},)")
         if values.shape != (n,):
-            raise ValueError(f"gains must have shape ({n},) ordered {list(ENERGY_LQR_GAIN_NAMES)}, got {values.shape}")
+            raise InputError(f"gains must have shape ({n},) ordered {list(ENERGY_LQR_GAIN_NAMES)}, got {values.shape}")
         out = object.__new__(EnergyLQR)
         out.params = self.params
         out.k_E = _positive("k_E", values[0])

@@ -9,6 +9,7 @@ from dataclasses import dataclass, fields
 import numpy as np
 
 from pendulum._validate import named_rows, real_number
+from pendulum.errors import InputError, InputTypeError
 from pendulum.model._functions import PARAM_NAMES
 
 __all__ = ["NORMAL_MIN", "PARAM_NAMES", "Params", "check_params", "plant_rows"]
@@ -98,7 +99,7 @@ class Params:
     >>> Params(l=-1.0)
     Traceback (most recent call last):
     ...
-    ValueError: Params.l must be positive, got -1.0
+    pendulum.errors.InputError: Params.l must be positive, got -1.0
     """
 
     M: float = 1.0
@@ -115,11 +116,11 @@ class Params:
                 continue
             value = real_number("Params", field.name, value)
             if field.name in _POSITIVE and value <= 0:
-                raise ValueError(f"Params.{field.name} must be positive, got {value!r}")
+                raise InputError(f"Params.{field.name} must be positive, got {value!r}")
             if field.name in _NON_NEGATIVE and value < 0:
-                raise ValueError(f"Params.{field.name} must be non-negative, got {value!r}")
+                raise InputError(f"Params.{field.name} must be non-negative, got {value!r}")
             if value != 0 and abs(value) < NORMAL_MIN:
-                raise ValueError(
+                raise InputError(
                     f"Params.{field.name} = {value!r} is subnormal: a nonzero value must be at least "
                     f"{NORMAL_MIN:.4g} (the smallest normal float64); use units in which it is larger"
                 )
@@ -128,16 +129,16 @@ class Params:
             with np.errstate(over="ignore"):
                 rod = float(np.float64(self.m) * self.l * self.l / 3)
             if not math.isfinite(rod):
-                raise ValueError(f"Params.J: the rod inertia m l^2/3 overflows for m = {self.m!r}, l = {self.l!r}")
+                raise InputError(f"Params.J: the rod inertia m l^2/3 overflows for m = {self.m!r}, l = {self.l!r}")
             if rod < NORMAL_MIN:
-                raise ValueError(
+                raise InputError(
                     f"Params.J: the rod inertia m l^2/3 = {rod!r} underflows (below {NORMAL_MIN:.4g}) for "
                     f"m = {self.m!r}, l = {self.l!r}; use values of a physical plant"
                 )
             object.__setattr__(self, "J", rod)
         problem = _derived_problem(self.M, self.m, self.l, self.g, self.J)
         if problem:
-            raise ValueError(f"Params: {problem} for {self}; use values of a physical plant")
+            raise InputError(f"Params: {problem} for {self}; use values of a physical plant")
 
     def vector(self) -> np.ndarray:
         """The parameters as the vector ``[M, m, l, g, beta, J]`` the generated code takes."""
@@ -170,10 +171,10 @@ def check_params(value: object, name: str = "params") -> Params:
     >>> check_params("M=1")
     Traceback (most recent call last):
     ...
-    TypeError: params must be a pendulum.Params, got str
+    pendulum.errors.InputTypeError: params must be a pendulum.Params, got str
     """
     if not isinstance(value, Params):
-        raise TypeError(f"{name} must be a pendulum.Params, got {type(value).__name__}")
+        raise InputTypeError(f"{name} must be a pendulum.Params, got {type(value).__name__}")
     return value
 
 
@@ -205,7 +206,7 @@ def plant_rows(plants: object, name: str = "plants") -> np.ndarray:
     >>> plant_rows([1, 1, -0.3, 9.81, 0, 0.03])
     Traceback (most recent call last):
     ...
-    ValueError: plants[0] l must be positive, got -0.3
+    pendulum.errors.InputError: plants[0] l must be positive, got -0.3
     """
     array = named_rows(name, plants, PARAM_NAMES)
     for k, field in enumerate(PARAM_NAMES):
@@ -213,11 +214,11 @@ def plant_rows(plants: object, name: str = "plants") -> np.ndarray:
         if bad.any():
             row = int(np.argmax(bad))
             kind = "positive" if field in _POSITIVE else "non-negative"
-            raise ValueError(f"{name}[{row}] {field} must be {kind}, got {float(array[row, k])!r}")
+            raise InputError(f"{name}[{row}] {field} must be {kind}, got {float(array[row, k])!r}")
     tiny = (array != 0) & (np.abs(array) < NORMAL_MIN)
     if tiny.any():
         row, k = (int(i) for i in np.argwhere(tiny)[0])
-        raise ValueError(
+        raise InputError(
             f"{name}[{row}] {PARAM_NAMES[k]} = {float(array[row, k])!r} is subnormal: a nonzero value must be "
             f"at least {NORMAL_MIN:.4g} (the smallest normal float64)"
         )
@@ -227,5 +228,5 @@ def plant_rows(plants: object, name: str = "plants") -> np.ndarray:
         values = dict(zip(PARAM_NAMES, bound, strict=True))
         problem = _derived_problem(*(float(values[k]) for k in ("M", "m", "l", "g", "J")))
         if problem and (which == "largest") == problem.endswith("overflows"):
-            raise ValueError(f"{name}: {problem} for the {which} values given")
+            raise InputError(f"{name}: {problem} for the {which} values given")
     return array

@@ -23,6 +23,7 @@ from tqdm import tqdm
 
 from pendulum._figure import agg_figure
 from pendulum._files import atomic_path
+from pendulum.errors import InputError, InputTypeError
 from pendulum.simulation import Trajectory
 
 if TYPE_CHECKING:  # matplotlib is imported when a figure is drawn, not with the package
@@ -66,12 +67,12 @@ def animation_frame_times(t, fps: float = 30.0) -> np.ndarray:
     """
     t = np.asarray(t, dtype=float)
     if not (isinstance(fps, (int, float)) and not isinstance(fps, bool) and np.isfinite(fps) and fps > 0):
-        raise ValueError(f"fps must be a positive number of frames per second, got {fps!r}")
+        raise InputError(f"fps must be a positive number of frames per second, got {fps!r}")
     if t.ndim != 1 or t.size < 2 or np.any(np.diff(t) <= 0):
-        raise ValueError("t must be at least two increasing output times")
+        raise InputError("t must be at least two increasing output times")
     spacing = float(np.max(np.diff(t)))
     if spacing > 1.0 / fps * (1 + 1e-9):
-        raise ValueError(
+        raise InputError(
             f"the output grid ({spacing:.4g} s) is coarser than one frame ({1 / fps:.4g} s); "
             "simulate with more output times"
         )
@@ -85,15 +86,15 @@ def animation_frame_times(t, fps: float = 30.0) -> np.ndarray:
 def _check_runs(runs) -> list[tuple[str, Trajectory]]:
     runs = list(runs)
     if not runs:
-        raise ValueError("runs must hold at least one (label, Trajectory) pair")
+        raise InputError("runs must hold at least one (label, Trajectory) pair")
     for label, traj in runs:
         if not isinstance(label, str) or not isinstance(traj, Trajectory):
-            raise TypeError(
+            raise InputTypeError(
                 f"runs must be (str, Trajectory) pairs, got ({type(label).__name__}, {type(traj).__name__})"
             )
     t = runs[0][1].t
     if any(traj.t.shape != t.shape or not np.array_equal(traj.t, t) for _, traj in runs[1:]):
-        raise ValueError("the runs must share their output times (simulate them with the same t_final and n_points)")
+        raise InputError("the runs must share their output times (simulate them with the same t_final and n_points)")
     return runs
 
 
@@ -102,7 +103,7 @@ def _check_frame_size(fig: Figure, dpi: float) -> None:
     width, height = (int(side * dpi) for side in fig.get_size_inches())  # as Agg sizes its canvas
     if width * height > MAX_FRAME_PIXELS:
         most = int(dpi * (MAX_FRAME_PIXELS / (width * height)) ** 0.5)
-        raise ValueError(
+        raise InputError(
             f"dpi {dpi:g} makes frames of {width} x {height} pixels, more than the {MAX_FRAME_PIXELS:,} "
             f"of an animation frame; use dpi {most} or less"
         )
@@ -365,7 +366,7 @@ def cart_pole_frame(runs: Sequence[tuple[str, Trajectory]], t: float, *, dpi: fl
     runs = _check_runs(runs)
     times = runs[0][1].t
     if not (isinstance(t, (int, float)) and times[0] <= t <= times[-1]):
-        raise ValueError(f"t must be a time within the runs, {times[0]:g} to {times[-1]:g} s, got {t!r}")
+        raise InputError(f"t must be a time within the runs, {times[0]:g} to {times[-1]:g} s, got {t!r}")
     fig, draw = _scene(runs, dpi)
     draw(int(np.argmin(np.abs(times - t))))
     return fig

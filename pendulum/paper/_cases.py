@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pendulum.errors import InputError
 from pendulum.model import Params, Unified
 
 __all__ = ["CASES", "Case", "paper_case"]
@@ -90,5 +91,5 @@ def paper_case(number: int) -> Case:
     True
     """
     if number not in CASES:
-        raise ValueError(f"the paper has cases 1 and 2, got {number!r}")
+        raise InputError(f"the paper has cases 1 and 2, got {number!r}")
     return CASES[number]

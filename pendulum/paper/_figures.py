@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from pendulum._figure import agg_figure
+from pendulum.errors import InputError
 from pendulum.simulation import Trajectory, wrap_angle
 
 if TYPE_CHECKING:  # matplotlib is imported when a figure is drawn, not with the package
@@ -129,7 +130,7 @@ def comparison_figure(runs: Sequence[tuple[str, Trajectory]], title: str | None 
     """
     runs = list(runs)
     if not runs:
-        raise ValueError("runs must hold at least one (label, Trajectory) pair")
+        raise InputError("runs must hold at least one (label, Trajectory) pair")
     fig = agg_figure((11, 7))
     axes = fig.subplots(2, 2, sharex=True)
     panels = [

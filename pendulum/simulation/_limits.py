@@ -6,6 +6,8 @@ import math
 
 import numpy as np
 
+from pendulum.errors import InputError
+
 __all__ = [
     "MAX_OUTPUT_VALUES",
     "MAX_RK4_STEPS",
@@ -77,7 +79,7 @@ def check_output_size(runs: int, n_points: int, what: str = "n_points") -> None:
 
     Raises
     ------
-    ValueError
+    pendulum.errors.InputError
         If the result would hold more than :data:`MAX_OUTPUT_VALUES` numbers (the message gives both
         sizes in bytes), or ``runs`` exceeds :data:`MAX_RUNS`.
 
@@ -87,24 +89,24 @@ def check_output_size(runs: int, n_points: int, what: str = "n_points") -> None:
     >>> check_output_size(1000, 100_000, "--n-points")
     Traceback (most recent call last):
     ...
-    ValueError: --n-points: 1000 run(s) x 100000 output times x 4 states is 4e+08 numbers (3.2 GB), more than \
-the limit of 5e+07 (400 MB); ask for fewer output times
+    pendulum.errors.InputError: --n-points: 1000 run(s) x 100000 output times x 4 states is 4e+08 numbers \
+(3.2 GB), more than the limit of 5e+07 (400 MB); ask for fewer output times
     """
     values = runs * n_points * 4
     if values > MAX_OUTPUT_VALUES:
-        raise ValueError(
+        raise InputError(
             f"{what}: {runs} run(s) x {n_points} output times x 4 states is {values:.3g} numbers "
             f"({_size(values * 8)}), more than the limit of {MAX_OUTPUT_VALUES:.3g} ({_size(MAX_OUTPUT_VALUES * 8)}); "
             "ask for fewer output times"
         )
     if runs > MAX_RUNS:
-        raise ValueError(f"{runs} runs is more than the limit of {MAX_RUNS:.3g} per batch; split the batch")
+        raise InputError(f"{runs} runs is more than the limit of {MAX_RUNS:.3g} per batch; split the batch")
 
 
 def check_max_steps(value, owner: str = "simulate") -> int:
     """``max_steps`` as an int from 1 to :data:`MAX_STEPS`, else ValueError naming ``owner.max_steps``."""
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not 1 <= value <= MAX_STEPS:
-        raise ValueError(f"{owner}.max_steps must be a positive integer at most {MAX_STEPS:.0e}, got {value!r}")
+        raise InputError(f"{owner}.max_steps must be a positive integer at most {MAX_STEPS:.0e}, got {value!r}")
     return int(value)
 
 
@@ -117,7 +119,7 @@ def check_steps(t_final: float, dt: float) -> int:
     """The number of RK4 steps of a run; ValueError naming ``t_final``/``dt`` above :data:`MAX_RK4_STEPS`."""
     steps = t_final / dt
     if not math.isfinite(steps) or steps > MAX_RK4_STEPS:
-        raise ValueError(
+        raise InputError(
             f"t_final / dt = {steps:.3g} RK4 steps, more than the limit of {MAX_RK4_STEPS:.3g}; "
             "use a larger dt or a shorter t_final"
         )

@@ -18,6 +18,7 @@ from fractions import Fraction
 import numpy as np
 from numpy.polynomial import Polynomial
 
+from pendulum.errors import InputError
 from pendulum.model import (
     EMITTED_CONTROLLERS,
     Controller,
@@ -78,8 +79,8 @@ def _numpy_verdict(emitted: str, columns: np.ndarray, p: np.ndarray) -> np.ndarr
     return up_stable & down_unstable
 
 
-def _overflow(row: int) -> ValueError:
-    return ValueError(f"gains[{row}]: the characteristic polynomial overflows (a value too large for float64)")
+def _overflow(row: int) -> InputError:
+    return InputError(f"gains[{row}]: the characteristic polynomial overflows (a value too large for float64)")
 
 
 def _condition_polynomials(form: np.ndarray, base: np.ndarray, column: int) -> list[list[int]]:
@@ -259,7 +260,7 @@ def admissible_intervals(gain: str, *, params: Params = Params(), controller: Co
     emitted = emitted_name(controller, "admissible_intervals")
     varied = EMITTED_CONTROLLERS[emitted]["linear_gains"]
     if gain not in varied:
-        raise ValueError(
+        raise InputError(
             f"gain must be one of {', '.join(varied)} (the gains that enter the linearisation), got {gain!r}"
         )
     p = params.vector()
@@ -270,7 +271,7 @@ def admissible_intervals(gain: str, *, params: Params = Params(), controller: Co
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
             form = np.asarray(evaluate(f"charpoly_{emitted}_{which}_affine", p)[0], dtype=float)
         if not np.all(np.isfinite(form)):
-            raise ValueError(
+            raise InputError(
                 f"the characteristic polynomial of {which!r} overflows for this plant (a value too large for "
                 "float64); use parameters of a physical plant"
             )

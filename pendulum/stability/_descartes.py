@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from pendulum._validate import polynomial_rows
+from pendulum.errors import InputError
 
 __all__ = ["DescartesResult", "descartes"]
 
@@ -69,7 +70,7 @@ class DescartesResult:
 
 def _possible(count: np.ndarray) -> tuple[int, ...]:
     if np.ndim(count) != 0:
-        raise ValueError("possible counts are defined for one polynomial; index the batch first")
+        raise InputError("possible counts are defined for one polynomial; index the batch first")
     return tuple(range(int(count), -1, -2))
 
 

@@ -60,6 +60,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from pendulum._validate import polynomial_rows
+from pendulum.errors import InputError
 
 __all__ = ["HurwitzResult", "hurwitz", "hurwitz_determinants", "quartic_determinants", "stable_columns"]
 
@@ -548,7 +549,7 @@ def hurwitz(coeffs: ArrayLike) -> HurwitzResult:
     raw, batched = polynomial_rows(coeffs)
     n = raw.shape[1] - 1
     if n > MAX_DEGREE:
-        raise ValueError(
+        raise InputError(
             f"coeffs: degree {n} is above MAX_DEGREE = {MAX_DEGREE}, the highest hurwitz decides in bounded "
             "time; split the polynomial into factors, or count its roots with numpy.roots"
         )
@@ -574,7 +575,7 @@ def hurwitz(coeffs: ArrayLike) -> HurwitzResult:
             first_failure[row] = next((k + 1 for k, d in enumerate(values) if d < 0), 0)
             continue
         if n > MAX_EXACT_DEGREE:
-            raise ValueError(
+            raise InputError(
                 f"coeffs[{row}]: a Hurwitz determinant is zero or within 2^-{_BITS_PER_DEGREE * n + 512} of it "
                 f"(roots on or symmetric about the imaginary axis?); the exact count that decides such rows "
                 f"is limited to degree {MAX_EXACT_DEGREE}, this one has degree {n}"

@@ -19,6 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 from pendulum._validate import vector_or_batch
+from pendulum.errors import InputError
 from pendulum.model import (
     STATE_NAMES,
     Controller,
@@ -42,7 +43,7 @@ EQUILIBRIA = ("up", "down")
 def emitted_name(controller: Controller, what: str) -> str:
     """The name of the controller's emitted analysis, or ValueError saying ``what`` does not apply to it."""
     if controller.emitted is None:
-        raise ValueError(
+        raise InputError(
             f"{what} needs the closed-form linearisation that derive/ emits for its controllers; "
             f"controller {controller.name!r} has none (linearize or eigenvalues at a state array "
             "work for any controller)"
@@ -53,7 +54,7 @@ def emitted_name(controller: Controller, what: str) -> str:
 def _equilibrium(equilibrium) -> str | np.ndarray:
     if isinstance(equilibrium, str):
         if equilibrium not in EQUILIBRIA:
-            raise ValueError(f"equilibrium must be 'up', 'down' or a state array, got {equilibrium!r}")
+            raise InputError(f"equilibrium must be 'up', 'down' or a state array, got {equilibrium!r}")
         return equilibrium
     return vector_or_batch("equilibrium state", equilibrium, len(STATE_NAMES))
 
@@ -61,7 +62,7 @@ def _equilibrium(equilibrium) -> str | np.ndarray:
 def _finite(values: np.ndarray, what: str) -> np.ndarray:
     """``values`` if finite, else ValueError: a gain or parameter too large for float64 overflowed."""
     if not np.all(np.isfinite(values)):
-        raise ValueError(
+        raise InputError(
             f"{what} overflows at these gains and plant (a value too large for float64); "
             "use gains and parameters of a physical design"
         )

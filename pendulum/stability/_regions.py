@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from pendulum._figure import agg_figure
+from pendulum.errors import InputError
 from pendulum.model import Controller, Params, Unified, check_controller, check_params
 from pendulum.stability._admissible import admissible_intervals
 from pendulum.stability._hurwitz import quartic_determinants
@@ -45,18 +46,18 @@ _CONDITION_STYLE = {
 
 def _gain(name: str, controller: Controller) -> int:
     if name not in GAIN_UNITS or name not in controller.gain_names:
-        raise ValueError(f"gain must be one of {', '.join(GAIN_UNITS)}, got {name!r}")
+        raise InputError(f"gain must be one of {', '.join(GAIN_UNITS)}, got {name!r}")
     return controller.gain_names.index(name)
 
 
 def _span(name: str, given) -> tuple[float, float]:
     low, high = _DEFAULT_SPAN[name] if given is None else (float(given[0]), float(given[1]))
     if not (np.isfinite(low) and np.isfinite(high) and low < high):
-        raise ValueError(f"range of {name} needs finite low < high, got ({low}, {high})")
+        raise InputError(f"range of {name} needs finite low < high, got ({low}, {high})")
     with np.errstate(over="ignore"):
         width = np.float64(high) - low
     if not np.isfinite(width):
-        raise ValueError(f"range of {name} ({low:g}, {high:g}) is too wide for float64")
+        raise InputError(f"range of {name} ({low:g}, {high:g}) is too wide for float64")
     return low, high
 
 
@@ -98,13 +99,13 @@ def slice_grid(
     controller = check_controller(controller)
     ix, iy = _gain(x, controller), _gain(y, controller)
     if ix == iy:
-        raise ValueError(f"x and y must be different gains, got {x!r} twice")
+        raise InputError(f"x and y must be different gains, got {x!r} twice")
     if (
         isinstance(resolution, bool)
         or not isinstance(resolution, (int, np.integer))
         or not 3 <= resolution <= MAX_RESOLUTION
     ):
-        raise ValueError(f"resolution must be an integer from 3 to {MAX_RESOLUTION}, got {resolution!r}")
+        raise InputError(f"resolution must be an integer from 3 to {MAX_RESOLUTION}, got {resolution!r}")
     xs, ys = np.linspace(*_span(x, x_range), resolution), np.linspace(*_span(y, y_range), resolution)
     gains = np.tile(controller.vector(), (resolution, resolution, 1))
     gains[:, :, ix], gains[:, :, iy] = xs[None, :], ys[:, None]
@@ -287,7 +288,7 @@ def rootlocus_figure(
     column = _gain(gain, controller)
     values = np.linspace(*_DEFAULT_SPAN[gain], 600) if values is None else np.asarray(values, dtype=float)
     if values.ndim != 1 or values.size < 2 or not np.all(np.isfinite(values)):
-        raise ValueError("values must be a 1-D array of at least two finite numbers")
+        raise InputError("values must be a 1-D array of at least two finite numbers")
     gains = np.tile(controller.vector(), (values.size, 1))
     gains[:, column] = values
     eig = eigenvalues("up", params=params, controller=controller, gains=gains)
