@@ -12,6 +12,9 @@ accuracy is measured on an evenly spaced subset of ``SUBSET`` runs against
 DOP853 at rtol = atol = 1e-12 (:func:`bench.reference.final_states`, kept
 in memory; runs whose reference runs away are left out and counted).
 
+The default contender (``simulate_batch(x0, T_FINAL)``, the method and tolerances a user gets without
+options) must meet the same accuracy bar and the floor ``batch.default_vs_numba_prange_2_threads``.
+
 The adaptive contender (``simulate_batch(method=ADAPTIVE)``) runs at the loosest
 of :data:`ADAPTIVE_TOLERANCES` whose final states meet the accuracy bar on the
 subset (median error <= 1e-6, 99th percentile <= 1e-4 vs DOP853, as the
@@ -116,8 +119,16 @@ def run() -> dict:
                 ).final
             )
     for n in threads:
-        contenders[("pendulum", n)] = lambda n=n: pendulum.simulate_batch(x0, T_FINAL, dt=DT, threads=n).final
-        first_calls[("pendulum", n)] = lambda n=n: pendulum.simulate_batch(x0[:4], T_FINAL, dt=DT, threads=n).final
+        contenders[("pendulum", n)] = lambda n=n: (
+            pendulum.simulate_batch(x0, T_FINAL, method="rk4", dt=DT, threads=n).final
+        )
+        first_calls[("pendulum", n)] = lambda n=n: (
+            pendulum.simulate_batch(x0[:4], T_FINAL, method="rk4", dt=DT, threads=n).final
+        )
+    # The path a user gets by default: no method, no tolerances (only the thread count of the comparison).
+    for n in threads:
+        contenders[("default", n)] = lambda n=n: pendulum.simulate_batch(x0, T_FINAL, threads=n).final
+        first_calls[("default", n)] = lambda n=n: pendulum.simulate_batch(x0[:4], T_FINAL, threads=n).final
     missing = numba_peer.available()
     if missing is None:
         for n in threads:
@@ -139,10 +150,14 @@ def run() -> dict:
             "errors_vs_dop853": errors(result[subset], ref),
             "non_finite_runs": int((~np.isfinite(result).all(axis=1)).sum()),
         }
-    speedup, adaptive_speedup = {}, {}
+    speedup, adaptive_speedup, default_speedup = {}, {}, {}
     for n in threads:
         peer = sides.get(f"numba_{n}_threads", {})
-        for table, mine in ((speedup, f"pendulum_{n}_threads"), (adaptive_speedup, f"{ADAPTIVE}_{n}_threads")):
+        for table, mine in (
+            (speedup, f"pendulum_{n}_threads"),
+            (adaptive_speedup, f"{ADAPTIVE}_{n}_threads"),
+            (default_speedup, f"default_{n}_threads"),
+        ):
             ours = sides.get(mine, {})
             if "best_s" in ours and "best_s" in peer:
                 table[f"{n}_threads"] = {
@@ -153,6 +168,14 @@ def run() -> dict:
     headline = adaptive_speedup.get(f"{threads[0]}_threads", {}).get("best")
     if tolerance is None:
         headline = 0.0  # no tolerance met the accuracy bar: that fails the floor
+    default = sides.get(f"default_{threads[0]}_threads", {})
+    default_errors = default.get("errors_vs_dop853", {})
+    default_accurate = (
+        default_errors.get("median") is not None
+        and default_errors["median"] <= MEDIAN_BAR
+        and default_errors["p99"] <= P99_BAR
+    )
+    default_headline = default_speedup.get(f"{threads[0]}_threads", {}).get("best") if default_accurate else 0.0
     skipped = f"numba not run: {missing}" if missing else None
 
     print(
@@ -173,7 +196,8 @@ def run() -> dict:
     if missing:
         print(f"  numba: not run: {missing}")
     print(f"  adaptive ({ADAPTIVE}) tolerance meeting median <= {MEDIAN_BAR:g}, p99 <= {P99_BAR:g}: {tolerance}")
-    for label, table in (("RK4", speedup), (ADAPTIVE, adaptive_speedup)):
+    print(f"  the default (simulate_batch(x0, t_final)) meets the accuracy bar: {default_accurate}")
+    for label, table in (("RK4", speedup), (ADAPTIVE, adaptive_speedup), ("default", default_speedup)):
         for key, value in table.items():
             print(
                 f"  speedup of simulate_batch {label} over numba prange RK4, {key.replace('_', ' ')}: "
@@ -197,7 +221,12 @@ def run() -> dict:
         "speedup_vs_numba_prange": speedup,
         "adaptive": {"method": ADAPTIVE, "rtol_atol": tolerance, "trials": trials},
         "adaptive_speedup_vs_numba_prange": adaptive_speedup,
-        "floor_checks": [floors.check("batch.adaptive_vs_numba_prange_2_threads", headline, skipped=skipped)],
+        "default": {"method": pendulum.simulation.default_method(warn=False).name, "accurate": default_accurate},
+        "default_speedup_vs_numba_prange": default_speedup,
+        "floor_checks": [
+            floors.check("batch.adaptive_vs_numba_prange_2_threads", headline, skipped=skipped),
+            floors.check("batch.default_vs_numba_prange_2_threads", default_headline, skipped=skipped),
+        ],
     }
 
 

@@ -51,6 +51,13 @@ FLOORS: dict[str, Floor] = {
         "numbalsoda LSODA time / pendulum.simulate time, each its fastest run that reaches it (best of repeats)",
         target=3.0,
     ),
+    "batch.default_vs_numba_prange_2_threads": Floor(
+        ratio=5.0,
+        what="10,000 runs x 10 s, final states, 2 threads each: numba prange RK4 at dt = 1e-3 time / "
+        "pendulum.simulate_batch(x0, t_final) time with no method or tolerance given (the default a user gets), "
+        "which must meet median error <= 1e-6 and 99th percentile <= 1e-4 vs DOP853 (else 0x; best of repeats)",
+        target=10.0,
+    ),
     "batch.adaptive_vs_numba_prange_2_threads": Floor(
         ratio=5.0,
         what="10,000 runs x 10 s, final states, 2 threads each: numba prange RK4 at dt = 1e-3 time / "

@@ -60,9 +60,13 @@ def render(results: dict) -> str:
             "| method | tolerance or step | error | time (best) |",
             "|---|---|---|---|",
         ]
-        for name, row in sorted(eq["fastest"].items(), key=lambda item: item[1]["best_s"]):
+        reached = {name: row for name, row in eq["fastest"].items() if row is not None}  # None: not run, or never there
+        for name, row in sorted(reached.items(), key=lambda item: item[1]["best_s"]):
             label = NAMES.get(name, name)
             lines.append(f"| {label} | {row['setting']:g} | {row['error']:.2g} | {_ms(row['best_s'])} |")
+        missing = [NAMES.get(name, name) for name, row in eq["fastest"].items() if row is None]
+        if missing:
+            lines.append(f"| {', '.join(missing)} | not run here, or never within {target:g} | | |")
         lines.append("")
     batch = results.get("batch")
     if batch:

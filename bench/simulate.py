@@ -74,14 +74,14 @@ def batch_runs(n_runs: int = 10_000) -> dict:
     x0 = np.zeros((n_runs, 4))
     x0[:, 0], x0[:, 1] = 0.01, np.linspace(-math.pi, math.pi, n_runs)
     steps = 10_000
-    pendulum.simulate_batch(x0[:10], 10.0, dt=1e-3)  # make sure the library is compiled and loaded
+    pendulum.simulate_batch(x0[:10], 10.0, method="rk4", dt=1e-3)  # make sure the library is compiled and loaded
     ours, baseline = math.inf, math.inf
     for _ in range(2):  # interleaved, best of each
-        seconds, result = best_of(lambda: pendulum.simulate_batch(x0, 10.0, dt=1e-3), 1)
+        seconds, result = best_of(lambda: pendulum.simulate_batch(x0, 10.0, method="rk4", dt=1e-3), 1)
         ours = min(ours, seconds)
         seconds, final = best_of(lambda: numpy_rk4(x0.T.copy(), 1e-3, steps), 1)
         baseline = min(baseline, seconds)
-    fallback, _ = best_of(lambda: pendulum.simulate_batch(x0, 10.0, dt=1e-3, method="numpy"), 1)
+    fallback, _ = best_of(lambda: pendulum.simulate_batch(x0, 10.0, dt=1e-3, method="rk4-numpy"), 1)
     finite = np.isfinite(result.final).all(axis=1) & np.isfinite(final.T).all(axis=1)
     out = {
         "runs": n_runs,
@@ -127,7 +127,7 @@ def first_call() -> dict:
             load = time.perf_counter() - start
             x0 = np.array([[0.01, 0.5, 0, 0], [0.01, -0.5, 0, 0]])
             start = time.perf_counter()
-            pendulum.simulate_batch(x0, 10.0, dt=1e-3)
+            pendulum.simulate_batch(x0, 10.0, method="rk4", dt=1e-3)
             cached = time.perf_counter() - start
         finally:
             if previous is None:

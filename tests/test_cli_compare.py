@@ -15,20 +15,12 @@ HANGING = [0.01, math.pi, 0.0, 0.0]  # Section IV's start
 X_REF = {1: 0.0, 2: 3.0}
 
 
-@pytest.fixture(autouse=True)
-def private_cache(tmp_path_factory, monkeypatch):
-    monkeypatch.setenv("PENDULUM_CACHE_DIR", str(tmp_path_factory.getbasetemp() / "pendulum-cache"))
-
-
 def single_run(controller, t_final):
-    """The run the command documents: CVODES at rtol = atol = 1e-10 on a 1 ms grid, the paper's plant."""
+    """The run the command documents: the default method and tolerances on a 1 ms grid, the paper's plant."""
     return pendulum.simulate(
         HANGING,
         t_final,
         controller=controller,
-        method="cvodes",
-        rtol=1e-10,
-        atol=1e-10,
         n_points=round(1000 * t_final) + 1,
     )
 

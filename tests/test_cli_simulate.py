@@ -52,8 +52,6 @@ def test_arbitrary_run_from_options_matches_the_library(capsys):
         3.0,
         controller=pendulum.Unified(k2=120, x_ref=1.0),
         params=pendulum.Params(M=2, l=0.4),
-        rtol=1e-10,
-        atol=1e-10,
         n_points=31,
     )
     assert report["final_state"]["x"] == pytest.approx(traj.states[-1, 0], abs=1e-12)
@@ -84,7 +82,8 @@ def test_rk4_method_and_text_table(capsys):
             "--plot: the directory '/nonexistent-dir' does not exist",
             2,
         ),
-        (["simulate", "--c", "-100", "--t-final", "5"], "failed at t = ", 1),
+        (["simulate", "--method", "dop853", "--max-steps", "10"], "failed: dop853 used its --max-steps = 10", 1),
+        (["simulate", "--c", "-100", "--t-final", "5", "--method", "rk4"], "non-finite: ", 1),
     ],
 )
 def test_bad_runs_give_one_line_and_the_right_exit_status(capsys, argv, message, status):

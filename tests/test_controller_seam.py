@@ -7,6 +7,8 @@ fallback), and each run matches an independent SciPy integration of the same clo
 tests/reference_model.py (the printed eqs. (1)-(2)).
 """
 
+import functools
+
 import casadi as ca
 import numpy as np
 import pytest
@@ -19,11 +21,6 @@ from tests import reference_model as ref
 PLANT = pendulum.Params()
 POLES = np.array([-2.0, -3.0, -4.0, -5.0])
 X_REF = 0.5
-
-
-@pytest.fixture(autouse=True)
-def private_cache(tmp_path_factory, monkeypatch):
-    monkeypatch.setenv("PENDULUM_CACHE_DIR", str(tmp_path_factory.getbasetemp() / "pendulum-cache"))
 
 
 @pytest.fixture(scope="module")
@@ -49,16 +46,24 @@ def controller(gains, u_max=None) -> pendulum.CasadiController:
 
 def scipy_reference(x0, gains, t, u_max=None):
     """DOP853 at 1e-12 on the reference model; with u_max, the kinks |u| = u_max are located as events
-    and the integration restarts there, so that no step straddles a switch of np.clip."""
-    K, x_ref = gains[:4], gains[4]
-    plant = PLANT.vector()
+    and the integration restarts there, so that no step straddles a switch of np.clip.  Each run is
+    integrated once per process (the tests ask for the same ones more than once)."""
+    states = _scipy_reference(tuple(np.ravel(x0).tolist()), tuple(np.ravel(gains).tolist()), tuple(t.tolist()), u_max)
+    return states.copy()
+
+
+@functools.cache
+def _scipy_reference(x0, gains, t, u_max):
+    t = np.array(t)
+    K, x_ref = np.array(gains[:4]), gains[4]
+    plant = tuple(PLANT.vector().tolist())
 
     def force(s):
         u = -K @ (s - [x_ref, 0.0, 0.0, 0.0])
         return u if u_max is None else np.clip(u, -u_max, u_max)
 
     def rhs(_t, s):
-        return ref.open_loop(s[None], np.array([force(s)]), plant[None])[0]
+        return [s[2], s[3], *ref.scalar_accelerations(s, float(force(s)), plant)]
 
     events = []
     if u_max is not None:
@@ -114,12 +119,13 @@ def test_single_runs_match_scipy(gain_vector, method, options, tol):
     assert traj.metrics().final_x_error == pytest.approx(traj.states[-1, 0] - X_REF)
 
 
-@pytest.mark.parametrize("method", ["compiled", "numpy"])
+@pytest.mark.parametrize("method", ["rk4", "rk4-numpy", "auto"])
 def test_batches_match_scipy_and_take_per_run_gains(gain_vector, method):
     slower = np.append(place_poles(*_ab(), [-1.0, -1.5, -2.0, -2.5]).gain_matrix[0], -0.3)
     gains = np.stack([gain_vector, slower, gain_vector])
+    options = {} if method.startswith("rk4") else {"rtol": 1e-10, "atol": 1e-10}
     result = pendulum.simulate_batch(
-        X0, 3.0, controller=controller(gain_vector), gains=gains, n_points=31, method=method
+        X0, 3.0, controller=controller(gain_vector), gains=gains, n_points=31, method=method, **options
     )
     assert result.method == method
     for i in range(3):
@@ -188,7 +194,7 @@ def test_a_force_limit_in_the_composed_loop_clips_the_force_and_compiles():
     assert loop.key.isidentifier() or loop.key.isalnum()  # it names compiled C
     states = np.array([[0.01, np.pi, 0.0, 0.0], [0.0, 0.5, 0.0, 0.0], [0.0, -0.5, 0.0, 0.0]])
     (u,) = evaluate_function(loop.force, states, pendulum.Unified().vector(), PLANT.vector())
-    free = 140 * np.sin(states[:, 1]) + 2 * states[:, 0]  # law (9) at rest, written here
+    free = ref.unified_force(states, pendulum.Unified().vector())  # law (9), tests/reference_model.py
     np.testing.assert_allclose(u[:, 0], np.clip(free, -10.0, 10.0), atol=1e-12)
     args = (states[1], pendulum.Unified().vector(), PLANT.vector(), 1e-3)
     compiled = np.array(rk4_compiled(loop, 10, 2, find_compiler())(*args))
@@ -197,15 +203,14 @@ def test_a_force_limit_in_the_composed_loop_clips_the_force_and_compiles():
 
 def test_a_force_limit_in_simulate_and_simulate_batch_is_the_saturated_law():
     # u_max far above every force of the run changes nothing; a small one clips u (checked against
-    # law (9) written here) and no longer swings the pendulum up from hanging.
+    # law (9) of tests/reference_model.py) and no longer swings the pendulum up from hanging.
     x0 = [0.01, np.pi, 0.0, 0.0]
     free = pendulum.simulate(x0, 5.0, n_points=501)
     assert pendulum.simulate(x0, 5.0, n_points=501, u_max=1e6).states.tolist() == free.states.tolist()
     weak = pendulum.simulate(x0, 5.0, n_points=501, u_max=2.0)
-    x, th, xd, thd = weak.states.T
-    np.testing.assert_allclose(weak.u, np.clip(2 * x + 140 * np.sin(th) + (6 - 3 * thd**2) * xd + 60 * thd, -2, 2))
+    np.testing.assert_allclose(weak.u, np.clip(ref.unified_force(weak.states, pendulum.Unified().vector()), -2, 2))
     assert weak.u_max == 2.0 and np.isnan(weak.metrics().swing_up_time)
-    for method in ("compiled", "dopri5"):
+    for method in ("rk4", "dopri5"):
         batch = pendulum.simulate_batch([x0, [0.0, 0.2, 0.0, 0.0]], 5.0, n_points=51, u_max=2.0, method=method)
         assert np.abs(batch.u).max() <= 2.0 + 1e-12 and batch.trajectory(0).u_max == 2.0
     with pytest.raises(ValueError, match=r"simulate\.u_max must be a positive finite force in N, got 0\.0"):

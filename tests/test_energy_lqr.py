@@ -2,8 +2,8 @@
 
 Everything the law is checked against is written here from the printed eqs. (1)-(2)
 (tests/reference_model.py): the upright linearisation by complex step, the Riccati solution by
-``scipy.linalg.solve_continuous_are``, the PFL force by the test's own 2x2 solve of eqs. (1)-(2)
-with the commanded cart acceleration, and the hybrid closed loop by SciPy's DOP853 with the
+``scipy.linalg.solve_continuous_are``, the PFL force as the force for which the model's cart
+acceleration is the commanded one, and the hybrid closed loop by SciPy's DOP853 with the
 hand-over located as an event.
 """
 
@@ -26,19 +26,9 @@ THETA_CATCH = 0.3
 HANGING = np.array([0.01, math.pi, 0.0, 0.0])  # the paper's start (Section IV)
 
 
-@pytest.fixture(autouse=True)
-def private_cache(tmp_path_factory, monkeypatch):
-    monkeypatch.setenv("PENDULUM_CACHE_DIR", str(tmp_path_factory.getbasetemp() / "pendulum-cache"))
-
-
-def upright_linearisation(plant: np.ndarray, h: float = 1e-30) -> tuple[np.ndarray, np.ndarray]:
-    """A = df/dstate, B = df/du of the reference model at upright rest, by complex step (exact to rounding)."""
-    A = np.empty((4, 4))
-    for j in range(4):
-        step = np.zeros(4, dtype=complex)
-        step[j] = 1j * h
-        A[:, j] = ref.open_loop(step[None], np.zeros(1), plant[None])[0].imag / h
-    B = ref.open_loop(np.zeros((1, 4), dtype=complex), np.array([1j * h]), plant[None])[0].imag / h
+def upright_linearisation(plant: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A = df/dstate, B = df/du (4, 1) of the reference model at upright rest, by complex step (exact to rounding)."""
+    A, B = ref.open_loop_jacobians(np.zeros(4), plant)
     return A, B[:, None]
 
 
@@ -66,15 +56,6 @@ def pendulum_energy(states, plant):
     return 0.5 * (J + m * l**2) * states[:, 3] ** 2 + m * g * l * (np.cos(states[:, 1]) - 1.0)
 
 
-def pfl_force(states, commanded, plant):
-    """F for which eqs. (1)-(2) give xddot = ``commanded``: eq. (2) gives thetaddot, eq. (1) then gives F."""
-    states = np.atleast_2d(states)
-    _, th, xd, thd = states.T
-    M, m, l, g, beta, J = np.moveaxis(np.atleast_2d(plant), -1, 0)
-    thetaddot = (m * g * l * np.sin(th) - m * l * np.cos(th) * commanded) / (J + m * l**2)
-    return (M + m) * commanded + m * l * np.cos(th) * thetaddot + beta * xd - m * l * np.sin(th) * thd**2
-
-
 def commanded_acceleration(states, plant, k_E, k_x, k_v, x_ref):
     """xddot_d = k_E thetadot cos(theta) (E_p - E_up) - k_x (x - x_ref) - k_v xdot, E_up = 0 (upright at rest)."""
     states = np.atleast_2d(states)
@@ -91,6 +72,7 @@ class HybridReference:
         # ``plant`` is what the law knows (PFL and LQR design); ``true_plant`` what is integrated (default: the same).
         self.plant, self.gains = plant, (k_E, k_x, k_v, x_ref)
         self.true_plant = plant if true_plant is None else true_plant
+        self.law_plant, self.integrated = tuple(plant.tolist()), tuple(self.true_plant.tolist())  # plain floats
         self.x_ref = x_ref
         self.K, self.P = scipy_lqr(plant, Q, R)
         self.rho = self.P[1, 1] * theta_catch**2
@@ -100,7 +82,8 @@ class HybridReference:
         return np.einsum("bi,ij,bj->b", e, self.P, e)
 
     def energy_force(self, s):
-        return pfl_force(s, commanded_acceleration(s, self.plant, *self.gains), self.plant)[0]
+        commanded = commanded_acceleration(s, self.plant, *self.gains)[0]
+        return ref.scalar_force_for_cart_acceleration(s, commanded, self.law_plant)
 
     def lqr_force(self, s):
         return -(self.K @ deviation(s, self.x_ref)[0])[0]
@@ -109,7 +92,7 @@ class HybridReference:
         """DOP853 at 1e-12 with the energy law until the event V = rho, then the LQR from there on."""
 
         def rhs(force):
-            return lambda _t, s: ref.open_loop(s[None], np.array([force(s)]), self.true_plant[None])[0]
+            return lambda _t, s: [s[2], s[3], *ref.scalar_accelerations(s, force(s), self.integrated)]
 
         def caught(_t, s):
             return self.V(s)[0] - self.rho
@@ -164,13 +147,7 @@ def test_statespace_is_the_hand_linearised_plant_as_a_python_control_system(equi
     plant = pendulum.Params(M=1.5, beta=0.2)
     sys = pendulum.statespace(params=plant, equilibrium=equilibrium)
     assert isinstance(sys, control.StateSpace)
-    h, point = 1e-30, np.array([0.0, theta, 0.0, 0.0])
-    A = np.empty((4, 4))
-    for j in range(4):
-        step = np.zeros(4, dtype=complex)
-        step[j] = 1j * h
-        A[:, j] = ref.open_loop((point + step)[None], np.zeros(1), plant.vector()[None])[0].imag / h
-    B = ref.open_loop(point[None].astype(complex), np.array([1j * h]), plant.vector()[None])[0].imag / h
+    A, B = ref.open_loop_jacobians([0.0, theta, 0.0, 0.0], plant.vector())
     np.testing.assert_allclose(sys.A, A, rtol=1e-12, atol=1e-14)
     np.testing.assert_allclose(sys.B[:, 0], B, rtol=1e-12, atol=1e-14)
     np.testing.assert_array_equal(sys.C, np.eye(4))
@@ -201,12 +178,11 @@ def test_pfl_force_makes_the_cart_acceleration_the_commanded_one_at_100_random_s
     gains = _gain_rows(swing, np.zeros(4), P_IDENTITY, np.full(100, -1.0))  # e^T e < -1 never: always the swing-up
     (u,) = evaluate("u_energy_lqr", states, gains, plants)
     accelerations = ref.accelerations(states, u[:, 0], plants)  # the test's own 2x2 solve of eqs. (1)-(2)
-    np.testing.assert_allclose(
-        accelerations[:, 0], commanded_acceleration(states, plants, *swing), rtol=1e-9, atol=1e-9
-    )
-    np.testing.assert_allclose(
-        u[:, 0], pfl_force(states, commanded_acceleration(states, plants, *swing), plants), rtol=1e-10, atol=1e-9
-    )
+    commanded = commanded_acceleration(states, plants, *swing)
+    np.testing.assert_allclose(accelerations[:, 0], commanded, rtol=1e-9, atol=1e-9)
+    rows = zip(states, commanded, plants, strict=True)
+    pfl = [ref.scalar_force_for_cart_acceleration(s, a, tuple(p)) for s, a, p in rows]  # the force for `commanded`
+    np.testing.assert_allclose(u[:, 0], pfl, rtol=1e-10, atol=1e-9)
 
 
 def test_pendulum_energy_rate_under_the_swing_up_is_the_derived_identity(rng):
@@ -246,14 +222,22 @@ def test_numpy_expressions_of_the_law_equal_the_casadi_function_on_both_branches
 
 # --- the hybrid closed loop ---------------------------------------------------------------------------
 
+# k_x = k_v = 0: the form for which the derived rate is -m l k_E (thetadot cos)^2 (E_p - E_up), never raising
+# |E_p - E_up|.  Start: below horizontal, short of the upright energy, so the swing-up acts and then hands over.
+PUMPED_X0 = np.array([0.0, 2.5, 0.0, -3.0])
 
-def test_energy_approaches_E_up_monotonically_while_the_swing_up_acts_and_the_hand_over_matches_scipy():
-    # k_x = k_v = 0: the form for which the derived rate is -m l k_E (thetadot cos)^2 (E_p - E_up), never raising
-    # |E_p - E_up|.  Start: below horizontal, short of the upright energy, so the swing-up acts and then hands over.
-    x0 = np.array([0.0, 2.5, 0.0, -3.0])
+
+@pytest.fixture(scope="module")
+def pumped():
+    """``(reference, t, states, t_catch, energy_phase)`` of the k_x = k_v = 0 swing-up from PUMPED_X0 over 4 s."""
     reference = HybridReference(PLANT.vector(), k_x=0.0, k_v=0.0)
     t = np.linspace(0.0, 4.0, 4001)
-    states, t_catch, energy_phase, _ = reference.solve(x0, 4.0, t)
+    states, t_catch, energy_phase, _ = reference.solve(PUMPED_X0, 4.0, t)
+    return reference, t, states, t_catch, energy_phase
+
+
+def test_energy_approaches_E_up_monotonically_while_the_swing_up_acts_and_the_hand_over_matches_scipy(pumped):
+    reference, t, states, t_catch, energy_phase = pumped
     assert 0.5 < t_catch < 2.0, t_catch  # the swing-up acts for a while, then the LQR catches
     fine = np.linspace(0.0, t_catch, 20_001)
     distance = np.abs(pendulum_energy(energy_phase(fine).T, PLANT.vector()))
@@ -262,7 +246,7 @@ def test_energy_approaches_E_up_monotonically_while_the_swing_up_acts_and_the_ha
     assert np.all(reference.V(states[t > t_catch]) < reference.rho)  # caught once, stays caught
 
     ctrl = pendulum.EnergyLQR(k_x=0.0, k_v=0.0)
-    traj = pendulum.simulate(x0, 4.0, controller=ctrl, rtol=1e-11, atol=1e-11, n_points=4001)
+    traj = pendulum.simulate(PUMPED_X0, 4.0, controller=ctrl, rtol=1e-11, atol=1e-11, n_points=4001)
     inside = reference.V(traj.states) < reference.rho
     first = int(np.argmax(inside))
     assert inside[first:].all() and t[first - 1] <= t_catch <= t[first]  # the same hand-over, once
@@ -272,12 +256,10 @@ def test_energy_approaches_E_up_monotonically_while_the_swing_up_acts_and_the_ha
     np.testing.assert_allclose(traj.states, states, rtol=0, atol=1e-6)
 
 
-def test_with_the_total_energy_the_approach_would_not_be_monotone():
+def test_with_the_total_energy_the_approach_would_not_be_monotone(pumped):
     # Why the law uses the pendulum's own energy: along the same swing-up, the plant's total energy E
     # (cart kinetic energy included) moves away from E_up = 0 at times.
-    x0 = np.array([0.0, 2.5, 0.0, -3.0])
-    reference = HybridReference(PLANT.vector(), k_x=0.0, k_v=0.0)
-    _, t_catch, energy_phase, _ = reference.solve(x0, 4.0, np.linspace(0.0, 4.0, 401))
+    _, _, _, t_catch, energy_phase = pumped
     fine = energy_phase(np.linspace(0.0, t_catch, 20_001)).T
     total = np.abs(ref.energy(fine, PLANT.vector()))
     assert np.diff(total).max() > 1e-6  # a rise six orders above the rounding that bounds E_p's (1e-12)
@@ -310,15 +292,8 @@ def test_a_swing_up_modelled_at_1_kg_never_brings_a_1_2_kg_pendulum_to_the_catch
     states, t_catch, _, _ = HybridReference(PLANT.vector(), true_plant=true).solve(HANGING, 30.0, t)
     assert t_catch == math.inf and np.abs(np.diff(states[-100:, 1])).sum() > 2 * math.pi  # turns in the last 10 s
     gains = np.array([2.0, 140.0, 6.0, 60.0, 3.0, 0.0])
-    law9 = solve_ivp(
-        lambda _t, s: ref.closed_loop(s[None], gains[None], true[None])[0],
-        (0.0, 30.0),
-        HANGING,
-        method="DOP853",
-        rtol=1e-12,
-        atol=1e-12,
-        t_eval=t,
-    )
+    law9 = solve_ivp(ref.scalar_closed_loop(true, gains), (0.0, 30.0), HANGING, method="DOP853", rtol=1e-12,
+                     atol=1e-12, t_eval=t)  # fmt: skip
     assert np.abs(wrap(law9.y[1, t >= 2.0])).max() < math.pi / 2 and abs(wrap(law9.y[1, -1])) < 1e-2
 
 
@@ -342,7 +317,7 @@ def test_the_compiled_batch_runs_the_same_law_with_per_run_commands():
     ctrl = pendulum.EnergyLQR()
     rows = np.tile(ctrl.vector(), (2, 1))
     rows[1, 3] = 3.0  # x_ref of case 2
-    batch = pendulum.simulate_batch(np.tile(HANGING, (2, 1)), 15.0, controller=ctrl, gains=rows, dt=1e-3)
+    batch = pendulum.simulate_batch(np.tile(HANGING, (2, 1)), 15.0, controller=ctrl, gains=rows)
     assert batch.status.tolist() == ["converged", "converged"]
     np.testing.assert_allclose(deviation(batch.final, np.array([0.0, 3.0])), 0.0, atol=1e-6)
 

@@ -49,12 +49,12 @@ def test_decay_rate_ranking_is_best_first_and_matches_the_eigenvalues():
 
 
 def test_simulated_ranking_puts_converged_runs_first_in_increasing_order():
-    found = search_gains(n=60, seed=5, rank_by="settling_time", t_final=10.0, dt=2e-3, params=Params())
+    found = search_gains(n=60, seed=5, rank_by="settling_time", t_final=10.0, params=Params())
     finite = np.isfinite(found.score)
     assert finite.any()
     assert finite[: finite.sum()].all()  # runs that did not converge (score inf) come last
     assert np.all(np.diff(found.score[finite]) >= 0)
-    best = pendulum.simulate_batch([0.01, np.pi, 0, 0], 10.0, dt=2e-3, gains=found.gains[:1], n_points=1001)
+    best = pendulum.simulate_batch([0.01, np.pi, 0, 0], 10.0, gains=found.gains[:1], n_points=1001)
     assert best.converged[0]
 
 
@@ -79,17 +79,12 @@ def test_bad_search_arguments_raise_value_error(kwargs, match):
 
 
 def _clipped_scipy_run(gains, u_max, t_final):
-    """The test's own saturated closed loop (tests/reference_model.py + np.clip), DOP853 at 1e-10."""
+    """The test's own saturated closed loop (tests/reference_model.py, the force clipped), DOP853 at 1e-10."""
     from scipy.integrate import solve_ivp
 
     from tests import reference_model
 
-    plant = Params().vector()
-
-    def rhs(_t, state):
-        force = np.clip(reference_model.unified_force(state, gains), -u_max, u_max)
-        return reference_model.open_loop(state, force, plant)
-
+    rhs = reference_model.scalar_closed_loop(Params().vector(), gains, u_max=u_max)
     t = np.linspace(0.0, t_final, round(t_final / 0.01) + 1)
     return t, solve_ivp(rhs, (0.0, t_final), [0.01, np.pi, 0, 0], "DOP853", t_eval=t, rtol=1e-10, atol=1e-10).y.T
 

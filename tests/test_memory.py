@@ -22,7 +22,7 @@ import json, sys
 import numpy as np
 import pendulum
 x0 = [0.01, np.pi, 0.0, 0.0]
-pendulum.simulate_batch(x0, 0.01)  # warm: imports, compiler, caches of a small run
+pendulum.simulate_batch(x0, 0.01, method="rk4")  # warm: imports, compiler, caches of a small run
 pendulum.simulate(x0, 0.01, method="rk4", n_points=2)
 before = vm_hwm() / 2**20
 {call}
@@ -32,7 +32,7 @@ print(json.dumps({{"growth_mb": after - before, "finite": bool(np.isfinite(out).
 )
 
 CALLS = {
-    "simulate_batch": "out = pendulum.simulate_batch(x0, 1000.0).final",
+    "simulate_batch rk4": "out = pendulum.simulate_batch(x0, 1000.0, method='rk4').final",
     "simulate rk4": "out = pendulum.simulate(x0, 1000.0, method='rk4', n_points=2).states",
 }
 

@@ -60,9 +60,9 @@ def peak_memory(kind: str, method: str, runs: int, n_points: int) -> dict:
         ("single", "auto", 1, LIMIT_POINTS),
         ("single", "cvodes", 1, LIMIT_POINTS),
         ("single", "rk4", 1, LIMIT_POINTS // 5),
-        ("batch", "compiled", 10_000, LIMIT_POINTS // 10_000),
+        ("batch", "rk4", 10_000, LIMIT_POINTS // 10_000),
         ("batch", "dop853", 10_000, LIMIT_POINTS // 10_000),
-        ("batch", "numpy", 1_000, LIMIT_POINTS // 10_000),
+        ("batch", "rk4-numpy", 1_000, LIMIT_POINTS // 10_000),
     ],
 )
 def test_peak_memory_is_within_twice_the_output_above_the_baseline(kind, method, runs, n_points):

@@ -12,7 +12,7 @@ import pytest
 
 import pendulum
 from pendulum.model import closed_loop_of
-from pendulum.simulation import BATCH_METHODS, METHODS
+from pendulum.simulation import METHODS
 
 X0 = [0.0, 0.1, 0.0, 0.0]
 
@@ -31,21 +31,24 @@ LAWS = [math.nan, math.inf]
 @pytest.mark.parametrize("u_max", [None, 10.0])
 @pytest.mark.parametrize("value", LAWS, ids=["nan", "inf"])
 @pytest.mark.parametrize("method", METHODS)
-def test_a_non_finite_force_fails_a_single_run_whatever_the_limit(method, value, u_max):
-    with pytest.raises(pendulum.SimulationError, match="non-finite") as failure:
-        pendulum.simulate(X0, 1.0, controller=constant_law(value), method=method, u_max=u_max, n_points=11)
-    assert failure.value.t_reached == 0.0
+def test_a_non_finite_force_ends_a_single_run_non_finite_whatever_the_limit(method, value, u_max):
+    traj = pendulum.simulate(X0, 1.0, controller=constant_law(value), method=method, u_max=u_max, n_points=11)
+    assert traj.status == "non-finite" and not traj.success, traj.message
+    assert traj.info["t_reached"] == 0.0 and traj.t.tolist() == [0.0], traj.t
+    assert traj.message.startswith("non-finite: ") and "t = 0 s" in traj.message
 
 
 @pytest.mark.parametrize("u_max", [None, 10.0])
 @pytest.mark.parametrize("value", LAWS, ids=["nan", "inf"])
-@pytest.mark.parametrize("method", BATCH_METHODS)
+@pytest.mark.parametrize("method", METHODS)
 def test_a_non_finite_force_makes_every_batch_run_non_finite_whatever_the_limit(method, value, u_max):
     result = pendulum.simulate_batch(
         [X0, [0.0, -0.2, 0.0, 0.0]], 1.0, controller=constant_law(value), method=method, u_max=u_max, n_points=11
     )
     assert result.status.tolist() == ["non-finite", "non-finite"]
-    assert not np.isfinite(result.final).all(axis=1).any()
+    # every method stops each run where it became non-finite: at t = 0, its final state the initial one
+    assert result.info["t_reached"].tolist() == [0.0, 0.0]
+    np.testing.assert_array_equal(result.final, [X0, [0.0, -0.2, 0.0, 0.0]])
     u = result.u[:, 0]  # the force at t = 0, from the finite initial states: the law's value, not a bound
     assert (np.isnan(u) if math.isnan(value) else u == value).all(), u
 

@@ -90,7 +90,7 @@ def test_wheel_installed_in_a_fresh_venv_imports_and_computes(wheel, tmp_path):
     assert run.returncode == 0, run.stderr
     report = json.loads(run.stdout)
     theta = report["final_state"]["theta"]
-    assert report["status"] == "ok" and abs(math.remainder(theta, 2 * math.pi)) < 0.01, report  # upright
+    assert report["status"] == "converged" and abs(math.remainder(theta, 2 * math.pi)) < 0.01, report  # upright
 
 
 def test_the_wheel_declares_the_distribution_name_and_the_pendulum_command(wheel):

@@ -12,13 +12,13 @@ the dense output, without calling pendulum.  Three kinds of test:
 - the numbers the README quotes, on the reference, to the digits quoted.
 """
 
-import dataclasses
 import math
 
 import numpy as np
 import pytest
 
 import pendulum
+from pendulum.simulation import METRIC_NAMES, compute_metrics
 from tests.reference_metrics import (
     GAINS,
     PLANT,
@@ -62,7 +62,9 @@ def runs():
             atol=1e-10,
             n_points=N_POINTS,
         )
-        out[number] = (case, traj, traj.metrics())
+        # on the output grid, as the bounds below assume (the grid-free metrics: tests/test_grid_free_metrics.py)
+        grid = compute_metrics(traj.t, traj.states, traj.u, x_ref=case.controller.x_ref)
+        out[number] = (case, traj, grid)
     return out
 
 
@@ -94,10 +96,10 @@ def test_the_run_is_within_the_state_error_the_metric_bounds_allow(runs, referen
 
 
 def test_the_reference_computes_every_metric_of_the_project(reference):
-    assert set(reference[1][1]) == {f.name for f in dataclasses.fields(pendulum.Metrics)}
+    assert set(reference[1][1]) == set(METRIC_NAMES)
 
 
-METRICS = [f.name for f in dataclasses.fields(pendulum.Metrics)]
+METRICS = list(METRIC_NAMES)
 
 
 @pytest.mark.parametrize("name", METRICS)

@@ -11,75 +11,63 @@ import pytest
 from scipy.integrate import solve_ivp
 
 import pendulum
+from tests import reference_model as ref
 
-PAPER = dict(M=1.0, m=1.0, l=0.3, g=9.81, beta=1e-4, J=1.0 * 0.3**2 / 3)  # Section IV, J = m l^2 / 3
-
-
-def independent_rhs(gains: dict, plant: dict):
-    """d(state)/dt written here from eqs. (1)-(2) and law (9), solving the 2x2 mass-matrix system."""
-    M, m, l, g, beta, J = (plant[k] for k in ("M", "m", "l", "g", "beta", "J"))
-    k1, k2, k3, k4, c, x_ref = (gains[k] for k in ("k1", "k2", "k3", "k4", "c", "x_ref"))
-
-    def rhs(_t, s):
-        x, th, xd, thd = s
-        F = k1 * (x - x_ref) + k2 * math.sin(th) + (k3 - c * thd**2) * xd + k4 * thd  # law (9)
-        D = np.array([[M + m, m * l * math.cos(th)], [m * l * math.cos(th), J + m * l**2]])
-        b = np.array(
-            [
-                F - beta * xd + m * l * math.sin(th) * thd**2,  # eq. (1)
-                m * g * l * math.sin(th),
-            ]
-        )  # eq. (2)
-        xdd, thdd = np.linalg.solve(D, b)
-        return [xd, thd, xdd, thdd]
-
-    return rhs
+PLANT = (1.0, 1.0, 0.3, 9.81, 1e-4, 1.0 * 0.3**2 / 3)  # Section IV: M, m, l, g, beta, J = m l^2 / 3
+GAINS = (2.0, 140.0, 6.0, 60.0, 3.0)  # Section IV: k1, k2, k3, k4, c
+X0 = [0.01, math.pi, 0.0, 0.0]
+T_GRID = np.linspace(0.0, 20.0, 2001)
 
 
-def _case_against_dop853(x_ref: float, tol: float, atol: float | None = None) -> np.ndarray:
+@pytest.fixture(scope="module")
+def dop853():
+    """x_ref -> states on T_GRID of case 1 (x_ref = 0) and case 2 (x_ref = 3): SciPy's DOP853 at
+    rtol = atol = 1e-12 on eqs. (1)-(2) and law (9) of tests/reference_model.py; once for the module."""
+    references = {}
+    for x_ref in (0.0, 3.0):
+        rhs = ref.scalar_closed_loop(PLANT, (*GAINS, x_ref))
+        solution = solve_ivp(rhs, (0.0, 20.0), X0, method="DOP853", rtol=1e-12, atol=1e-12, t_eval=T_GRID)
+        assert solution.success
+        references[x_ref] = solution.y.T
+    return references
+
+
+def _case_against_dop853(dop853, x_ref: float, tol: float, atol: float | None = None) -> np.ndarray:
     """Max |simulate - DOP853| per state over the 20 s of case 1 (x_ref = 0) or case 2 (x_ref = 3)."""
-    gains = dict(k1=2.0, k2=140.0, k3=6.0, k4=60.0, c=3.0, x_ref=x_ref)
-    x0 = [0.01, math.pi, 0.0, 0.0]
-    t = np.linspace(0.0, 20.0, 2001)
-    reference = solve_ivp(
-        independent_rhs(gains, PAPER), (0.0, 20.0), x0, method="DOP853", rtol=1e-12, atol=1e-12, t_eval=t
-    )
-    assert reference.success
     atol = tol if atol is None else atol
-    traj = pendulum.simulate(
-        x0, 20.0, controller=pendulum.Unified(**gains), method="cvodes", rtol=tol, atol=atol, n_points=2001
-    )
-    np.testing.assert_array_equal(traj.t, t)
-    return np.abs(traj.states - reference.y.T).max(axis=0)
+    controller = pendulum.Unified(k1=2.0, k2=140.0, k3=6.0, k4=60.0, c=3.0, x_ref=x_ref)  # GAINS
+    traj = pendulum.simulate(X0, 20.0, controller=controller, method="cvodes", rtol=tol, atol=atol, n_points=2001)
+    np.testing.assert_array_equal(traj.t, T_GRID)
+    return np.abs(traj.states - dop853[x_ref]).max(axis=0)
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("x_ref", [0.0, 3.0], ids=["case1", "case2"])
-def test_cvodes_at_1e10_agrees_with_dop853_positions_to_1e6_velocities_to_5e5(x_ref):
+def test_cvodes_at_1e10_agrees_with_dop853_positions_to_1e6_velocities_to_5e5(dop853, x_ref):
     # The issue asked for 1e-6 in every state at rtol = atol = 1e-10.  CVODES (BDF) meets it for x and
     # theta, not for the velocities (measured 1.5e-5 m/s, 2.6e-5 rad/s in case 1, largest in the ~30 ms
     # kick at t ~ 0.97 s).  In case 1 atol is what limits it: the swing-up grows out of a deviation from
     # the hanging equilibrium that starts near zero, so atol = 1e-10 is a loose relative tolerance there,
     # and the unstable growth (eigenvalues up to +122 1/s at theta = pi) amplifies it (atol = 1e-12 alone:
     # 7.2e-7); in case 2 it is rtol (rtol = atol = 1e-11: 1.0e-7).  See the next test.
-    error = _case_against_dop853(x_ref, 1e-10)
+    error = _case_against_dop853(dop853, x_ref, 1e-10)
     assert error[:2].max() < 1e-6, f"max error per state {error}"
     assert error[2:].max() < 5e-5, f"max error per state {error}"
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("x_ref", [0.0, 3.0], ids=["case1", "case2"])
-def test_cvodes_at_rtol_1e11_atol_1e12_agrees_with_dop853_to_1e6_in_every_state(x_ref):
+def test_cvodes_at_rtol_1e11_atol_1e12_agrees_with_dop853_to_1e6_in_every_state(dop853, x_ref):
     # One decade more on each tolerance is enough in both cases (measured 4.1e-7 and 3.5e-8); one decade on
     # rtol alone is not (case 1 at rtol = atol = 1e-11: 3.3e-6), nor is atol alone (case 2 at atol = 1e-12: 1.9e-6).
-    error = _case_against_dop853(x_ref, 1e-11, atol=1e-12)
+    error = _case_against_dop853(dop853, x_ref, 1e-11, atol=1e-12)
     assert error.max() < 1e-6, f"max error per state {error}"
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("x_ref", [0.0, 3.0], ids=["case1", "case2"])
-def test_cvodes_at_1e12_agrees_with_dop853_to_1e6_in_every_state(x_ref):
-    error = _case_against_dop853(x_ref, 1e-12)
+def test_cvodes_at_1e12_agrees_with_dop853_to_1e6_in_every_state(dop853, x_ref):
+    error = _case_against_dop853(dop853, x_ref, 1e-12)
     assert error.max() < 1e-6, f"max error per state {error}"
 
 
@@ -97,15 +85,13 @@ def test_rk4_single_run_error_shrinks_sixteenfold_when_the_step_halves():
 def test_trajectory_force_is_law_9_at_each_output_time():
     controller = pendulum.Unified(x_ref=0.5)
     traj = pendulum.simulate([0.2, 2.0, 0.1, -0.3], 3.0, controller=controller, n_points=301)
-    x, th, xd, thd = traj.states.T
-    expected = 2 * (x - 0.5) + 140 * np.sin(th) + (6 - 3 * thd**2) * xd + 60 * thd
+    expected = ref.unified_force(traj.states, [*GAINS, 0.5])  # law (9), tests/reference_model.py
     np.testing.assert_allclose(traj.u, expected, rtol=1e-12, atol=1e-9)
 
 
 def test_trajectory_force_is_evaluated_once_on_first_read_and_of_the_simulated_states():
     traj = pendulum.simulate([0.2, 2.0, 0.1, -0.3], 3.0, n_points=301)
-    x, th, xd, thd = traj.states.T
-    expected = 2 * x + 140 * np.sin(th) + (6 - 3 * thd**2) * xd + 60 * thd
+    expected = ref.unified_force(traj.states, [*GAINS, 0.0])  # law (9), tests/reference_model.py
     assert callable(traj.__dict__["_u"])  # not evaluated yet
     copied = pickle.loads(pickle.dumps(traj))  # pickling evaluates it
     traj.states[:, 1] += 1.0  # the force is that of the run, whatever is done to the states array afterwards
@@ -150,8 +136,9 @@ def test_upright_equilibrium_at_x_ref_stays_put():
         (dict(n_points=10.5), "n_points must be an integer >= 2"),
         (dict(method="euler"), "unknown method 'euler'"),
         (dict(rtol=0.0), "rtol must be positive"),
-        (dict(method="rk4", rtol=1e-6), "rtol applies to method='cvodes' only"),
-        (dict(dt=1e-3), "dt applies to method='rk4' only"),
+        (dict(method="rk4", rtol=1e-6), "rtol applies to the adaptive methods only; method='rk4' would ignore it"),
+        (dict(dt=1e-3), "dt applies to fixed-step method='rk4' only; method='auto' would ignore it"),
+        (dict(method="compiled"), "method='compiled' is now called 'rk4'"),
         (dict(x0=[0.0, 1e17, 0.0, 0.0]), "wrap it into"),
         (dict(n_points=10**9), "more than the limit"),
         (dict(t_final=1e9, method="rk4"), "RK4 steps, more than the limit"),
@@ -166,18 +153,20 @@ def test_bad_input_raises_value_error_naming_the_problem(kwargs, message):
         pendulum.simulate(x0, t_final, **arguments)
 
 
-@pytest.mark.parametrize("method", ["cvodes", "rk4"])
-def test_failed_integration_raises_simulation_error_naming_the_time_reached(method):
+@pytest.mark.parametrize("method", ["auto", "dop853", "bdf", "cvodes", "rk4"])
+def test_a_finite_time_blow_up_ends_the_run_and_says_when(method):
     # c < 0 turns the coupled dissipation into a cubic positive feedback: finite-time blow-up
-    with pytest.raises(pendulum.SimulationError, match=r"failed at t = [0-9.]+ s \(of 20 s\)") as info:
-        pendulum.simulate([0.01, math.pi, 0, 0], 20.0, controller=pendulum.Unified(c=-100.0), method=method)
-    assert 0.0 < info.value.t_reached < 1.0
+    traj = pendulum.simulate([0.01, math.pi, 0, 0], 20.0, controller=pendulum.Unified(c=-100.0), method=method)
+    assert traj.status in ("diverged", "non-finite", "failed") and not traj.success, traj.message
+    assert 0.0 < traj.info["t_reached"] < 1.0 and traj.t[-1] == traj.info["t_reached"]
+    assert f"at t = {traj.info['t_reached']:.6g} s of 20 s" in traj.message, traj.message
 
 
 def test_cvodes_integrator_is_built_once_per_configuration():
     # the cache of the module pendulum.simulate runs in (the doctest collection of _single.py can import a
     # second copy of that module under --import-mode=importlib, with a cache of its own)
-    cvodes = pendulum.simulate.__globals__["_cvodes"]
+    from pendulum.simulation._methods.cvodes import _cvodes as cvodes
+
     cvodes.cache_clear()
     for x_ref in (0.0, 1.0, 2.0):  # gains and states are parameters, not part of the configuration
         pendulum.simulate(
@@ -205,4 +194,7 @@ def test_the_default_method_is_auto_with_a_compiler_and_cvodes_without(monkeypat
 
     assert pendulum.simulate([0.0, 0.3, 0.0, 0.0], 0.5, n_points=6).method == "auto"
     monkeypatch.setattr(_adaptive, "find_compiler", lambda: None)
-    assert pendulum.simulate([0.0, 0.3, 0.0, 0.0], 0.5, n_points=6).method == "cvodes"
+    with pytest.warns(RuntimeWarning, match="no C compiler .* the default method is 'cvodes' instead of 'auto'"):
+        assert pendulum.simulate([0.0, 0.3, 0.0, 0.0], 0.5, n_points=6).method == "cvodes"
+    with pytest.warns(RuntimeWarning, match="no C compiler"):  # the batch, the same default
+        assert pendulum.simulate_batch([0.0, 0.3, 0.0, 0.0], 0.5).method == "cvodes"

@@ -19,15 +19,52 @@ def pendulum_cli(*argv: str) -> subprocess.CompletedProcess:
 
 
 def test_the_command_line_suggests_its_own_options_when_max_steps_run_out():
-    # theta0 = -2.414: the cart runs away (tests/test_batch.py), and auto needs more than 100000 steps
-    out = pendulum_cli("simulate", "--x0=0.01,-2.414,0,0", "--t-final", "10")
-    assert out.returncode == 1 and "max_steps = 100000 steps were not enough" in out.stderr
+    out = pendulum_cli("simulate", "--method", "dop853", "--max-steps", "10", "--t-final", "10")
+    assert out.returncode == 1 and "used its --max-steps = 10 steps" in out.stderr, out.stderr
     assert "--rtol" in out.stderr and "--t-final" in out.stderr and "raise max_steps" not in out.stderr
+    assert out.stderr.count("\n") == 1 and "status: failed: " in out.stdout
 
 
-def test_the_api_suggests_max_steps_when_max_steps_run_out():
-    with pytest.raises(pendulum.SimulationError, match="raise max_steps"):
-        pendulum.simulate(CASE_1, 10.0, method="dop853", max_steps=10)
+def test_a_run_that_diverges_is_an_outcome_of_the_law_not_an_error_of_the_command():
+    # theta0 = -2.414: the cart runs away (tests/test_batch.py); the run stops at the runaway bound
+    out = pendulum_cli("simulate", "--x0=0.01,-2.414,0,0", "--t-final", "10", "--json")
+    assert out.returncode == 0, out.stderr
+    assert '"status": "diverged"' in out.stdout and "beyond the runaway bound 100" in out.stdout
+
+
+def test_the_api_suggests_max_steps_when_max_steps_run_out_for_accuracy():
+    traj = pendulum.simulate(CASE_1, 10.0, method="dop853", max_steps=10)
+    assert traj.status == "failed" and not traj.success
+    assert "used its max_steps = 10 steps" in traj.message and "raise max_steps" in traj.message, traj.message
+
+
+def test_a_stiff_run_out_of_steps_is_told_to_use_an_implicit_method():
+    # Upright, the closed loop's fast mode (-113 1/s with the paper's gains; much faster with these) holds an
+    # explicit method's step at its stability limit: DOPRI5 spends its steps there, BDF does not.
+    stiff = pendulum.Unified(k1=20.0, k2=2000.0, k3=40.0, k4=400.0)
+    traj = pendulum.simulate([0.0, 0.05, 0, 0], 20.0, controller=stiff, method="dopri5", max_steps=2000)
+    assert traj.status == "failed" and "stiff" in traj.message and "method='auto'" in traj.message, traj.message
+    assert pendulum.simulate([0.0, 0.05, 0, 0], 20.0, controller=stiff, method="bdf", max_steps=2000).success
+
+
+def test_a_run_that_blows_up_before_the_runaway_bound_is_told_more_steps_will_not_help():
+    # With no runaway bound, the LQR from hanging spins ever faster until the steps run out.
+    lqr = pendulum.LinearFeedback(pendulum.EnergyLQR().K)
+    no_bound = pendulum.Tolerance(runaway=math.inf)
+    traj = pendulum.simulate(CASE_1, 8.0, controller=lqr, tolerance=no_bound, max_steps=20_000)
+    assert traj.status in ("failed", "non-finite"), traj.message
+    if traj.status == "failed":
+        assert "blowing up" in traj.message and "more steps will not help" in traj.message, traj.message
+
+
+def test_the_lqr_from_hanging_says_diverged_single_and_batch_alike():
+    lqr = pendulum.LinearFeedback(pendulum.EnergyLQR().K)
+    for t_final in (5.0, 8.0):
+        single = pendulum.simulate(CASE_1, t_final, controller=lqr)
+        batch = pendulum.simulate_batch(CASE_1, t_final, controller=lqr)
+        assert single.status == batch.status[0] == "diverged", (single.message, batch.message(0))
+        assert single.message == batch.message(0) and single.t[-1] < 1.0
+        assert max(abs(single.x[-1]), abs(single.xdot[-1])) > 100.0
 
 
 @pytest.mark.parametrize("function", [pendulum.simulate, pendulum.simulate_batch])
@@ -53,7 +90,7 @@ def test_the_default_method_falls_back_to_cvodes_when_the_compile_fails(monkeypa
     monkeypatch.setattr(_adaptive, "_library", no_space)
     with pytest.warns(RuntimeWarning, match=r"No space left on device.*method='cvodes' instead"):
         traj = pendulum.simulate(CASE_1, 1.0, n_points=11)
-    assert traj.method == "cvodes" and traj.status == "ok"
+    assert traj.method == "cvodes" and traj.success
     with pytest.raises(CompilerError, match="No space left on device"):  # asked for explicitly: no fallback
         pendulum.simulate(CASE_1, 1.0, n_points=11, method="auto")
 
@@ -65,10 +102,13 @@ def test_the_help_no_longer_says_x_max_is_not_for_cvodes(capsys):
 
 
 def test_swing_up_time_is_not_claimed_from_the_last_of_two_output_times():
-    coarse = pendulum.simulate(CASE_1, 20.0, n_points=2)
+    # On the output grid (CVODES), two output times cannot tell when the pendulum swung up
+    coarse = pendulum.simulate(CASE_1, 20.0, n_points=2, method="cvodes")
     assert math.isnan(coarse.metrics().swing_up_time)  # it used to be t_final
-    fine = pendulum.simulate(CASE_1, 20.0)
+    fine = pendulum.simulate(CASE_1, 20.0, method="cvodes")
     assert 1.0 < fine.metrics().swing_up_time < 2.0  # the paper's Fig. 2: up in about 1.2 s
+    # from the steps of an adaptive run, two output times are enough
+    assert 1.0 < pendulum.simulate(CASE_1, 20.0, n_points=2).metrics().swing_up_time < 2.0
 
 
 @pytest.mark.parametrize("text", ["inf", "none", "INF"])

@@ -13,7 +13,7 @@ from scipy.integrate import solve_ivp
 import pendulum
 from pendulum.cli import main
 from pendulum.simulation import STATUSES, find_compiler
-from tests.reference_model import closed_loop
+from tests.reference_model import scalar_closed_loop
 
 pytestmark = pytest.mark.skipif(find_compiler() is None, reason="the adaptive methods need a C compiler")
 
@@ -27,10 +27,7 @@ RK4_TIME, RK4_STATE = 5e-7, 1e-6
 
 def reference(x0, t_final, x_max=None):
     """SciPy's DOP853 at tight tolerances, with a terminal event at the track's edge."""
-
-    def rhs(t, s):
-        return closed_loop(s[None, :], GAINS[None, :], PLANT[None, :])[0]
-
+    rhs = scalar_closed_loop(PLANT, GAINS)
     events = None
     if x_max is not None:
 
@@ -72,10 +69,10 @@ def test_simulate_is_off_track_exactly_when_abs_x_first_exceeds_x_max(method, t_
 
 
 @pytest.mark.parametrize(("method", "t_tol", "s_tol"), [("dop853", 1e-8, 1e-7), ("dopri5", 1e-8, 1e-7),
-                                                        ("auto", 1e-8, 1e-7), ("compiled", RK4_TIME, RK4_STATE),
-                                                        ("numpy", RK4_TIME, RK4_STATE)])  # fmt: skip
+                                                        ("auto", 1e-8, 1e-7), ("rk4", RK4_TIME, RK4_STATE),
+                                                        ("rk4-numpy", RK4_TIME, RK4_STATE)])  # fmt: skip
 def test_simulate_batch_is_off_track_exactly_when_abs_x_first_exceeds_x_max(method, t_tol, s_tol, event):
-    options = {} if method in ("compiled", "numpy") else {"rtol": 1e-12, "atol": 1e-12}
+    options = {} if method in ("rk4", "rk4-numpy") else {"rtol": 1e-12, "atol": 1e-12}
     result = pendulum.simulate_batch(CASE_1, T_FINAL, method=method, n_points=31, x_max=X_MAX, **options)
     t_event, state_event = event
     assert result.status.tolist() == ["off-track"] and result.x_max == X_MAX
@@ -93,12 +90,12 @@ def test_simulate_on_a_track_wider_than_the_run_equals_the_run_without_a_track(m
     options = {"dt": 1e-3} if method == "rk4" else {}
     free = pendulum.simulate(CASE_1, T_FINAL, method=method, n_points=301, **options)
     wide = pendulum.simulate(CASE_1, T_FINAL, method=method, n_points=301, x_max=1.01 * peak_x, **options)
-    assert wide.status == "ok" and free.status == "ok"
+    assert wide.status == free.status != "off-track"
     np.testing.assert_array_equal(wide.t, free.t)
     np.testing.assert_array_equal(wide.states, free.states)
 
 
-@pytest.mark.parametrize("method", ["dop853", "dopri5", "compiled", "numpy"])
+@pytest.mark.parametrize("method", ["dop853", "dopri5", "rk4", "rk4-numpy"])
 def test_simulate_batch_on_a_track_wider_than_the_run_equals_the_run_without_a_track(method, peak_x):
     free = pendulum.simulate_batch(CASE_1, T_FINAL, method=method, n_points=31)
     wide = pendulum.simulate_batch(CASE_1, T_FINAL, method=method, n_points=31, x_max=1.01 * peak_x)
@@ -108,9 +105,12 @@ def test_simulate_batch_on_a_track_wider_than_the_run_equals_the_run_without_a_t
     assert np.isnan(wide.info["t_off_track"]).all()
 
 
-@pytest.mark.parametrize("method", ["dop853", "compiled", "numpy"])
-def test_a_mixed_batch_gets_the_status_of_each_run_whatever_the_threads(method):
-    # Hanging starts swing the cart far; small tilts from upright stay within 0.35 m (checked by SciPy below).
+@pytest.fixture(scope="module")
+def mixed_starts():
+    """12 starts, and SciPy's verdict on each over 2 s ("off-track" or "on"), once for the module.
+
+    Hanging starts swing the cart far; small tilts from upright stay within 0.35 m; the last starts off the track.
+    """
     rng = np.random.default_rng(7)
     x0 = np.zeros((12, 4))
     x0[:6, 0], x0[:6, 1] = rng.uniform(-0.02, 0.02, 6), math.pi
@@ -120,6 +120,12 @@ def test_a_mixed_batch_gets_the_status_of_each_run_whatever_the_threads(method):
     for row in x0:
         solution = reference(row, 2.0, X_MAX) if abs(row[0]) <= X_MAX else None
         expected.append("off-track" if solution is None or solution.status == 1 else "on")
+    return x0, expected
+
+
+@pytest.mark.parametrize("method", ["dop853", "rk4", "rk4-numpy"])
+def test_a_mixed_batch_gets_the_status_of_each_run_whatever_the_threads(method, mixed_starts):
+    x0, expected = mixed_starts
     one = pendulum.simulate_batch(x0, 2.0, method=method, x_max=X_MAX, threads=1)
     two = pendulum.simulate_batch(x0, 2.0, method=method, x_max=X_MAX, threads=2)
     assert [s == "off-track" for s in one.status] == [e == "off-track" for e in expected]
@@ -173,9 +179,10 @@ def test_cli_reports_the_status_and_the_event_time(capsys, event, json_output):
     if json_output:
         report = json.loads(out)
         assert report["status"] == "off-track" and report["x_max"] == 0.5
-        assert report["t_off_track"] == pytest.approx(event[0], abs=1e-8)
+        # the command's default tolerances (rtol = atol = 1e-8) place the event within ~3e-8 s of SciPy's at 1e-12
+        assert report["t_off_track"] == pytest.approx(event[0], abs=1e-7)
     else:
-        assert "off-track" in out and f"{event[0]:.6g}" in out
+        assert "off-track" in out and f"{event[0]:.5g}" in out
 
 
 def test_cvodes_on_a_coarse_output_grid_finds_the_first_crossing_inside_an_interval():

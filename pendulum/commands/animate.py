@@ -26,7 +26,8 @@ from pendulum.commands._options import (
     parse_vector,
     with_compile_notes,
 )
-from pendulum.commands._runs import CONTROLLERS, TOLERANCE, case_controller, check_t_final
+from pendulum.commands._runs import CONTROLLERS, case_controller, check_t_final
+from pendulum.errors import InputError
 
 #: Output times per second of the run the frames are taken from (10 per frame at 30 fps).
 POINTS_PER_SECOND = 300
@@ -75,11 +76,11 @@ def _run(args: argparse.Namespace) -> int:
     check_dpi(args.dpi)
     t_final = check_t_final(args.t_final)
     if not (math.isfinite(args.fps) and 1 <= args.fps <= 60):
-        raise ValueError(f"--fps must be from 1 to 60 frames per second, got {args.fps!r}")
+        raise InputError(f"--fps must be from 1 to 60 frames per second, got {args.fps!r}")
     if args.still is not None and not (math.isfinite(args.still) and 0 <= args.still <= t_final):
-        raise ValueError(f"--still must be a time from 0 to --t-final ({t_final:g} s), got {args.still!r}")
+        raise InputError(f"--still must be a time from 0 to --t-final ({t_final:g} s), got {args.still!r}")
     if args.compare and args.controller != "unified":
-        raise ValueError("--compare draws both controllers; leave out --controller")
+        raise InputError("--compare draws both controllers; leave out --controller")
     keys = tuple(CONTROLLERS) if args.compare else (args.controller,)
     runs = _runs(args, keys, t_final)
     if args.still is not None:
@@ -94,10 +95,10 @@ def _run(args: argparse.Namespace) -> int:
     try:
         frames = save_animation(runs, args.output, fps=args.fps, dpi=args.dpi, progress=not args.quiet)
     except OSError as error:
-        raise ValueError(f"--output: cannot write {args.output!r}: {error.strerror or error}") from None
-    except ValueError as error:
+        raise InputError(f"--output: cannot write {args.output!r}: {error.strerror or error}") from None
+    except InputError as error:
         if str(error).startswith("dpi "):  # the frame-size cap, in the option's own name
-            raise ValueError(str(error).replace("dpi ", "--dpi ")) from None
+            raise InputError(str(error).replace("dpi ", "--dpi ")) from None
         raise
     except KeyboardInterrupt:
         print(f"interrupted; {args.output} {'left as it was' if existed else 'not written'}", file=sys.stderr)
@@ -120,7 +121,7 @@ def _runs(args: argparse.Namespace, keys: tuple[str, ...], t_final: float) -> li
     params = Params(**parse_assignments(args.params, PARAM_NAMES, "--params")) if args.params else case.params
     gains = parse_assignments(args.gains, GAIN_NAMES, "--gains")
     if gains and "energy-lqr" in keys:
-        raise ValueError("--gains sets law (9)'s gains; the energy-LQR takes none (leave out --gains or --compare)")
+        raise InputError("--gains sets law (9)'s gains; the energy-LQR takes none (leave out --gains or --compare)")
     u_max, x_max = check_force_limit(args.u_max), check_track_limit(args.x_max)
     n_points = math.ceil(POINTS_PER_SECOND * t_final) + 1
     runs = []
@@ -131,14 +132,13 @@ def _runs(args: argparse.Namespace, keys: tuple[str, ...], t_final: float) -> li
         elif args.params:  # the energy-LQR is designed for the plant it swings up
             controller = EnergyLQR(params=params, x_ref=controller.x_ref)
         traj = simulate(
-            x0, t_final, params=params, controller=controller, method="cvodes", rtol=TOLERANCE, atol=TOLERANCE,
-            n_points=n_points, u_max=u_max, x_max=x_max,
+            x0, t_final, params=params, controller=controller, n_points=n_points, u_max=u_max, x_max=x_max,
         )  # fmt: skip
         runs.append((f"case {args.case}: {CONTROLLERS[key]}", traj))
     ends = {traj.t.size for _, traj in runs}
     if len(ends) > 1:  # a run left the track before the others: the rows no longer share their frames
         first = min(runs, key=lambda run: run[1].t.size)
-        raise ValueError(
+        raise InputError(
             f"--x-max: the {first[0]} run left the track at t = {first[1].t[-1]:.3g} s, before the other; "
             "animate the controllers one at a time (leave out --compare)"
         )
@@ -150,19 +150,19 @@ def _runs(args: argparse.Namespace, keys: tuple[str, ...], t_final: float) -> li
 def _gif_path(path: str) -> str:
     """Check, before the simulation, that a GIF can be written to ``path``."""
     if not path or not path.strip():
-        raise ValueError("--output: give a file name, e.g. swingup.gif")
+        raise InputError("--output: give a file name, e.g. swingup.gif")
     if os.path.isdir(path):
-        raise ValueError(
+        raise InputError(
             f"--output: {path!r} is a directory; give a file name, e.g. {os.path.join(path, 'swingup.gif')}"
         )
     folder = os.path.dirname(path) or "."
     if not os.path.isdir(folder):
-        raise ValueError(f"--output: the directory {folder!r} does not exist")
+        raise InputError(f"--output: the directory {folder!r} does not exist")
     extension = os.path.splitext(path)[1].lower()
     if extension not in (".gif", ".mp4"):
-        raise ValueError(f"--output: the animation is a .gif or an .mp4 (or --still T for one frame), got {path!r}")
+        raise InputError(f"--output: the animation is a .gif or an .mp4 (or --still T for one frame), got {path!r}")
     if extension == ".mp4" and shutil.which("ffmpeg") is None:
-        raise ValueError(
+        raise InputError(
             "--output: an .mp4 needs ffmpeg, which is not installed (Debian: apt-get install ffmpeg); give a .gif name"
         )
     return check_writable(path, "--output")

@@ -1,10 +1,10 @@
 """``pendulum compare``: law (9) against the energy swing-up with an LQR catch, on the paper's two cases.
 
-Each case is run twice, with law (9) at the paper's gains and with
-``pendulum.EnergyLQR()`` at its defaults (same plant, start and command), by
-CVODES at rtol = atol = 1e-10 on a 1 ms output grid; the metrics of each run
-are printed side by side (``--json`` for scripts), and ``-o FILE`` overlays the
-runs in one 4-panel figure.  ``--u-max`` clips both controllers' force.
+Each case is run twice, with law (9) at the paper's gains and with ``pendulum.EnergyLQR()`` at its
+defaults (same plant, start and command), by the default method at its default tolerances (as
+``pendulum simulate`` and the library); the metrics of each run (from the integrator's steps, not the
+1 ms output grid) are printed side by side (``--json`` for scripts), and ``-o FILE`` overlays the runs
+in one 4-panel figure.  ``--u-max`` clips both controllers' force.
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ import json
 import math
 
 from pendulum.commands._options import check_force_limit, figure_path
-from pendulum.commands._runs import CONTROLLERS, TOLERANCE, check_t_final, run_case
+from pendulum.commands._runs import CONTROLLERS, check_t_final, run_case
 
 #: The rows of the table: metric name, unit, format.
 ROWS = (
@@ -38,7 +38,7 @@ def register(subparsers) -> None:
         "compare",
         help="law (9) vs energy swing-up + LQR catch on the paper's cases: metrics side by side, overlay figure",
         description="Run law (9) with the paper's gains and pendulum.EnergyLQR with its defaults on the paper's "
-        "cases (CVODES, rtol = atol = 1e-10, 1 ms output grid) and print their metrics side by side. "
+        "cases (the default method and tolerances, as everywhere) and print their metrics side by side. "
         "energy_used is the integral of |u xdot|. --u-max clips both controllers' force.",
     )
     parser.add_argument("--case", type=int, choices=(1, 2), help="only this case (default: both)")
@@ -91,13 +91,15 @@ def run(args: argparse.Namespace) -> int:
 
         save_figure(comparison_figure(runs, title=title), args.output, dpi=120, option="--output")
     if args.json:
+        from pendulum.simulation import DEFAULT_ATOL, DEFAULT_RTOL
+
         first = results[numbers[0]]
         report = {
             "t_final": t_final,
-            "method": "cvodes",
+            "method": next(iter(first.values()))[0].method,
             "u_max": args.u_max,
-            "rtol": TOLERANCE,
-            "atol": TOLERANCE,
+            "rtol": DEFAULT_RTOL,
+            "atol": DEFAULT_ATOL,
             "n_points": len(next(iter(first.values()))[0].t),
             "controllers": {traj.controller.name: _describe(traj.controller) for traj, _ in first.values()},
             "cases": {
@@ -125,11 +127,15 @@ def _describe(controller) -> dict:
 
 
 def _print_table(results: dict, numbers: tuple[int, ...], t_final: float, u_max: float | None = None) -> None:
+    from pendulum.simulation import DEFAULT_ATOL, DEFAULT_RTOL
+
     labels = list(CONTROLLERS.values())
+    first = next(iter(results[numbers[0]].values()))[0]
+    basis = "steps and dense output" if first.metrics().basis == "steps" else "1 ms output grid"
     limit = "" if u_max is None else f", force limited to |u| <= {u_max:g} N"
     print(
-        f"law (9) (paper's gains) vs energy-LQR (pendulum.EnergyLQR defaults); CVODES rtol = atol = {TOLERANCE:g}, "
-        f"1 ms output grid, {t_final:g} s{limit}"
+        f"law (9) (paper's gains) vs energy-LQR (pendulum.EnergyLQR defaults); {first.method}, rtol = "
+        f"{DEFAULT_RTOL:g}, atol = {DEFAULT_ATOL:g}, metrics from the {basis}, {t_final:g} s{limit}"
     )
     width = 12
     head = f"{'metric':<20} {'unit':<5}" + "".join(

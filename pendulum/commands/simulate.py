@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import sys
 import warnings
 
 from pendulum.commands._options import (
@@ -19,7 +20,11 @@ from pendulum.commands._options import (
     parse_assignments,
     parse_vector,
 )
+from pendulum.errors import InputError
 from pendulum.model import GAIN_NAMES, PARAM_NAMES
+
+# Statuses of a run that could not be computed to its end (exit status 1); the others are outcomes of the law.
+_FAILED = ("failed", "non-finite")
 
 _UNITS = {
     "swing_up_time": "s",
@@ -70,15 +75,21 @@ def register(subparsers) -> None:
             help=f"{helps[name]} (default: the paper's / the case's)",
         )
     parser.add_argument("--params", default="", help="plant, e.g. M=1,m=1,l=0.3 (default: the paper's)")
+    from pendulum.simulation import DEFAULT_ATOL, DEFAULT_DT, DEFAULT_MAX_STEPS, DEFAULT_RTOL, METHODS
+
     parser.add_argument(
         "--method",
-        choices=("auto", "dop853", "dopri5", "cvodes", "rk4"),
+        choices=tuple(METHODS),
         default=None,
-        help="integrator (default: auto, DOP853 switching to BDF where stiff, if a C compiler is found; else cvodes)",
+        help="integrator (default: auto, DOP853 switching to BDF where stiff, if a C compiler is found; else "
+        "cvodes; the same default as the library's)",
     )
-    parser.add_argument("--rtol", type=float, help="relative tolerance (default 1e-10; not rk4)")
-    parser.add_argument("--atol", type=float, help="absolute tolerance (default 1e-10; not rk4)")
-    parser.add_argument("--dt", type=float, help="RK4 step, s (default 1e-3; rk4 only)")
+    parser.add_argument("--rtol", type=float, help=f"relative tolerance (default {DEFAULT_RTOL:g}; not rk4)")
+    parser.add_argument("--atol", type=float, help=f"absolute tolerance (default {DEFAULT_ATOL:g}; not rk4)")
+    parser.add_argument(
+        "--max-steps", type=int, help=f"step limit of an adaptive run (default {DEFAULT_MAX_STEPS}; not rk4)"
+    )
+    parser.add_argument("--dt", type=float, help=f"RK4 step, s (default {DEFAULT_DT:g}; rk4 only)")
     parser.add_argument(
         "--u-max", help="force limit, N: the law's force is clipped to [-u_max, u_max] (default, inf or none: no limit)"
     )
@@ -93,26 +104,14 @@ def register(subparsers) -> None:
     parser.set_defaults(run=run)
 
 
-def _command_line_remedy(error) -> str:
-    """A failed run's message with the remedies named as this command's options (it has no max_steps)."""
-    if not hasattr(error, "reason"):
-        return str(error)
-    if error.cause == "max_steps":
-        remedy = "use a looser --rtol/--atol or a shorter --t-final"
-    else:
-        remedy = (
-            "try other gains (--k1 ... --c) or --x0, a shorter --t-final, a looser --rtol/--atol or --method cvodes"
-        )
-    return f"{error.where}: {error.reason}; {remedy}"
-
-
 def run(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
-    from pendulum.errors import SimulationError
     from pendulum.model import STATE_NAMES, Params
     from pendulum.paper import paper_case
     from pendulum.simulation import (
+        DEFAULT_ATOL,
+        DEFAULT_RTOL,
         MAX_OUTPUT_VALUES,
         AccuracyWarning,
         check_output_size,
@@ -129,32 +128,37 @@ def run(args: argparse.Namespace) -> int:
     controller = replace(case.controller, **overrides)
     params = Params(**parse_assignments(args.params, PARAM_NAMES, "--params")) if args.params else case.params
     if not (isinstance(t_final, float) and math.isfinite(t_final) and t_final > 0):
-        raise ValueError(f"--t-final must be a positive number of seconds, got {t_final!r}")
+        raise InputError(f"--t-final must be a positive number of seconds, got {t_final!r}")
     if args.n_points is not None:
         n_points = args.n_points
     elif 200 * t_final + 1 <= MAX_OUTPUT_VALUES // 4:
         n_points = max(2, math.ceil(200 * t_final) + 1)
     else:
-        raise ValueError(
+        raise InputError(
             f"--t-final {t_final:g} s at the default 200 output times per second is more than "
             f"{MAX_OUTPUT_VALUES // 4:.3g} output times; give --n-points"
         )
     if isinstance(n_points, bool) or n_points < 2:
-        raise ValueError(f"--n-points must be an integer >= 2, got {n_points}")
+        raise InputError(f"--n-points must be an integer >= 2, got {n_points}")
     check_output_size(1, n_points, what="--n-points")
     args.u_max = check_force_limit(args.u_max)
     check_track_limit(args.x_max)
-    if args.method != "rk4":
+    if args.method not in ("rk4", "rk4-numpy"):
         if args.dt is not None:
-            raise ValueError(
+            raise InputError(
                 "--dt applies to --method rk4 only (the adaptive methods choose their own steps; set --rtol/--atol)"
             )
-        options = {"rtol": 1e-10 if args.rtol is None else args.rtol, "atol": 1e-10 if args.atol is None else args.atol}
+        options = {
+            "rtol": DEFAULT_RTOL if args.rtol is None else args.rtol,
+            "atol": DEFAULT_ATOL if args.atol is None else args.atol,
+            "max_steps": args.max_steps,
+        }
     else:
-        given = [name for name in ("rtol", "atol") if getattr(args, name) is not None]
+        given = [name for name in ("rtol", "atol", "max_steps") if getattr(args, name) is not None]
         if given:
-            raise ValueError(f"--{given[0]} applies to the adaptive methods only (rk4 takes fixed steps; set --dt)")
-        options = {"dt": 1e-3 if args.dt is None else args.dt}
+            option = "--" + given[0].replace("_", "-")
+            raise InputError(f"{option} applies to the adaptive methods only (rk4 takes fixed steps; set --dt)")
+        options = {"dt": args.dt}
     # The library's tolerance warnings, as this command's options name them (the same formula, its prefix "--")
     renamed = {}
     if "rtol" in options:
@@ -174,12 +178,11 @@ def run(args: argparse.Namespace) -> int:
                 x_max=args.x_max,
                 **options,
             )
-    except SimulationError as error:  # the remedies the command line has (it has no max_steps)
-        raise SimulationError(_command_line_remedy(error), error.t_reached) from None
     finally:
         for warning in caught:
             warnings.warn(renamed.get(str(warning.message), str(warning.message)), warning.category, stacklevel=1)
     off_track = traj.status == "off-track"
+    message = traj.describe(option="--")  # the remedies named as this command's options
     metrics = traj.metrics()
     if args.plot:
         from pendulum.paper import response_figure
@@ -201,6 +204,7 @@ def run(args: argparse.Namespace) -> int:
             "u_max": traj.u_max,
             "x_max": traj.x_max,
             "status": traj.status,
+            "message": message,
             "t_off_track": float(traj.t[-1]) if off_track else None,
             "params": params.__dict__,
             "gains": controller.__dict__,
@@ -211,22 +215,18 @@ def run(args: argparse.Namespace) -> int:
             "plot": args.plot,
         }
         print(json.dumps(report, indent=2))
-        return 0
+        return 0 if traj.status not in _FAILED else 1
     heading = f"case {args.case} of the paper (Fig. {case.figure})" if args.case else "simulation"
     print(f"{heading}: x0 = {x0}, t_final = {t_final:g} s, {traj.method}")
     print(f"plant: {params}")
     print(f"gains: {controller}")
-    if off_track:
-        print(f"status: off-track: |x| reached x_max = {traj.x_max:g} m at t = {traj.t[-1]:.6g} s; the run ends there")
-    elif traj.status == "inaccurate":
-        print("status: inaccurate: made at settings that cannot give a meaningful result (see the warning)")
-    elif traj.x_max is not None:
-        print(f"status: ok (stayed on the track |x| <= {traj.x_max:g} m)")
+    print(f"status: {message}")
     print(
         f"final state: x = {final[0]:.6g} m, theta = {final[1]:.6g} rad, xdot = {final[2]:.3g} m/s, "
         f"thetadot = {final[3]:.3g} rad/s"
     )
-    print("metrics (definitions: pendulum.simulation.compute_metrics):")
+    basis = "the integrator's steps and dense output" if metrics.basis == "steps" else "the output grid"
+    print(f"metrics (from {basis}; definitions: pendulum.simulation.compute_metrics):")
     for name, value in metrics.as_dict().items():
         text = (
             "n/a"
@@ -236,4 +236,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"  {name:<20} {text:>12} {_UNITS[name]}")
     if args.plot:
         print(f"figure written to {args.plot}")
+    if traj.status in _FAILED:  # the run could not be computed to its end: say so where errors go, exit 1
+        print(f"error: {message}", file=sys.stderr)
+        return 1
     return 0

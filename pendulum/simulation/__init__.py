@@ -1,19 +1,20 @@
-"""Simulation of any closed loop: single runs, batches, the compiled-code cache, metrics.
+"""Simulation of any closed loop: single runs, batches, the methods, statuses and metrics.
 
-- :func:`simulate` / :class:`Trajectory`: one run (CVODES, RK4, DOPRI5 or DOP853).
-- :func:`simulate_batch` / :class:`BatchResult` / :class:`Tolerance`: many runs
-  in compiled C, with per-run statuses.
-- :func:`integrate_adaptive` / :class:`AdaptiveRuns`: the adaptive Runge-Kutta
-  pairs DOPRI5 and DOP853 with dense output, in compiled C (``adaptive.c``).
-- :func:`compute_metrics` / :func:`metric_arrays` / :class:`Metrics`: swing-up
-  and settling metrics (definitions in ``pendulum/simulation/_metrics.py``).
-- The limits on what a run may ask for: :data:`MAX_OUTPUT_VALUES`,
-  :data:`MAX_RK4_STEPS`, :data:`MAX_RUNS`, :data:`MAX_STEPS`; and the sane range of tolerances,
-  :data:`MAX_TOLERANCE`, beyond which (or beyond RK4's stability limit,
-  :func:`rk4_unstable`) a run warns with :class:`AccuracyWarning` and is "inaccurate".
+- :func:`simulate` / :class:`Trajectory`: one run; :func:`simulate_batch` / :class:`BatchResult`:
+  many runs in compiled C.  Both take the same ``method=`` (:data:`METHODS`; default
+  :func:`default_method`) and end every run with one of :data:`STATUSES`, classified by a
+  :class:`Tolerance`, with a message.
+- :class:`Metrics` / :func:`compute_metrics` / :data:`METRIC_NAMES`: swing-up and settling metrics
+  (definitions in ``pendulum/simulation/_metrics.py``); from the integrator's steps and dense output for
+  the adaptive methods, so they do not depend on the output grid.
+- The limits on what a run may ask for (:data:`MAX_OUTPUT_VALUES`, :data:`MAX_RK4_STEPS`,
+  :data:`MAX_RUNS`, :data:`MAX_STEPS`, :data:`MAX_TOLERANCE`); :class:`AccuracyWarning` for settings
+  that cannot give a meaningful result.
+- The compiled code: :class:`CompilerError`, :func:`find_compiler`, :func:`cache_dir`.
 """
 
-from pendulum.simulation._adaptive import (
+# Kept importable from here for the code that has not moved to the private modules yet (not public).
+from pendulum.simulation._adaptive import (  # noqa: F401
     ADAPTIVE_FLAGS,
     ADAPTIVE_METHODS,
     RUN_STATUSES,
@@ -22,15 +23,8 @@ from pendulum.simulation._adaptive import (
     integrate_adaptive,
     openmp_available,
 )
-from pendulum.simulation._batch import (
-    BATCH_METHODS,
-    STATUSES,
-    BatchResult,
-    Tolerance,
-    available_threads,
-    simulate_batch,
-)
-from pendulum.simulation._cache import (
+from pendulum.simulation._batch import BatchResult, simulate_batch
+from pendulum.simulation._cache import (  # noqa: F401
     CFLAGS,
     CompilerError,
     cache_dir,
@@ -40,7 +34,14 @@ from pendulum.simulation._cache import (
     load_function,
     set_compile_notes,
 )
-from pendulum.simulation._compiled import MAX_FOLD, rk4_compiled, rk4_graph, rk4_numpy, rk4_source, track_events
+from pendulum.simulation._compiled import (  # noqa: F401
+    MAX_FOLD,
+    rk4_compiled,
+    rk4_graph,
+    rk4_numpy,
+    rk4_source,
+    track_events,
+)
 from pendulum.simulation._limits import (
     MAX_OUTPUT_VALUES,
     MAX_RK4_STEPS,
@@ -49,26 +50,36 @@ from pendulum.simulation._limits import (
     MAX_TOLERANCE,
     AccuracyWarning,
     check_output_size,
-    rk4_unstable,
+    rk4_unstable,  # noqa: F401
     tolerance_problems,
 )
+from pendulum.simulation._methods import (
+    DEFAULT_ATOL,
+    DEFAULT_DT,
+    DEFAULT_MAX_STEPS,
+    DEFAULT_RTOL,
+    METHODS,
+    Method,
+    default_method,
+)
+from pendulum.simulation._methods.rk4 import available_threads, rk4_grid
 from pendulum.simulation._metrics import (
     METRIC_NAMES,
     Metrics,
     compute_metrics,
     energy_used,
     metric_arrays,
-    metrics_at,
+    metrics_at,  # noqa: F401
 )
-from pendulum.simulation._single import MAX_ANGLE, METHODS, Trajectory, rk4_grid, simulate, wrap_angle
+from pendulum.simulation._single import MAX_ANGLE, Trajectory, simulate
+from pendulum.simulation._status import STATUSES, Tolerance, wrap_angle
 
 __all__ = [
-    "ADAPTIVE_FLAGS",
-    "ADAPTIVE_METHODS",
-    "BATCH_METHODS",
-    "CFLAGS",
+    "DEFAULT_ATOL",
+    "DEFAULT_DT",
+    "DEFAULT_MAX_STEPS",
+    "DEFAULT_RTOL",
     "MAX_ANGLE",
-    "MAX_FOLD",
     "MAX_OUTPUT_VALUES",
     "MAX_RK4_STEPS",
     "MAX_RUNS",
@@ -76,39 +87,26 @@ __all__ = [
     "MAX_TOLERANCE",
     "METHODS",
     "METRIC_NAMES",
-    "RUN_STATUSES",
     "STATUSES",
     "AccuracyWarning",
-    "AdaptiveRuns",
     "BatchResult",
     "CompilerError",
+    "Method",
     "Metrics",
     "Tolerance",
     "Trajectory",
-    "adaptive_source",
     "available_threads",
     "cache_dir",
     "check_output_size",
-    "compiled_library",
     "compute_metrics",
+    "default_method",
     "energy_used",
     "find_compiler",
-    "integrate_adaptive",
-    "library_path",
-    "load_function",
     "metric_arrays",
-    "metrics_at",
-    "openmp_available",
-    "rk4_compiled",
-    "rk4_graph",
     "rk4_grid",
-    "rk4_numpy",
-    "rk4_source",
-    "rk4_unstable",
     "set_compile_notes",
     "simulate",
     "simulate_batch",
     "tolerance_problems",
-    "track_events",
     "wrap_angle",
 ]

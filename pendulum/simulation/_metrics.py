@@ -1,8 +1,13 @@
 """Metrics of a simulated run: swing-up time, oscillations, overshoot, settling, peaks, final error.
 
-All metrics are computed on the output grid of the run (so their time
-resolution is the output spacing), vectorised over a batch of runs.  The
-wrapped angle ``phi = wrap(theta)`` lies in [-pi, pi) and is 0 upright.
+The metrics are computed on samples of a run, vectorised over a batch of runs.  For the adaptive
+methods (:meth:`pendulum.simulation.Trajectory.metrics`) the samples are the integrator's accepted
+steps and 8 points of its dense output inside each step, whatever the output grid, and peaks and
+crossing times are refined between samples (``basis="steps"``: a peak to the vertex of the parabola
+through the largest sample and its neighbours, a crossing to the linear interpolant's root); for
+CVODES and RK4 they are the output grid (``basis="grid"``), so their time resolution is the output
+spacing.  Below, "sample" is either.  The wrapped angle ``phi = wrap(theta)`` lies in [-pi, pi) and
+is 0 upright.
 
 Definitions (T is the final time, ``e_x = x - x_ref``):
 
@@ -45,10 +50,11 @@ Definitions (T is the final time, ``e_x = x - x_ref``):
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
+from pendulum.errors import InputError
 from pendulum.model import STATE_NAMES
 
 __all__ = ["METRIC_NAMES", "Metrics", "compute_metrics", "energy_used", "metric_arrays", "metrics_at"]
@@ -87,14 +93,17 @@ class Metrics:
     final_theta_error: float
     final_error: float
     turns: int
+    #: What the metrics were computed on: ``"steps"`` (the integrator's accepted steps and dense output, 8
+    #: samples per step; peaks and crossings refined between samples) or ``"grid"`` (the output grid).
+    basis: str = "grid"
 
     def as_dict(self) -> dict[str, float | int]:
-        """The metrics as a plain dict (JSON-ready; NaN stays NaN)."""
-        return {f.name: getattr(self, f.name) for f in fields(self)}
+        """The metrics as a plain dict (JSON-ready; NaN stays NaN), without :attr:`basis`."""
+        return {name: getattr(self, name) for name in METRIC_NAMES}
 
 
-#: Field names of :class:`Metrics`, in order.
-METRIC_NAMES: tuple[str, ...] = tuple(f.name for f in fields(Metrics))
+#: Field names of the metrics of :class:`Metrics`, in order (all but ``basis``).
+METRIC_NAMES: tuple[str, ...] = tuple(f.name for f in fields(Metrics) if f.name != "basis")
 _INTEGER = ("oscillations", "swing_reversals", "turns")
 
 
@@ -107,7 +116,46 @@ def _first_time_after_last(t: np.ndarray, outside: np.ndarray) -> np.ndarray:
     return np.where(index < n, t[np.minimum(index, n - 1)], np.nan)
 
 
-def metric_arrays(t, states, u, x_ref, *, threshold: float = _DEG) -> dict[str, np.ndarray]:
+def _refined_crossing(t: np.ndarray, g: np.ndarray, time: np.ndarray) -> np.ndarray:
+    """Crossing times (B,) of ``g`` (B, N) from > 0 to <= 0, refined from the sample ``time`` after the last
+    positive sample to the linear interpolant's root between it and the sample before (times that are 0 or
+    NaN are kept)."""
+    index = np.searchsorted(t, np.nan_to_num(time, nan=-1.0))
+    rows = np.flatnonzero((index > 0) & (index < t.size) & np.isfinite(time))
+    if rows.size:
+        k = index[rows]
+        g0, g1 = g[rows, k - 1], g[rows, k]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            share = np.clip(g0 / (g0 - g1), 0.0, 1.0)
+        time = time.copy()
+        time[rows] = np.where(np.isfinite(share), t[k - 1] + share * (t[k] - t[k - 1]), time[rows])
+    return time
+
+
+def _refined_peak(t: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """``max(v)`` per row of ``v`` (B, N), refined to the vertex of the parabola through the largest sample
+    and its two neighbours where the largest is interior and strictly above both (not on a flat top, as a
+    saturated force is)."""
+    j = np.argmax(v, axis=1)
+    rows = np.arange(v.shape[0])
+    peak = v[rows, j]
+    inner = (j > 0) & (j < t.size - 1)
+    if not inner.any():
+        return peak
+    r, jj = rows[inner], j[inner]
+    t0, t1, t2 = t[jj - 1], t[jj], t[jj + 1]
+    v0, v1, v2 = v[r, jj - 1], v[r, jj], v[r, jj + 1]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        d0, d2 = (v1 - v0) / (t1 - t0), (v2 - v1) / (t2 - t1)
+        curvature = (d2 - d0) / (t2 - t0)  # half the second derivative of the parabola
+        vertex_t = 0.5 * (t0 + t1) - d0 / (2 * curvature)
+        vertex_v = v0 + d0 * (vertex_t - t0) + curvature * (vertex_t - t0) * (vertex_t - t1)
+    good = (v1 > v0) & (v1 > v2) & (curvature < 0) & np.isfinite(vertex_v) & (vertex_t > t0) & (vertex_t < t2)
+    peak[inner] = np.where(good, np.maximum(v1, vertex_v), v1)
+    return peak
+
+
+def metric_arrays(t, states, u, x_ref, *, threshold: float = _DEG, refine: bool = False) -> dict[str, np.ndarray]:
     """The metrics of a batch of runs on a common output grid, as arrays.
 
     Parameters
@@ -122,6 +170,10 @@ def metric_arrays(t, states, u, x_ref, *, threshold: float = _DEG) -> dict[str, 
         Commanded cart position of each run, m.
     threshold : float
         Smallest swing, rad, counted by ``oscillations`` (default 1 degree).
+    refine : bool
+        The samples are dense (an integrator's steps and dense output): refine the peaks to the vertex
+        of the parabola through the largest sample and its neighbours, and the swing-up and settling
+        times to the linear interpolant's crossing between the samples around them.
 
     Returns
     -------
@@ -161,6 +213,11 @@ def metric_arrays(t, states, u, x_ref, *, threshold: float = _DEG) -> dict[str, 
     band_theta = 0.02 * np.max(np.abs(phi), axis=1)
     settle_x = _first_time_after_last(t, np.abs(ex) > band_x[:, None])
     settle_theta = _first_time_after_last(t, np.abs(phi) > band_theta[:, None])
+    peak = (lambda v: _refined_peak(t, v)) if refine else (lambda v: np.max(v, axis=1))
+    if refine:
+        swing = _refined_crossing(t, np.abs(phi) - np.pi / 2, swing)
+        settle_x = _refined_crossing(t, np.abs(ex) - band_x[:, None], settle_x)
+        settle_theta = _refined_crossing(t, np.abs(phi) - band_theta[:, None], settle_theta)
 
     final = np.stack([ex[:, -1], phi[:, -1], xdot[:, -1], thetadot[:, -1]], axis=1)
     result = {
@@ -171,10 +228,10 @@ def metric_arrays(t, states, u, x_ref, *, threshold: float = _DEG) -> dict[str, 
         "peak_deviation": np.where(swung, deviation, np.nan),
         "settling_time_x": settle_x,
         "settling_time_theta": settle_theta,
-        "peak_u": np.max(np.abs(u), axis=1),
-        "peak_x": np.max(np.abs(x), axis=1),
-        "peak_xdot": np.max(np.abs(xdot), axis=1),
-        "peak_thetadot": np.max(np.abs(thetadot), axis=1),
+        "peak_u": peak(np.abs(u)),
+        "peak_x": peak(np.abs(x)),
+        "peak_xdot": peak(np.abs(xdot)),
+        "peak_thetadot": peak(np.abs(thetadot)),
         "final_x_error": ex[:, -1],
         "final_theta_error": phi[:, -1],
         "final_error": np.max(np.abs(final), axis=1),
@@ -262,7 +319,7 @@ def energy_used(t, states, u) -> float | np.ndarray:
     states = np.asarray(states, dtype=float)
     u = np.asarray(u, dtype=float)
     if t.ndim != 1 or t.size < 2 or states.shape[-2:] != (t.size, 4) or u.shape != states.shape[:-1]:
-        raise ValueError(
+        raise InputError(
             f"expected t (N,), states (N, 4) or (B, N, 4), u (N,) or (B, N) with N >= 2; "
             f"got {t.shape}, {states.shape}, {u.shape}"
         )
@@ -271,7 +328,7 @@ def energy_used(t, states, u) -> float | np.ndarray:
     return float(work) if work.ndim == 0 else work
 
 
-def compute_metrics(t, states, u, *, x_ref: float = 0.0, threshold: float = _DEG) -> Metrics:
+def compute_metrics(t, states, u, *, x_ref: float = 0.0, threshold: float = _DEG, basis: str = "grid") -> Metrics:
     """The :class:`Metrics` of one run (definitions in :mod:`pendulum.simulation._metrics`).
 
     Parameters
@@ -286,6 +343,10 @@ def compute_metrics(t, states, u, *, x_ref: float = 0.0, threshold: float = _DEG
         Commanded cart position, m.
     threshold : float
         Smallest swing counted by ``oscillations``, rad (default 1 degree).
+    basis : {"grid", "steps"}
+        What the samples are: an output grid, or an integrator's steps and dense output (then the peaks
+        and crossing times are refined between samples, see :func:`metric_arrays`); kept as
+        ``Metrics.basis``.
 
     Returns
     -------
@@ -309,10 +370,18 @@ def compute_metrics(t, states, u, *, x_ref: float = 0.0, threshold: float = _DEG
     states = np.asarray(states, dtype=float)
     u = np.asarray(u, dtype=float)
     if t.ndim != 1 or t.size < 2 or states.shape != (t.size, len(STATE_NAMES)) or u.shape != t.shape:
-        raise ValueError(
+        raise InputError(
             f"expected t (N,), states (N, 4), u (N,) with N >= 2; got {t.shape}, {states.shape}, {u.shape}"
         )
-    return metrics_at(metric_arrays(t, states[None], u[None], x_ref, threshold=threshold), 0)
+    if basis not in ("grid", "steps"):
+        raise InputError(f"basis must be 'grid' or 'steps', got {basis!r}")
+    arrays = metric_arrays(t, states[None], u[None], x_ref, threshold=threshold, refine=basis == "steps")
+    return replace(metrics_at(arrays, 0), basis=basis)
+
+
+def undefined_metrics(basis: str = "grid") -> Metrics:
+    """The :class:`Metrics` of a run with fewer than two samples (it stopped at t = 0): NaN, and -1 for counts."""
+    return Metrics(**{name: -1 if name in _INTEGER else math.nan for name in METRIC_NAMES}, basis=basis)
 
 
 def metrics_at(arrays: dict[str, np.ndarray], i: int) -> Metrics:

@@ -1,33 +1,25 @@
 """Single runs of any closed loop: :func:`simulate` and the :class:`Trajectory` it returns.
 
-The right-hand side is the composed closed loop ``f(x, u(x))`` of the
-controller (:func:`pendulum.model.closed_loop_of`); nothing here re-derives
-the model.  The default integrator is ``"auto"`` where a C compiler is found
-(DOP853, switching to SciPy's variable-order BDF where the run is stiff),
-else CVODES (BDF with Newton iterations and the exact Jacobian from CasADi's
-algorithmic differentiation); ``method="rk4"`` is the fixed-step classical
-Runge-Kutta scheme also used by :func:`pendulum.simulate_batch`;
-``method="dopri5"``, ``"dop853"`` and ``"auto"`` are the adaptive methods of
-:mod:`pendulum.simulation._adaptive` in compiled C.
+The right-hand side is the composed closed loop ``f(x, u(x))`` of the controller
+(:func:`pendulum.model.closed_loop_of`); nothing here re-derives the model.  The method is one object of
+:data:`pendulum.simulation.METHODS`, the default :func:`~pendulum.simulation.default_method` (as for
+batches); a run is integrated by the same driver as a batch of one (:mod:`pendulum.simulation._driver`)
+and ends with one of the statuses of :data:`pendulum.simulation.STATUSES`, and a message.
 """
 
 from __future__ import annotations
 
 import math
-import re
-import warnings
 from dataclasses import dataclass, field
-from functools import lru_cache
 from typing import TYPE_CHECKING
 
 import casadi as ca
 import numpy as np
 
 from pendulum._validate import finite_array, limit, real_number
-from pendulum.errors import SimulationError
+from pendulum.errors import InputError, InputTypeError
 from pendulum.model import (
     STATE_NAMES,
-    ClosedLoop,
     Controller,
     Params,
     Unified,
@@ -37,73 +29,20 @@ from pendulum.model import (
     evaluate_function,
 )
 from pendulum.simulation import _adaptive
-from pendulum.simulation._adaptive import (
-    ADAPTIVE_METHODS,
-    _available_compiler,
-    _compiler_for,
-    _force,
-    _run_one,
-)
-from pendulum.simulation._cache import CompilerError
-from pendulum.simulation._compiled import rk4_graph, track_events
-from pendulum.simulation._limits import (
-    AccuracyWarning,
-    check_max_steps,
-    check_output_size,
-    check_steps,
-    rk4_unstable,
-    tolerance_problems,
-)
+from pendulum.simulation._driver import drive
+from pendulum.simulation._limits import check_output_size
+from pendulum.simulation._methods import Method, Runs, default_method, method_named
+from pendulum.simulation._status import Tolerance, diagnose, status_message, statuses, wrap_angle
 
 if TYPE_CHECKING:
     from pendulum.simulation._metrics import Metrics
 
-__all__ = ["MAX_ANGLE", "METHODS", "Trajectory", "check_track_limit", "rk4_grid", "simulate", "wrap_angle"]
-
-#: Integration methods accepted by :func:`simulate`.
-METHODS = ("cvodes", "rk4", *ADAPTIVE_METHODS)
-
-# Why an adaptive run stopped, by its status (see pendulum.simulation._adaptive.RUN_STATUSES).
-_ADAPTIVE_FAILURES = {
-    "non-finite": "the state or its derivative became non-finite",
-    "max_steps": "max_steps = {max_steps} steps were not enough",
-    "step_too_small": "the step size fell below the resolution of t",
-}
-# What to change after a failed run, in the API's names (a SimulationError keeps the parts of its message as
-# attributes, so that the command line can name its own options instead: it has no max_steps).
-_REMEDIES = {
-    "max_steps": "raise max_steps, loosen rtol/atol or shorten t_final",
-    None: "try other gains or initial state, a shorter t_final, or looser tolerances",
-}
+__all__ = ["MAX_ANGLE", "Trajectory", "check_track_limit", "simulate", "wrap_angle"]
 
 #: Largest |theta0| accepted, rad: beyond it float64 resolves the angle worse than 1e-10 rad.
 MAX_ANGLE = 1e6
 
 _N = len(STATE_NAMES)
-
-
-def wrap_angle(theta):
-    """The angle wrapped into [-pi, pi), so that 0 is upright whatever the number of turns.
-
-    Parameters
-    ----------
-    theta : float or array_like
-        Angle(s) from upright, rad.
-
-    Returns
-    -------
-    numpy.ndarray
-        Same shape, in [-pi, pi).
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> float(wrap_angle(2 * np.pi + 0.1).round(12))
-    0.1
-    >>> float(wrap_angle(np.pi))
-    -3.141592653589793
-    """
-    return np.mod(np.asarray(theta, dtype=float) + np.pi, 2 * np.pi) - np.pi
 
 
 class _ComputedOnce:
@@ -155,18 +94,24 @@ class Trajectory:
     u_max : float or None
         The force limit the run was simulated under, N (None: none).
     status : str
-        ``"ok"``; ``"off-track"`` if the cart left the track ``|x| <= x_max``
-        (the trajectory then ends at the event, on the track's edge);
-        ``"inaccurate"`` if the run was made at settings that cannot give a
-        meaningful result (a tolerance above
-        :data:`pendulum.simulation.MAX_TOLERANCE`, an RK4 step beyond the
-        stability limit of the closed loop): see :attr:`warnings`.
+        How the run ended, one of :data:`pendulum.simulation.STATUSES`:
+        ``"converged"``, ``"unsettled"``, ``"diverged"``, ``"non-finite"``,
+        ``"off-track"``, ``"failed"`` or ``"inaccurate"``; :attr:`message`
+        says what it means for this run and what to change.  A run that
+        stopped before ``t_final`` (diverged, non-finite, off-track, failed)
+        ends there: its output times before the stop, then the stop itself.
+    message : str
+        One sentence on how the run ended, with the remedy that fits.
+    tolerance : Tolerance
+        The thresholds that classified the end of the run.
     x_max : float or None
         The track's half-length the run was simulated on, m (None: no track).
     info : dict
-        Solver statistics (CVODES, DOPRI5, DOP853: steps ``nsteps``, RHS
-        evaluations ``nfevals``, error-test failures ``netfails``; RK4: the
-        step used and the number of steps); ``"warnings"``, the messages of
+        Solver statistics (adaptive methods and CVODES: steps ``nsteps``, RHS
+        evaluations ``nfevals``, error-test failures ``netfails``, and for
+        ``"bdf"``/``"auto"`` Jacobian evaluations ``njevals``; RK4: the step
+        ``h`` used and the number of ``steps``); ``t_reached``, where the run
+        stopped; ``"warnings"``, the messages of
         the :class:`~pendulum.simulation.AccuracyWarning` of the run, if any.
 
     Examples
@@ -185,13 +130,47 @@ class Trajectory:
     method: str
     info: dict = field(default_factory=dict, compare=False)
     u_max: float | None = None
-    status: str = "ok"
+    status: str = "converged"
     x_max: float | None = None
+    message: str = ""
+    tolerance: Tolerance = Tolerance()
+    # The run's accepted steps and dense-output samples (t, states), or a zero-argument callable that integrates
+    # them (None: the method has none; the metrics then come from the output grid).
+    samples: tuple | None = field(default=None, repr=False, compare=False)
 
     def __getstate__(self) -> dict:
         state = dict(self.__dict__)
         state["_u"] = self.u  # pickle the force, not the callable that computes it
+        state["samples"] = self._samples()  # and the samples, not the run that integrates them
         return state
+
+    @property
+    def success(self) -> bool:
+        """Whether the integration reached ``t_final`` (status converged, unsettled or inaccurate)."""
+        return self.status in ("converged", "unsettled", "inaccurate")
+
+    def describe(self, option: str = "") -> str:
+        """:attr:`message`, with the settings its remedy names spelled as the API does (``option=""``) or as
+        the command line does (``option="--"``: ``--max-steps``, ``--rtol``, ``--method auto``).
+
+        Examples
+        --------
+        >>> traj = simulate([0.01, 3.141592653589793, 0, 0], 10.0, method="dop853", max_steps=10)
+        >>> traj.describe(option="--").split("; ")[-1]
+        'raise --max-steps, loosen --rtol/--atol or shorten --t-final'
+        """
+        info = self.info
+        return status_message(
+            self.status, info.get("stop", "ok"), t_reached=info.get("t_reached", float(self.t[-1])),
+            t_final=info.get("t_final", float(self.t[-1])), final=self.states[-1], x_ref=float(self.controller.x_ref),
+            tolerance=self.tolerance, method=self.method, max_steps=info.get("max_steps"), x_max=self.x_max,
+            diagnosis=info.get("diagnosis"), detail=info.get("detail"), option=option,
+        )  # fmt: skip
+
+    def _samples(self) -> tuple[np.ndarray, np.ndarray] | None:
+        if callable(self.samples):
+            object.__setattr__(self, "samples", self.samples())
+        return self.samples
 
     def __repr__(self) -> str:
         # Short: the run in one line, not its arrays (a 20 s run printed 2001 x 4 numbers)
@@ -236,16 +215,34 @@ class Trajectory:
     def metrics(self, **options) -> Metrics:
         """The metrics of this run; see :func:`pendulum.simulation.compute_metrics` for definitions and options.
 
+        With an adaptive method they come from the run's accepted steps and its dense output (8 samples per
+        step; peaks refined on a parabola through the samples around them), so they do not depend on
+        ``n_points``; with CVODES and RK4 from the output grid.  ``Metrics.basis`` says which.
+
         Examples
         --------
-        >>> traj = simulate([0.01, 3.141592653589793, 0, 0], 20.0)
-        >>> m = traj.metrics()
-        >>> bool(m.swing_up_time < 2.0)
-        True
-        """
-        from pendulum.simulation._metrics import compute_metrics
+        Case 1's peak force, at 11 output times as at 2001:
 
-        return compute_metrics(self.t, self.states, self.u, x_ref=self.controller.x_ref, **options)
+        >>> coarse = simulate([0.01, 3.141592653589793, 0, 0], 20.0, n_points=11).metrics()
+        >>> fine = simulate([0.01, 3.141592653589793, 0, 0], 20.0, n_points=2001).metrics()
+        >>> round(coarse.peak_u, 1) == round(fine.peak_u, 1), coarse.basis
+        (True, 'steps')
+        """
+        from pendulum.simulation._metrics import compute_metrics, undefined_metrics
+
+        samples = self._samples()
+        if samples is None:
+            if self.t.size < 2:
+                return undefined_metrics("grid")
+            return compute_metrics(self.t, self.states, self.u, x_ref=self.controller.x_ref, **options)
+        t, states = samples
+        if t.size < 2:
+            return undefined_metrics("steps")
+        loop = closed_loop_of(self.controller, u_max=self.u_max)
+        gains = np.asarray(self.controller.vector(), dtype=float)[None]
+        with np.errstate(all="ignore"):
+            u = force_along(loop.force, states[None], gains, self.params.vector()[None])[0]
+        return compute_metrics(t, states, u, x_ref=self.controller.x_ref, basis="steps", **options)
 
 
 def check_angles(states: np.ndarray, name: str = "x0") -> None:
@@ -254,7 +251,7 @@ def check_angles(states: np.ndarray, name: str = "x0") -> None:
     theta = np.abs(np.atleast_2d(states)[:, STATE_NAMES.index("theta")])
     if theta.size and theta.max() > MAX_ANGLE:
         worst = float(np.atleast_2d(states)[int(np.argmax(theta)), STATE_NAMES.index("theta")])
-        raise ValueError(
+        raise InputError(
             f"{name}: theta = {worst:.6g} rad is beyond {MAX_ANGLE:g} rad, where float64 no longer "
             "resolves the angle; wrap it into [-pi, pi) first (pendulum.wrap_angle)"
         )
@@ -263,7 +260,7 @@ def check_angles(states: np.ndarray, name: str = "x0") -> None:
 def _x0(x0) -> np.ndarray:
     array = finite_array("x0", x0, f"of shape ({_N},)")
     if array.shape != (_N,):
-        raise ValueError(f"x0 must have shape ({_N},) ordered [{', '.join(STATE_NAMES)}], got shape {array.shape}")
+        raise InputError(f"x0 must have shape ({_N},) ordered [{', '.join(STATE_NAMES)}], got shape {array.shape}")
     check_angles(array)
     return np.array(array, dtype=float, order="C")  # a contiguous copy, safe to hand to CasADi buffers
 
@@ -271,303 +268,15 @@ def _x0(x0) -> np.ndarray:
 def _positive(name: str, value) -> float:
     value = real_number("simulate", name, value)
     if value <= 0:
-        raise ValueError(f"{name} must be positive, got {value!r}")
+        raise InputError(f"{name} must be positive, got {value!r}")
     return value
 
 
 def _n_points(n_points) -> int:
     if isinstance(n_points, bool) or not isinstance(n_points, (int, np.integer)) or n_points < 2:
-        raise ValueError(f"n_points must be an integer >= 2, got {n_points!r}")
+        raise InputError(f"n_points must be an integer >= 2, got {n_points!r}")
     check_output_size(1, int(n_points))
     return int(n_points)
-
-
-def rk4_grid(t_final: float, n_points: int, dt: float) -> tuple[int, float]:
-    """Steps per output interval and the step actually used by the RK4 paths.
-
-    Each of the ``n_points - 1`` output intervals is cut into
-    ``ceil(interval / dt)`` equal steps, so the step used is ``dt`` or
-    slightly less, and every output time is hit exactly.
-
-    Parameters
-    ----------
-    t_final : float
-        End time, s.
-    n_points : int
-        Number of output times over [0, t_final].
-    dt : float
-        Largest step wanted, s.
-
-    Returns
-    -------
-    tuple of (int, float)
-        Steps per output interval, and the step.
-
-    Raises
-    ------
-    ValueError
-        If the run would take more than :data:`pendulum.simulation.MAX_RK4_STEPS` steps.
-
-    Examples
-    --------
-    >>> rk4_grid(10.0, 2, 1e-3)
-    (10000, 0.001)
-    >>> rk4_grid(1.0, 4, 0.1)[0]
-    4
-    """
-    check_steps(t_final, dt)
-    interval = t_final / (n_points - 1)
-    steps = max(1, math.ceil(interval / dt * (1 - 1e-12)))
-    return steps, interval / steps
-
-
-def rk4_stability_problem(
-    loop: ClosedLoop, state0: np.ndarray, gains: np.ndarray, plant: np.ndarray, h: float, x_ref: float
-) -> str | None:
-    """The message when the RK4 step is beyond the stability limit of a mode near the run, else None.
-
-    The modes are the eigenvalues of the closed-loop Jacobian (CasADi's algorithmic differentiation) at
-    the initial state and at the upright and hanging states at ``x_ref``; see :func:`rk4_unstable`.
-    """
-    points = np.array([state0, [x_ref, 0.0, 0.0, 0.0], [x_ref, math.pi, 0.0, 0.0]])
-    with np.errstate(all="ignore"):
-        (jacobians,) = evaluate_function(loop.jacobian, points, gains, plant)
-        bad, largest, fastest = rk4_unstable(jacobians, h)
-    if not bad.any():
-        return None
-    return (
-        f"RK4 step h = {h:.3g} s is beyond the stability limit {largest:.3g} s of the "
-        f"fastest mode near this run (|lambda| = {fastest:.3g} 1/s); the result may be meaningless: "
-        "use a smaller dt"
-    )
-
-
-@lru_cache(maxsize=128)  # bounded: sweeps over plants or horizons must not grow memory without end
-def _cvodes(loop: ClosedLoop, t_final: float, n_points: int, rtol: float, atol: float, max_steps: int) -> ca.Function:
-    """CVODES on the composed closed loop with the output grid baked in; one per configuration."""
-    k = loop.n_gains
-    x, p = ca.SX.sym("x", _N), ca.SX.sym("p", k + loop.rhs.nnz_in(2))  # p = [gains (k), params]
-    grid = np.linspace(0.0, t_final, n_points)[1:]
-    return ca.integrator(
-        "pendulum_cvodes", "cvodes", {"x": x, "p": p, "ode": loop.rhs(x, p[:k], p[k:])}, 0.0, list(grid),
-        _cvodes_options(rtol, atol, max_steps),
-    )  # fmt: skip
-
-
-def _cvodes_options(rtol: float, atol: float, max_steps: int) -> dict:
-    """The options of every CVODES integrator here."""
-    return {
-        "reltol": rtol,
-        "abstol": atol,
-        "max_num_steps": max_steps,
-        "disable_internal_warnings": True,
-        "show_eval_warnings": False,  # a non-finite state is reported once, as a SimulationError
-    }
-
-
-@lru_cache(maxsize=128)
-def _cvodes_span(loop: ClosedLoop, rtol: float, atol: float, max_steps: int) -> ca.Function:
-    """CVODES over one span of any length T: the ODE in s = t / T on [0, 1], T the last parameter.
-
-    So that the track event of a CVODES run can be located inside an output interval by root finding
-    over T, with one integrator (a CasADi integrator has its output times built in)."""
-    k = loop.n_gains
-    x, p = ca.SX.sym("x", _N), ca.SX.sym("p", k + loop.rhs.nnz_in(2) + 1)  # p = [gains, params, T]
-    ode = p[-1] * loop.rhs(x, p[:k], p[k:-1])
-    options = _cvodes_options(rtol, atol, max_steps)
-    return ca.integrator("pendulum_cvodes_span", "cvodes", {"x": x, "p": p, "ode": ode}, 0.0, 1.0, options)
-
-
-# Output intervals of one CVODES integrator.  A CasADi integrator keeps its output grid and builds its
-# output buffers in the grid's size (about 145 bytes per output time at its peak, 62 kept: a 2e6-point run
-# took 290 MB to build its integrator), so a longer run is integrated in spans of this many output
-# intervals, each from the last state of the one before (CVODES restarts there).
-_CVODES_CHUNK = 65_536
-
-
-@lru_cache(maxsize=16)
-def _cvodes_chunk(loop: ClosedLoop, outputs: int, rtol: float, atol: float, max_steps: int) -> ca.Function:
-    """CVODES over a span of ``outputs`` equal output intervals of any total length T: the ODE in s = t / T
-    on [0, 1], output at s = j / outputs, T the last parameter."""
-    k = loop.n_gains
-    x, p = ca.SX.sym("x", _N), ca.SX.sym("p", k + loop.rhs.nnz_in(2) + 1)  # p = [gains, params, T]
-    grid = [j / outputs for j in range(1, outputs + 1)]
-    ode = p[-1] * loop.rhs(x, p[:k], p[k:-1])
-    options = _cvodes_options(rtol, atol, max_steps)
-    return ca.integrator("pendulum_cvodes_chunk", "cvodes", {"x": x, "p": p, "ode": ode}, 0.0, grid, options)
-
-
-def _cvodes_run(
-    loop: ClosedLoop, t_final: float, state0: np.ndarray, gains: np.ndarray, plant: np.ndarray, rtol: float,
-    atol: float, max_steps: int, out: np.ndarray,
-) -> dict:  # fmt: skip
-    """CVODES from t = 0 over ``out.shape[0]`` equal output intervals to ``t_final``, into ``out`` (n_out, 4);
-    the solver's statistics, or a SimulationError at the time reached."""
-    n_out = out.shape[0]
-    if n_out <= _CVODES_CHUNK:
-        spans = [(0, n_out, _cvodes(loop, t_final, n_out + 1, rtol, atol, max_steps), None)]
-    else:
-        interval = t_final / n_out
-        spans = [
-            (a, min(n_out, a + _CVODES_CHUNK), None, (min(n_out, a + _CVODES_CHUNK) - a) * interval)
-            for a in range(0, n_out, _CVODES_CHUNK)
-        ]
-    base = np.concatenate([gains, plant])
-    totals = dict.fromkeys(("nsteps", "nfevals", "netfails"), 0)
-    start_state = state0
-    for a, b, integrator, length in spans:
-        if integrator is None:
-            integrator = _cvodes_chunk(loop, b - a, rtol, atol, max_steps)
-        # Evaluate through a CasADi buffer: CVODES writes the (4, n) column-major output straight into the
-        # rows of `out` (row-major (n, 4)), with no DM conversions.
-        buffer, run = integrator.buffer()
-        p_vector = base if length is None else np.append(base, length)
-        buffer.set_arg(0, memoryview(start_state))
-        buffer.set_arg(2, memoryview(p_vector))
-        buffer.set_res(0, memoryview(out[a:b]))
-        try:
-            run()
-        except RuntimeError as error:
-            found = re.search(r'returned "(\w+)"', str(error))
-            reason = f"CVODES returned {found.group(1)}" if found else str(error).splitlines()[-1]
-            if found and "RHSFUNC" in found.group(1):  # the closed loop evaluated to NaN/inf (a failed law)
-                reason = f"the state or its derivative became non-finite ({reason})"
-            tcur = float(buffer.stats().get("tcur", 0.0))  # the last output time reached
-            t_reached = tcur if length is None else a * (t_final / n_out) + tcur * length
-            raise _failure(reason, t_reached, t_final, "CVODES") from None
-        stats = buffer.stats()
-        for key in totals:
-            totals[key] += stats[key]
-        start_state = out[b - 1].copy()
-    return totals
-
-
-# Points at which a CVODES output interval that may hold a track crossing is sampled (as the adaptive
-# driver samples its steps), and the Illinois iterations of the crossing's time.
-_TRACK_SAMPLES, _TRACK_ITERATIONS = 8, 60
-
-
-def _cvodes_track_event(
-    loop: ClosedLoop, t: np.ndarray, states: np.ndarray, gains: np.ndarray, plant: np.ndarray, x_max: float,
-    rtol: float, atol: float, max_steps: int,
-) -> tuple[float, np.ndarray] | None:  # fmt: skip
-    """Where a CVODES run first leaves the track ``|x| <= x_max``, or None.
-
-    An output interval is searched when its end is off the track or when the cubic Hermite bound
-    ``max(|x0|, |x1|) + 4/27 h (|xdot0| + |xdot1|)`` of x over it, with a safety factor of 3, reaches
-    ``x_max`` (the adaptive driver's rule); the first such interval with a sampled point off the track
-    brackets the crossing, which the Illinois method locates by integrating from the interval's start for
-    a trial duration (:func:`_cvodes_span`), to 1e-14 s or 60 iterations."""
-    x, xdot = np.abs(states[:, 0]), np.abs(states[:, 2])
-    h = np.diff(t)
-    bound = np.maximum(x[:-1], x[1:]) + 3.0 * 4.0 / 27.0 * h * (xdot[:-1] + xdot[1:])
-    suspects = np.flatnonzero((x[1:] > x_max) | (bound >= x_max))
-    if suspects.size == 0:
-        return None
-    span = _cvodes_span(loop, rtol, atol, max_steps)
-    base = np.concatenate([gains, plant])
-
-    def state_after(i: int, duration: float) -> np.ndarray:
-        if duration == 0.0:
-            return states[i]
-        return np.asarray(span(x0=states[i], p=np.append(base, duration))["xf"]).ravel()
-
-    for i in suspects:
-        lo, x_lo = 0.0, states[i]
-        hi = x_hi = None
-        for k in range(1, _TRACK_SAMPLES + 1):
-            trial = h[i] * k / _TRACK_SAMPLES
-            point = states[i + 1] if k == _TRACK_SAMPLES else state_after(i, trial)
-            if not abs(point[0]) <= x_max:
-                hi, x_hi = trial, point
-                break
-            lo, x_lo = trial, point
-        if hi is None:
-            continue
-        side = 1.0 if x_hi[0] > 0 else -1.0
-        g_lo, g_hi = side * x_lo[0] - x_max, side * x_hi[0] - x_max  # g_lo <= 0 < g_hi
-        kept = 0
-        for _ in range(_TRACK_ITERATIONS):
-            if hi - lo <= 1e-14:
-                break
-            trial = hi - g_hi * (hi - lo) / (g_hi - g_lo)
-            if not lo < trial < hi:
-                trial = 0.5 * (lo + hi)
-            point = state_after(i, trial)
-            g = side * point[0] - x_max
-            if g <= 0.0:
-                lo, x_lo, g_lo = trial, point, g
-                g_hi = 0.5 * g_hi if kept == 1 else g_hi
-                kept = 1
-            else:
-                hi, x_hi, g_hi = trial, point, g
-                g_lo = 0.5 * g_lo if kept == -1 else g_lo
-                kept = -1
-        if -g_lo < g_hi and lo > 0.0:
-            return float(t[i] + lo), x_lo
-        return float(t[i] + hi), x_hi
-    return None
-
-
-# Rows per call of evaluate_function in force_along: it materialises the shared gains and plant once per
-# row (12 numbers, 3x the state), so a long run is evaluated in pieces of this many rows.
-_FORCE_ROWS = 65_536
-
-
-def force_along(force: ca.Function, states: np.ndarray, gains: np.ndarray, plants: np.ndarray) -> np.ndarray:
-    """The force (B, N) of a closed loop's ``force`` Function along states (B, N, 4) of runs with gains (B, k) and
-    plants (B, 6), evaluated in pieces of at most 65,536 rows (so the temporaries stay small)."""
-    batch, n = states.shape[:2]
-    u = np.empty((batch, n))
-    runs = max(1, _FORCE_ROWS // n)
-    for a in range(0, batch, runs):
-        b = min(batch, a + runs)
-        if b - a == 1:
-            for start in range(0, n, _FORCE_ROWS):
-                rows = states[a, start : start + _FORCE_ROWS]
-                (v,) = evaluate_function(force, rows, gains[a], plants[a])
-                u[a, start : start + rows.shape[0]] = v.reshape(-1)
-        else:
-            (v,) = evaluate_function(
-                force, states[a:b].reshape(-1, _N), np.repeat(gains[a:b], n, axis=0), np.repeat(plants[a:b], n, axis=0)
-            )
-            u[a:b] = v.reshape(b - a, n)
-    return u
-
-
-# Output intervals per call of the RK4 graph of one run.  CasADi's mapaccum over N outputs costs memory and
-# build time in N (one call over 2e6 outputs: 7 GB and 40 s), so a longer run is integrated in calls of this
-# many outputs, each starting from the last state of the one before (the same steps, bit for bit).
-_RK4_CHUNK = 4096
-
-
-def _rk4_chunks(
-    loop: ClosedLoop, steps: int, state0: np.ndarray, gains: np.ndarray, plant: np.ndarray, h: float,
-    x_max: float | None, out: np.ndarray,
-) -> np.ndarray | None:  # fmt: skip
-    """RK4 over ``out.shape[0]`` output intervals of ``steps`` steps each, into ``out`` (n_out, 4), in chunks.
-
-    With ``x_max``, the tracked graph (a run stops at the track's edge; later outputs repeat the state after
-    the crossing step) and the event record ``[off, steps, x_prev]`` of the whole run, for :func:`track_events`;
-    else None."""
-    n_out, done, taken = out.shape[0], 0, 0.0
-    state, record = state0, None
-    while done < n_out:
-        k = min(_RK4_CHUNK, n_out - done)
-        if x_max is None:
-            out[done : done + k] = np.asarray(rk4_graph(loop, steps, k)(state, gains, plant, h)).T
-        else:
-            X, E = rk4_graph(loop, steps, k, track=True)(state, gains, plant, h, x_max)
-            out[done : done + k] = np.asarray(X).T
-            record = np.asarray(E).ravel().copy()
-            record[1] += taken
-            taken = record[1]
-            if record[0] == 1:  # off the track: the state is frozen from here on
-                out[done + k :] = out[done + k - 1]
-                return record
-        state = out[done + k - 1].copy()
-        done += k
-    return record
 
 
 def check_force_limit(u_max, owner: str = "simulate") -> float | None:
@@ -609,24 +318,30 @@ def _until_event(t: np.ndarray, states: np.ndarray, t_event: float, state_event:
     return np.append(t[:keep], t_event), np.concatenate([states[:keep], state_event[None, :]])
 
 
-def _failure(message: str, t_reached: float, t_final: float, method: str, cause: str | None = None) -> SimulationError:
-    """The SimulationError of a failed run; ``where``, ``reason`` and ``cause`` (``"max_steps"`` or None) are kept
-    as attributes."""
-    where = f"{method} integration failed at t = {t_reached:.6g} s (of {t_final:g} s)"
-    error = SimulationError(f"{where}: {message}; {_REMEDIES[cause]}", t_reached)
-    error.where, error.reason, error.cause = where, message, cause
-    return error
+# Rows per call of evaluate_function in force_along: it materialises the shared gains and plant once per
+# row (12 numbers, 3x the state), so a long run is evaluated in pieces of this many rows.
+_FORCE_ROWS = 65_536
 
 
-def _only_for(method: str, **given) -> None:
-    """Reject options that the chosen method would silently ignore."""
-    ignored = [name for name, value in given.items() if value is not None]
-    if ignored:
-        other = "method='rk4' only" if method != "rk4" else "method='cvodes' only (or 'auto', 'dopri5', 'dop853')"
-        raise ValueError(
-            f"{', '.join(ignored)} {'applies' if len(ignored) == 1 else 'apply'} to {other}; "
-            f"method='{method}' would ignore {'it' if len(ignored) == 1 else 'them'}"
-        )
+def force_along(force: ca.Function, states: np.ndarray, gains: np.ndarray, plants: np.ndarray) -> np.ndarray:
+    """The force (B, N) of a closed loop's ``force`` Function along states (B, N, 4) of runs with gains (B, k) and
+    plants (B, 6), evaluated in pieces of at most 65,536 rows (so the temporaries stay small)."""
+    batch, n = states.shape[:2]
+    u = np.empty((batch, n))
+    runs = max(1, _FORCE_ROWS // n)
+    for a in range(0, batch, runs):
+        b = min(batch, a + runs)
+        if b - a == 1:
+            for start in range(0, n, _FORCE_ROWS):
+                rows = states[a, start : start + _FORCE_ROWS]
+                (v,) = evaluate_function(force, rows, gains[a], plants[a])
+                u[a, start : start + rows.shape[0]] = v.reshape(-1)
+        else:
+            (v,) = evaluate_function(
+                force, states[a:b].reshape(-1, _N), np.repeat(gains[a:b], n, axis=0), np.repeat(plants[a:b], n, axis=0)
+            )
+            u[a:b] = v.reshape(b - a, n)
+    return u
 
 
 def simulate(
@@ -640,9 +355,10 @@ def simulate(
     atol: float | None = None,
     n_points: int = 2001,
     dt: float | None = None,
-    max_steps: int = 100_000,
+    max_steps: int | None = None,
     u_max: float | None = None,
     x_max: float | None = None,
+    tolerance: Tolerance = Tolerance(),
 ) -> Trajectory:
     """Simulate the pendulum on a cart under a controller (default: the paper's law (9)).
 
@@ -657,91 +373,69 @@ def simulate(
         The plant (default: the paper's).
     controller : Controller
         Any controller (default: law (9) with the paper's gains, x_ref = 0).
-    method : {None, "auto", "dop853", "dopri5", "cvodes", "rk4"}
-        None (the default): ``"auto"`` where a C compiler is found (at equal
-        accuracy the fastest here, see the README's benchmarks), else
-        ``"cvodes"``; the method used is ``Trajectory.method``.
-        ``"auto"``: DOP853 while the run is not stiff, SciPy's variable-order
-        BDF (exact Jacobian) where it is, as DOP853's own stages detect it
-        (``info["njevals"]`` counts the Jacobians); until it first switches
-        it takes exactly DOP853's steps.
-        ``"cvodes"``: variable-step BDF with error control ``rtol``/``atol``,
-        for stiff cases.
-        ``"rk4"``: fixed-step classical Runge-Kutta with step ``dt`` (or
-        slightly less, see :func:`rk4_grid`).
-        ``"dopri5"``, ``"dop853"``: adaptive explicit Runge-Kutta pairs of
-        order 5(4) and 8(5,3) in compiled C with error control
-        ``rtol``/``atol``, the output times reached by dense output (see
-        :func:`pendulum.simulation.integrate_adaptive`); they need a C compiler.
+    method : str, optional
+        A name of :data:`pendulum.simulation.METHODS` (``pendulum.simulation.METHODS[name]`` describes
+        it).  None (the default): :func:`pendulum.simulation.default_method`, ``"auto"`` where a C
+        compiler is found, else ``"cvodes"``; the same default as :func:`pendulum.simulate_batch`,
+        the studies and the command line.  The method used is ``Trajectory.method``.
+
+        - ``"auto"``: DOP853 while the run is not stiff, SciPy's variable-order BDF (exact Jacobian)
+          where it is, as DOP853's own stages detect it; until it first switches it takes exactly
+          DOP853's steps.
+        - ``"dop853"``, ``"dopri5"``: the explicit Dormand-Prince pairs 8(5,3) and 5(4), dense output.
+        - ``"bdf"``: SciPy's variable-order BDF alone, step for step.
+        - ``"cvodes"``: SUNDIALS CVODES (BDF, Newton on the exact Jacobian); needs no compiler.
+        - ``"rk4"``, ``"rk4-numpy"``: classical fixed-step Runge-Kutta with step ``dt``.
     rtol, atol : float, optional
-        Relative and absolute tolerances (> 0; default 1e-8 each), with
-        SciPy's meaning for ``"dopri5"``/``"dop853"``/``"auto"`` (``rtol`` at least
-        2.2e-14).  Not for ``"rk4"``.
+        Relative and absolute tolerances of the adaptive methods (> 0; default 1e-8 each), with
+        SciPy's meaning (``rtol`` at least 2.2e-14).  Not for RK4.
     n_points : int
-        Number of output times, evenly spaced over [0, t_final] (>= 2).
+        Number of output times, evenly spaced over [0, t_final] (>= 2).  The metrics of an
+        adaptive run do not depend on it (see :meth:`Trajectory.metrics`).
     dt : float, optional
-        RK4 step, s (> 0; default 1e-3).  Only for ``"rk4"``.
-    max_steps : int
-        Step limit: for ``"cvodes"`` between two output times, for
-        ``"dopri5"``/``"dop853"``/``"auto"`` over the whole run (accepted and rejected
-        steps).  Not used by ``"rk4"``.
+        RK4 step, s (> 0; default 1e-3; the step used is ``dt`` or slightly less, see
+        :func:`pendulum.simulation.rk4_grid`).  Only for RK4.
+    max_steps : int, optional
+        Step limit (default 100000): over the whole run for the compiled adaptive methods (accepted
+        and rejected steps), between two output times for CVODES.  Not for RK4.
     u_max : float, optional
-        Force limit, N (> 0): the controller's force is clipped to
-        ``[-u_max, u_max]`` in the composed closed loop, so the saturated law
-        is what is simulated (and ``Trajectory.u`` is the clipped force).
+        Force limit, N (> 0): the controller's force is clipped to ``[-u_max, u_max]`` in the composed
+        closed loop, so the saturated law is what is simulated (``Trajectory.u`` is the clipped force).
+        A NaN or infinite force passes through unclipped (and the run is "non-finite").
     x_max : float, optional
-        Half-length of the track, centred at x = 0, m (> 0; None or
-        ``math.inf``: no track).  A run whose cart first reaches ``|x| >
-        x_max`` does not raise: it ends there, with ``Trajectory.status ==
-        "off-track"``, its output times before the event and then the event
-        time, and its last state on the edge.  ``"dopri5"``/``"dop853"``/``"auto"``
-        locate the event in the step by dense output (see
-        :func:`pendulum.simulation.integrate_adaptive`); ``"rk4"`` checks
-        after each step and locates the crossing within the step by cubic
-        Hermite interpolation (:func:`pendulum.simulation.track_events`), so
-        an excursion shorter than one step is not seen; ``"cvodes"`` searches
-        each output interval whose end is off the track or whose cubic
-        Hermite bound of x reaches it, and locates the crossing by root
-        finding over the length of a CVODES integration from the interval's
-        start (the same sampling rule as the adaptive methods).
+        Half-length of the track, centred at x = 0, m (> 0; None or ``math.inf``: no track).  A run whose
+        cart first reaches ``|x| > x_max`` ends there, status ``"off-track"``, its last state on the edge
+        (see ``pendulum.simulation.METHODS[name].events`` for how each method locates the crossing).
+    tolerance : Tolerance
+        The thresholds of the run's status: ``"converged"`` within them at ``t_final``; a run beyond
+        ``tolerance.runaway`` stops there, ``"diverged"``.
 
     Returns
     -------
     Trajectory
-        Times, states (theta not wrapped) and control force.
+        Times, states (theta not wrapped), control force, ``status`` and ``message``.  A run that
+        stopped early (diverged, non-finite, off-track, failed) ends where it stopped; nothing is raised
+        for how a run ended.
 
     Raises
     ------
-    TypeError
-        If ``params`` is not a Params or ``controller`` is not a controller.
-    ValueError
-        If ``x0`` is not 4 finite numbers, ``t_final``, ``dt``, ``rtol`` or
-        ``atol`` is not positive, ``n_points < 2``, the method is unknown, an
-        option is given that the method ignores, ``x_max`` is not positive,
-        is below ``|x0[0]|``, or the run exceeds a size
-        limit (:data:`pendulum.simulation.MAX_OUTPUT_VALUES`,
+    InputError
+        (A ValueError; :class:`~pendulum.errors.InputTypeError` for a wrong type.)  If ``x0`` is not 4
+        finite numbers, ``t_final``, ``dt``, ``rtol`` or ``atol`` is not positive, ``n_points < 2``, the
+        method is unknown, an option is given that the method ignores, ``x_max`` is not positive or is
+        below ``|x0[0]|``, or the run exceeds a size limit (:data:`pendulum.simulation.MAX_OUTPUT_VALUES`,
         :data:`pendulum.simulation.MAX_RK4_STEPS`).
-    SimulationError
-        If the integration fails (for ``"dopri5"``/``"dop853"``/``"auto"`` also when it
-        needs more than ``max_steps`` steps) or a state becomes non-finite;
-        the message and ``error.t_reached`` give the last time reached.
     CompilerError
-        For ``"dopri5"``/``"dop853"``/``"auto"`` asked for explicitly, if no C
-        compiler is found or it fails.  With the default method (None), a
-        compile that fails (a full disk, an unwritable cache, a broken
-        compiler) warns (RuntimeWarning, saying why) and the run uses
-        ``"cvodes"``.
+        For a compiled method asked for by name, if no C compiler is found or it fails.  With the default
+        method (None), a compile that fails warns (RuntimeWarning, saying why) and the run uses ``"cvodes"``.
 
     Warns
     -----
     AccuracyWarning
-        When ``rtol`` or ``atol`` is above :data:`pendulum.simulation.MAX_TOLERANCE`
-        (1e-2), or, with ``"rk4"``, when the step is beyond the stability limit
-        of a mode of the closed loop near the run (at the initial state, upright
-        or hanging at ``x_ref``: RK4's amplification ``|R(h lambda)|`` above 1
-        on a stable mode, or ``|h lambda| > 2.785`` on any other).  The run is
-        still made; its status is then ``"inaccurate"`` (unless it left the track)
-        and ``Trajectory.warnings`` holds the messages.
+        When ``rtol`` or ``atol`` is above :data:`pendulum.simulation.MAX_TOLERANCE` (1e-2), or, with RK4,
+        when the step is beyond the stability limit of a mode of the closed loop near the run.  The run is
+        still made; its status is then ``"inaccurate"`` where it would be converged or unsettled, and
+        ``Trajectory.warnings`` holds the messages.
 
     Examples
     --------
@@ -749,126 +443,117 @@ def simulate(
 
     >>> import numpy as np
     >>> traj = simulate([0.01, np.pi, 0, 0], 20.0, rtol=1e-10, atol=1e-10)
-    >>> traj.states.shape
-    (2001, 4)
-    >>> bool(abs(traj.theta_wrapped[-1]) < 1e-2)
+    >>> traj.states.shape, traj.method, traj.status
+    ((2001, 4), 'auto', 'converged')
+
+    The same run with CVODES, which needs no compiler:
+
+    >>> slow = simulate([0.01, np.pi, 0, 0], 20.0, method="cvodes", rtol=1e-10, atol=1e-10)
+    >>> bool(np.abs(slow.states - traj.states).max() < 1e-4)
     True
-
-    The same run with the adaptive DOP853 in compiled C:
-
-    >>> fast = simulate([0.01, np.pi, 0, 0], 20.0, method="dop853", rtol=1e-10, atol=1e-10)
-    >>> bool(np.abs(fast.states - traj.states).max() < 1e-4), fast.info["nsteps"] < 2000
-    (True, True)
 
     On a track of half-length 0.5 m the swing-up of case 1 takes the cart off it:
 
-    >>> short = simulate([0.01, np.pi, 0, 0], 20.0, method="dop853", x_max=0.5)
+    >>> short = simulate([0.01, np.pi, 0, 0], 20.0, x_max=0.5)
     >>> short.status, round(float(short.t[-1]), 4), round(float(short.x[-1]), 9)
     ('off-track', 0.2574, 0.5)
     """
-    defaulted = method is None
-    if method is None:
-        method = "auto" if _available_compiler() is not None else "cvodes"
-    if method not in METHODS:
-        raise ValueError(f"unknown method {method!r}; expected one of {', '.join(METHODS)}")
+    chosen = default_method() if method is None else method_named(method)
     params, controller = check_params(params), check_controller(controller)
+    if not isinstance(tolerance, Tolerance):
+        raise InputTypeError(f"tolerance must be a pendulum.Tolerance, got {type(tolerance).__name__}")
     state0 = _x0(x0)
     t_final = _positive("t_final", t_final)
     n_points = _n_points(n_points)
     u_max = check_force_limit(u_max)
     x_max = check_track_limit(x_max)
     if x_max is not None and abs(state0[0]) > x_max:
-        raise ValueError(f"x0: the cart starts off the track, |x| = {abs(state0[0]):g} m > x_max = {x_max:g} m")
+        raise InputError(f"x0: the cart starts off the track, |x| = {abs(state0[0]):g} m > x_max = {x_max:g} m")
+    settings = chosen.settings("simulate", rtol=rtol, atol=atol, max_steps=max_steps, dt=dt)
     loop = closed_loop_of(controller, u_max=u_max)
     gains, plant = np.asarray(controller.vector(), dtype=float), params.vector()
-    event = None  # (t, state) where the cart left the track
-    problems: list[str] = []  # settings at which the result cannot be trusted (status "inaccurate")
     t = np.arange(n_points, dtype=float)  # np.linspace(0, t_final, n_points) to the bit, without its overhead
     t *= t_final / (n_points - 1)
     t[-1] = t_final
     states = np.empty((n_points, _N))
     states[0] = state0
-    if method != "rk4":
-        _only_for(method, dt=dt)
-        rtol = 1e-8 if rtol is None else _positive("rtol", rtol)
-        atol = 1e-8 if atol is None else _positive("atol", atol)
-        max_steps = check_max_steps(max_steps)
-        problems += tolerance_problems(rtol, atol)
-        for problem in problems:  # before the run, which may fail because of them
-            warnings.warn(problem, AccuracyWarning, stacklevel=2)
-    if method in ADAPTIVE_METHODS:
-        try:
-            compiler = _compiler_for(method)
-            _adaptive._library(loop, compiler)  # compiled (or loaded) here, so that the default can fall back
-        except CompilerError as error:
-            if not defaulted:
-                raise
-            warnings.warn(
-                f"pendulum: the default method 'auto' needs compiled C, and {error}; this run uses "
-                "method='cvodes' instead (pass method='cvodes' to choose it, or fix the cause to get 'auto')",
-                RuntimeWarning,
-                stacklevel=2,
-            )
-            method = "cvodes"
-    if method in ADAPTIVE_METHODS:
-        runs = _run_one(
-            loop, compiler, method, state0, gains, plant, t[1:], rtol, atol, int(max_steps),
-            math.inf if x_max is None else x_max, out=states[1:],
-        )  # fmt: skip
-        status = str(runs.status[0])
-        if status == "off-track":
-            event = (float(runs.t_reached[0]), runs.final[0])
-        elif status != "ok":
-            reason = _ADAPTIVE_FAILURES[status].format(max_steps=max_steps)
-            cause = "max_steps" if status == "max_steps" else None
-            raise _failure(reason, float(runs.t_reached[0]), t_final, method.upper(), cause)
-        info = {"nsteps": int(runs.accepted[0]), "nfevals": int(runs.evaluations[0]), "netfails": int(runs.rejected[0])}
-        if method == "auto":
-            info["njevals"] = int(runs.jacobians[0])
-    elif method == "cvodes":
-        info = _cvodes_run(loop, t_final, state0, gains, plant, rtol, atol, int(max_steps), out=states[1:])
-        if x_max is not None and np.isfinite(states).all():
-            event = _cvodes_track_event(loop, t, states, gains, plant, x_max, rtol, atol, int(max_steps))
-    else:
-        _only_for(method, rtol=rtol, atol=atol)
-        dt = 1e-3 if dt is None else _positive("dt", dt)
-        steps, h = rk4_grid(t_final, n_points, dt)
-        problem = rk4_stability_problem(loop, state0, gains, plant, h, controller.x_ref)
-        if problem is not None:
-            problems.append(problem)
-            warnings.warn(problem, AccuracyWarning, stacklevel=2)
-        with np.errstate(all="ignore"):
-            record = _rk4_chunks(loop, steps, state0, gains, plant, h, x_max, out=states[1:])
-            if x_max is not None:
-                t_off, state_off = track_events(loop, record[None], states[-1:], gains[None], plant[None], h, x_max)
-                if not math.isnan(t_off[0]):
-                    event = (float(t_off[0]), state_off[0])
-        info = {"h": h, "steps": steps * (n_points - 1)}
+    x_ref = float(controller.x_ref)
+    runs = Runs(
+        loop=loop, x0=state0[None], gains=gains[None], plants=plant[None], x_ref=np.array([x_ref]), t_out=t[1:],
+        batch=1, runaway=tolerance.runaway, x_max=math.inf if x_max is None else x_max, single=True,
+    )  # fmt: skip
+    chosen, settings, outcome, inaccurate, problems = drive(
+        chosen, runs, settings, states[1:][None], defaulted=method is None, owner="simulate"
+    )
+    code, t_reached, final = str(outcome.code[0]), float(outcome.t_reached[0]), outcome.final[0]
+    status = str(statuses(outcome.code, outcome.final, runs.x_ref, tolerance)[0])
+    if inaccurate[0] and status in ("converged", "unsettled"):
+        status = "inaccurate"
+    info = {key: value[0].item() for key, value in outcome.stats.items()}
+    if chosen.adaptive and not chosen.implicit:
+        info.pop("njevals", None)  # (always 0)
+    if not chosen.adaptive:
+        info = {"h": outcome.h, "steps": info["nsteps"]}
+    info["t_reached"] = t_reached
     if problems:
         info["warnings"] = problems
-    if event is not None:
-        t, states = _until_event(t, states, *event)
-    if not np.isfinite(states).all():  # (the row-wise test only when needed: it costs ~40 us on 2001 rows)
-        first_bad = int(np.argmin(np.isfinite(states).all(axis=1)))
-        raise _failure(
-            "the state or its derivative became non-finite", float(t[first_bad - 1]), t_final, method.upper()
-        )
-    if method in ADAPTIVE_METHODS and states.shape[0] <= _FORCE_ROWS:  # by the same compiled library, when read
+    if code != "ok":  # stopped early: the outputs before the stop, then the stop (if its state is finite)
+        keep = int(np.searchsorted(t, t_reached, side="left"))
+        if np.isfinite(final).all() and keep < n_points:
+            t, states = np.append(t[:keep], t_reached), np.concatenate([states[:keep], final[None]])
+        else:
+            keep = max(keep, 1)
+            t, states = t[:keep], states[:keep]
+    elif not np.isfinite(states[-1]).all():  # (RK4 and CVODES classify the end: cut the non-finite tail)
+        keep = max(1, int(np.argmin(np.isfinite(states).all(axis=1))))
+        t, states = t[:keep], states[:keep]
+    info["stop"], info["t_final"] = code, t_final
+    if settings.max_steps is not None:
+        info["max_steps"] = settings.max_steps
+    if outcome.detail is not None and outcome.detail[0] is not None:
+        info["detail"] = outcome.detail[0]
+    diagnosis = _diagnosis(chosen, code, outcome, runs, final, t_reached)
+    if diagnosis is not None:
+        info["diagnosis"] = diagnosis
+    message = status_message(
+        status, code, t_reached=t_reached, t_final=t_final, final=final, x_ref=x_ref, tolerance=tolerance,
+        method=chosen.name, max_steps=settings.max_steps, x_max=x_max, diagnosis=diagnosis,
+        detail=None if outcome.detail is None else outcome.detail[0],
+    )  # fmt: skip
+    if chosen.needs_compiler and states.shape[0] <= _FORCE_ROWS:  # by the compiled library, when read
+        compiler = _adaptive._compiler_for(chosen.name)
         frozen = states.copy()  # (a copy is 4 times the force: only for short runs)
-        u = lambda: _force(loop, compiler, frozen, gains, plant)  # noqa: E731
-    elif method in ADAPTIVE_METHODS:
-        u = _force(loop, compiler, states, gains, plant)
+        u = lambda: _adaptive._force(loop, compiler, frozen, gains, plant)  # noqa: E731
+    elif chosen.needs_compiler:
+        u = _adaptive._force(loop, _adaptive._compiler_for(chosen.name), states, gains, plant)
     else:
-        u = force_along(loop.force, states[None], gains[None], plant[None])[0]
+        u = lambda: force_along(loop.force, states[None], gains[None], plant[None])[0]  # noqa: E731
+    samples = (lambda: chosen.samples(runs, settings, 0)) if chosen.grid_free_metrics else None
     return Trajectory(
-        t=t,
-        states=states,
-        u=u,
-        params=params,
-        controller=controller,
-        method=method,
-        info=info,
-        u_max=u_max,
-        status="off-track" if event is not None else "inaccurate" if problems else "ok",
-        x_max=x_max,
-    )
+        t=t, states=states, u=u, params=params, controller=controller, method=chosen.name, info=info,
+        u_max=u_max, status=status, x_max=x_max, message=message, tolerance=tolerance, samples=samples,
+    )  # fmt: skip
+
+
+def _diagnosis(method: Method, code: str, outcome, runs: Runs, final: np.ndarray, t_reached: float, i: int = 0):
+    """Why run ``i`` used up its steps (see :func:`pendulum.simulation._status.diagnose`), from the closed loop's
+    Jacobian where it stopped; None for any other stop."""
+    if code != "max_steps":
+        return None
+    with np.errstate(all="ignore"):
+        (jacobian,) = evaluate_function(runs.loop.jacobian, final[None], runs.row("gains", i), runs.row("plants", i))
+    steps = float(outcome.stats["nsteps"][i]) if "nsteps" in outcome.stats else math.nan
+    return diagnose(np.asarray(jacobian).reshape(_N, _N), final, t_reached / max(steps, 1.0), not method.implicit)
+
+
+def _message(
+    method: Method, status: str, code: str, outcome, runs: Runs, settings, tolerance: Tolerance,
+    x_max: float | None, final: np.ndarray, t_reached: float, i: int = 0, option: str = "",
+) -> str:  # fmt: skip
+    """The message of run ``i`` of a batch (:func:`pendulum.simulation._status.status_message`)."""
+    return status_message(
+        status, code, t_reached=t_reached, t_final=runs.t_final, final=final, x_ref=float(runs.row("x_ref", i)),
+        tolerance=tolerance, method=method.name, max_steps=settings.max_steps, x_max=x_max,
+        diagnosis=_diagnosis(method, code, outcome, runs, final, t_reached, i),
+        detail=None if outcome.detail is None else outcome.detail[i], option=option,
+    )  # fmt: skip

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from pendulum._validate import limit, real_number
+from pendulum.errors import InputError
 from pendulum.model import Controller, Params, Unified, check_controller, check_params, gain_rows
 from pendulum.stability._admissible import is_admissible
 from pendulum.stability._linearization import eigenvalues
@@ -102,19 +103,19 @@ class GainSearch:
 def _box(ranges: Mapping | None, names: tuple[str, ...]) -> dict[str, tuple[float, float]]:
     ranges = DEFAULT_RANGES if ranges is None else ranges
     if not isinstance(ranges, Mapping) or not ranges:
-        raise ValueError("ranges must be a non-empty mapping of gain name -> (low, high)")
+        raise InputError("ranges must be a non-empty mapping of gain name -> (low, high)")
     box = {}
     for name, bounds in ranges.items():
         if name not in names:
-            raise ValueError(f"ranges: unknown gain {name!r}; expected one of {', '.join(names)}")
+            raise InputError(f"ranges: unknown gain {name!r}; expected one of {', '.join(names)}")
         if isinstance(bounds, (str, bytes)) or not isinstance(bounds, Sequence) or len(bounds) != 2:
-            raise ValueError(f"ranges: {name} must be a pair (low, high) of numbers, got {bounds!r}")
+            raise InputError(f"ranges: {name} must be a pair (low, high) of numbers, got {bounds!r}")
         low, high = (real_number("ranges", name, b) for b in bounds)
         if not low <= high:
-            raise ValueError(f"ranges: {name} needs low <= high, got ({low}, {high})")
+            raise InputError(f"ranges: {name} needs low <= high, got ({low}, {high})")
         with np.errstate(over="ignore"):
             if not math.isfinite(high - low):
-                raise ValueError(f"ranges: {name} spans ({low:g}, {high:g}), too wide to sample in float64")
+                raise InputError(f"ranges: {name} spans ({low:g}, {high:g}), too wide to sample in float64")
         box[name] = (low, high)
     return box
 
@@ -129,7 +130,10 @@ def search_gains(
     seed: int | None = None,
     x0=(0.01, math.pi, 0.0, 0.0),
     t_final: float = 20.0,
-    dt: float = 1e-3,
+    method: str | None = None,
+    rtol: float | None = None,
+    atol: float | None = None,
+    dt: float | None = None,
     u_max: float | None = None,
     x_max: float | None = None,
 ) -> GainSearch:
@@ -151,14 +155,19 @@ def search_gains(
     rank_by : str, optional
         One of :data:`RANK_BY`; None keeps the sampling order.  The simulated
         criteria integrate every admissible set from ``x0`` for ``t_final``
-        seconds with :func:`pendulum.simulate_batch` (step ``dt``).
+        seconds with :func:`pendulum.simulate_batch`, and score it by its metrics
+        (from the integrator's steps for the adaptive methods, see
+        :meth:`pendulum.simulation.BatchResult.metrics`).
     seed : int, optional
         Seed of :func:`numpy.random.default_rng` (a non-negative integer), for
         a reproducible search.
     x0 : array_like, shape (4,)
         Initial state of the simulated swing-up (the paper's case 1 by default).
-    t_final, dt : float
-        Simulated horizon and RK4 step, s.
+    t_final : float
+        Simulated horizon, s.
+    method, rtol, atol, dt : optional
+        The integration of :func:`pendulum.simulate_batch` (default: its default method and
+        tolerances, as everywhere).
     u_max : float, optional
         Force limit of the simulated swing-up, N (> 0): the force is clipped
         to ``[-u_max, u_max]`` (see :func:`pendulum.simulate_batch`).
@@ -196,21 +205,21 @@ def search_gains(
     names = tuple(controller.gain_names)
     box = _box(ranges, names)
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or not 1 <= n <= MAX_SAMPLES:
-        raise ValueError(f"n must be an integer from 1 to {MAX_SAMPLES:,}, got {n!r}")
+        raise InputError(f"n must be an integer from 1 to {MAX_SAMPLES:,}, got {n!r}")
     if rank_by is not None and rank_by not in RANK_BY:
-        raise ValueError(f"rank_by must be one of {', '.join(RANK_BY)} or None, got {rank_by!r}")
+        raise InputError(f"rank_by must be one of {', '.join(RANK_BY)} or None, got {rank_by!r}")
     if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0):
-        raise ValueError(f"seed must be a non-negative integer or None, got {seed!r}")
+        raise InputError(f"seed must be a non-negative integer or None, got {seed!r}")
     t_final = real_number("search_gains", "t_final", t_final)
     if t_final <= 0:
-        raise ValueError(f"t_final must be positive, got {t_final!r}")
+        raise InputError(f"t_final must be positive, got {t_final!r}")
     limits = {  # x_max = inf is kept (no track), so it still needs a simulated rank_by
         "u_max": limit("search_gains", "u_max", u_max, unit="N", allow_inf=False),
         "x_max": limit("search_gains", "x_max", x_max, unit="m", allow_inf=True),
     }
     given = [name for name, value in limits.items() if value is not None]
     if given and rank_by in (None, "decay_rate"):
-        raise ValueError(
+        raise InputError(
             f"{' and '.join(given)} only act on a simulated swing-up: give rank_by as one of "
             f"{', '.join(RANK_BY[1:])} (rank_by={rank_by!r} uses the local linearisation, which no limit changes)"
         )
@@ -227,7 +236,8 @@ def search_gains(
     if rank_by == "decay_rate":
         score = -decay
     elif rank_by is not None and len(gains):
-        score = _simulated(rank_by, params, controller, gains, x0, t_final, dt, limits)
+        options = {"method": method, "rtol": rtol, "atol": atol, "dt": dt}
+        score = _simulated(rank_by, params, controller, gains, x0, t_final, options, limits)
     if score is not None:
         order = np.argsort(score, kind="stable")
         gains, decay, score = gains[order], decay[order], score[order]
@@ -238,16 +248,17 @@ def search_gains(
 
 
 def _simulated(
-    rank_by: str, params: Params, controller: Controller, gains: np.ndarray, x0, t_final: float, dt: float, limits: dict
-) -> np.ndarray:
+    rank_by: str, params: Params, controller: Controller, gains: np.ndarray, x0, t_final: float, options: dict,
+    limits: dict,
+) -> np.ndarray:  # fmt: skip
     """Per-run score from a batch simulation; inf where the run did not converge (or left the track)."""
-    from pendulum.simulation import simulate_batch
+    from pendulum.simulation import METHODS, default_method, simulate_batch
 
-    n_points = max(2, round(t_final / 0.01) + 1)  # metrics on a 10 ms output grid
-    given = {name: value for name, value in limits.items() if value is not None}
-    result = simulate_batch(
-        x0, t_final, dt=dt, params=params, controller=controller, gains=gains, n_points=n_points, **given
-    )
+    method = default_method() if options["method"] is None else METHODS.get(options["method"])
+    # the output grid only where the metrics come from it (CVODES, RK4): 10 ms
+    n_points = None if method is not None and method.grid_free_metrics else max(2, round(t_final / 0.01) + 1)
+    given = {name: value for name, value in {**limits, **options}.items() if value is not None}
+    result = simulate_batch(x0, t_final, params=params, controller=controller, gains=gains, n_points=n_points, **given)
     metrics = result.metrics()
     if rank_by == "swing_up_time":
         score = metrics["swing_up_time"]
