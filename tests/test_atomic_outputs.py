@@ -24,7 +24,7 @@ from PIL import Image
 
 from pendulum._files import atomic_path, is_temporary, save_figure
 from pendulum.cli import main
-from pendulum.studies import _io, basin, load, save
+from pendulum.studies import RunSettings, _io, basin, load, save
 from tests.peak_memory import cli_peak_bytes
 from tests.processes import sigint_as_a_terminal_gives_it
 
@@ -34,7 +34,7 @@ ENV = {**os.environ, "PYTHONPATH": str(ROOT)}
 
 @pytest.fixture(scope="module")
 def study():
-    return basin((4, 4), t_final=1.0, progress=False)
+    return basin((4, 4), settings=RunSettings(t_final=1.0), progress=False)
 
 
 def _snapshot(path: Path) -> dict[str, bytes]:

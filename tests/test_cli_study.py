@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from pendulum.cli import main
-from pendulum.studies import basin, load
+from pendulum.studies import RunSettings, basin, load
 
 PNG = b"\x89PNG\r\n\x1a\n"
 
@@ -16,7 +16,7 @@ def test_study_basin_json_quiet_reports_the_library_numbers_and_throughput(capsy
     captured = capsys.readouterr()
     report = json.loads(captured.out)
     assert captured.err == ""
-    expected = basin((5, 5), t_final=5.0, progress=False)
+    expected = basin((5, 5), settings=RunSettings(t_final=5.0), progress=False)
     assert report["runs"] == 25 and report["grid"] == [5, 5]
     assert report["success_rate"] == expected.attrs["success_rate"]
     assert report["counts"] == json.loads(expected.attrs["counts"])
@@ -53,7 +53,12 @@ def test_study_limits_and_robustness_run_from_the_command_line(tmp_path, capsys)
         (["study", "basin", "--plane", "theta,x0"], "unknown coordinate 'theta'"),
         (["study", "basin", "--x-max", "-1"], "--x-max must be a positive finite track half-length in m, got -1.0"),
         (["study", "basin", "--u-max", "abc"], "--u-max is not a number, got 'abc'"),
-        (["study", "basin", "--monte-carlo", "-3"], "--monte-carlo must be a positive"),
+        (["study", "basin-monte-carlo", "-n", "-3"], "--samples must be a positive number of samples, got -3"),
+        (["study", "basin-monte-carlo", "--seed", "-1"], "--seed must be a non-negative integer"),
+        (["study", "basin", "--monte-carlo", "5"], "unrecognized arguments: --monte-carlo 5"),
+        (["study", "robustness-monte-carlo", "--spread", "2"], "--spread must be a fraction in [0, 1)"),
+        (["study", "limits", "--u-max", "10,10"], "--u-max: a value is given twice"),
+        (["study", "limits", "--basin-grid", "3000x3000"], "--basin-grid: 9,000,000 runs is more than the limit"),
         (["study", "robustness", "--vary", "M,q"], "unknown parameter 'q'"),
         (["study", "robustness", "--grid", "3x3"], "--grid: expected 3 sizes"),
         (["study", "basin", "--save", "out.csv"], "extension must be .nc"),

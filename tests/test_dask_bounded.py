@@ -22,7 +22,7 @@ import pytest
 pytest.importorskip("distributed")
 psutil = pytest.importorskip("psutil")
 
-from pendulum.studies import ClusterError, basin  # noqa: E402
+from pendulum.studies import ClusterError, RunSettings, basin  # noqa: E402
 from tests.processes import sigint_as_a_terminal_gives_it  # noqa: E402
 
 DASK = Path(sys.executable).with_name("dask")
@@ -167,7 +167,7 @@ def test_a_cluster_that_loses_its_workers_or_scheduler_mid_study_fails_in_one_li
 
 def test_ctrl_c_with_workers_shuts_the_local_cluster_down_and_exits_130_without_tracebacks():
     cli = subprocess.Popen(
-        [*STUDY, "--grid", "61x61", "--workers", "1"],
+        [*STUDY, "--grid", "201x201", "--workers", "1"],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
@@ -203,12 +203,13 @@ class SilentExecutor(Executor):
 def test_an_executor_that_gives_no_result_within_chunk_timeout_fails_the_study_naming_the_chunk():
     start = time.monotonic()
     with pytest.raises(ClusterError, match=r"no result from the executor for chunk 0 \(of 2\) in 0.5 s"):
-        basin((4, 4), t_final=30.0, chunk_size=8, executor=SilentExecutor(), chunk_timeout=0.5, progress=False)
+        settings = RunSettings(t_final=30.0, chunk_size=8)
+        basin((4, 4), settings=settings, executor=SilentExecutor(), chunk_timeout=0.5, progress=False)
     assert time.monotonic() - start < 5
 
 
 def test_a_thread_pool_executor_gives_the_same_study_as_this_process():
     with ThreadPoolExecutor(2) as executor:
-        pooled = basin((4, 4), t_final=10.0, chunk_size=5, executor=executor, progress=False)
-    local = basin((4, 4), t_final=10.0, chunk_size=5, progress=False)
+        pooled = basin((4, 4), settings=RunSettings(t_final=10.0, chunk_size=5), executor=executor, progress=False)
+    local = basin((4, 4), settings=RunSettings(t_final=10.0, chunk_size=5), progress=False)
     assert pooled.identical(local)

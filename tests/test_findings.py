@@ -21,6 +21,7 @@ from scipy.integrate import solve_ivp
 
 import pendulum
 from pendulum import Params, Unified
+from pendulum.studies._runs import RunSettings, simulator_method
 from tests import reference_model
 from tests.test_energy_lqr import Q_DEFAULT, R_DEFAULT, HybridReference, scipy_lqr
 
@@ -30,7 +31,9 @@ GAINS = (2.0, 140.0, 6.0, 60.0, 3.0, 0.0)  # k1..k4, c, x_ref: the paper's case 
 PAPER = (1.0, 1.0, 0.3, 9.81, 1e-4, 0.03)  # M, m, l, g, beta, J = m l^2 / 3
 # pendulum.Tolerance's defaults, written again (test_the_quoted_definitions_... checks the docs quote these)
 TOL_X, TOL_THETA, TOL_XDOT, TOL_THETADOT, RUNAWAY = 0.5, 0.05, 0.5, 0.5, 100.0
-STUDY = dict(method="dopri5", rtol=1e-7, atol=1e-8)  # how every study runs (pendulum/studies/_runs.py)
+# How every study runs: RunSettings' method (None: the package's default), rtol 1e-7 and atol 1e-8, as the studies
+# pass them to simulate_batch (pendulum/studies/_runs.py, simulator_method).
+STUDY = dict(method=simulator_method(RunSettings().method)[0], rtol=1e-7, atol=1e-8)
 
 
 rhs = reference_model.scalar_closed_loop  # eqs. (1)-(2) under law (9), one state at a time
@@ -238,9 +241,8 @@ def test_the_quoted_definitions_match_the_tolerance_and_horizon_of_the_code():
     assert (tolerance.x, tolerance.theta, tolerance.xdot, tolerance.thetadot, tolerance.runaway) == (
         TOL_X, TOL_THETA, TOL_XDOT, TOL_THETADOT, RUNAWAY,
     )  # fmt: skip
-    from pendulum.studies._runs import RunSettings
-
-    assert RunSettings().t_final == 30.0
+    settings = RunSettings()
+    assert settings.t_final == 30.0 and (settings.rtol, settings.atol) == (STUDY["rtol"], STUDY["atol"])
     readme = (ROOT / "README.md").read_text()
     findings = (ROOT / "docs" / "findings.rst").read_text()
     for text in (readme, findings):

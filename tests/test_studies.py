@@ -16,7 +16,9 @@ from scipy.integrate import solve_ivp
 
 import pendulum
 from pendulum import Params, Tolerance, Unified
+from pendulum.errors import InputError, InputTypeError
 from pendulum.studies import (
+    RunSettings,
     basin,
     basin_monte_carlo,
     limits,
@@ -24,6 +26,7 @@ from pendulum.studies import (
     robustness,
     robustness_monte_carlo,
     save,
+    smallest_force,
     wilson_interval,
 )
 from tests import reference_model
@@ -67,7 +70,7 @@ def scipy_run(x0, t_final, u_max=None, tol=1e-10):
 
 
 def test_basin_at_the_paper_start_agrees_with_cvodes_at_1e_10():
-    ds = basin((3, 3), base_state=(0.01, 0.0, 0.0, 0.0), t_final=30.0, progress=False)
+    ds = basin((3, 3), base_state=(0.01, 0.0, 0.0, 0.0), settings=RunSettings(t_final=30.0), progress=False)
     cell = ds.sel(theta0=math.pi, thetadot0=0.0)
     ref = pendulum.simulate(HANGING, 30.0, method="cvodes", rtol=1e-10, atol=1e-10, n_points=30001)
     end = ref.states[-1]
@@ -84,7 +87,7 @@ def test_basin_at_the_paper_start_agrees_with_cvodes_at_1e_10():
 
 def test_basin_cells_agree_success_for_success_with_an_independent_scipy_integration(rng):
     t_final = 20.0
-    ds = basin((9, 9), t_final=t_final, progress=False)
+    ds = basin((9, 9), settings=RunSettings(t_final=t_final), progress=False)
     ok = ds.success.values
     # cells next to a cell of the other verdict lie within a grid step of a basin boundary: excluded
     padded = np.pad(ok, 1, mode="edge")
@@ -123,7 +126,8 @@ def fd_jacobian(f, state, h=1e-6):
 
 def test_robustness_admissible_equals_routh_hurwitz_of_the_fd_jacobian_at_random_plants():
     controller = Unified(k2=45.0)  # near the k2 bound (40.1 at the nominal plant): plants fall on both sides
-    ds = robustness_monte_carlo(40, spread=0.6, seed=7, controller=controller, t_final=1.0, progress=False)
+    settings = RunSettings(controller=controller, t_final=1.0)
+    ds = robustness_monte_carlo(40, spread=0.6, seed=7, settings=settings, progress=False)
     verdicts = []
     for k in range(ds.sizes["sample"]):
         M, m, l = float(ds.M[k]), float(ds.m[k]), float(ds.l[k])
@@ -138,7 +142,8 @@ def test_robustness_admissible_equals_routh_hurwitz_of_the_fd_jacobian_at_random
 
 
 def test_robustness_reports_rates_and_disagreements_consistently():
-    ds = robustness(2, vary=("M", "l"), spread=0.5, controller=Unified(k2=45.0), t_final=20.0, progress=False)
+    settings = RunSettings(controller=Unified(k2=45.0), t_final=20.0)
+    ds = robustness(2, vary=("M", "l"), spread=0.5, settings=settings, progress=False)
     adm, ok = ds.admissible.values, ds.success.values
     assert ds.attrs["admissible_rate"] == adm.mean() and ds.attrs["success_rate"] == ok.mean()
     assert ds.attrs["admissible_but_fails"] == np.count_nonzero(adm & ~ok)
@@ -146,22 +151,23 @@ def test_robustness_reports_rates_and_disagreements_consistently():
 
 
 def test_a_force_limit_of_1e6_newton_equals_the_unsaturated_basin():
-    free = basin(3, t_final=10.0, progress=False)
-    clipped = basin(3, t_final=10.0, u_max=1e6, progress=False)
+    settings = RunSettings(t_final=10.0)
+    free = basin(3, settings=settings, progress=False)
+    clipped = basin(3, settings=settings.replace(u_max=1e6), progress=False)
     assert (free.status.values == clipped.status.values).all()
     for name in ("swing_up_time", "peak_force", "peak_x", "final_error"):
         np.testing.assert_allclose(clipped[name], free[name], rtol=1e-6, atol=1e-9)
 
 
 def test_a_force_limit_of_1_newton_fails_the_swing_up_from_hanging():
-    ds = limits([1.0], [math.inf], shape=1, t_final=20.0, progress=False)
+    ds = limits([1.0], [math.inf], shape=1, settings=RunSettings(t_final=20.0), progress=False)
     assert not bool(ds.hanging_success.item())
     assert float(ds.hanging_peak_force.item()) <= 1.0
 
 
 def test_limits_at_one_force_limit_agree_with_scipy_on_the_clipped_rhs():
     u_max = 60.0
-    ds = limits([u_max], [math.inf], shape=1, t_final=30.0, progress=False)
+    ds = limits([u_max], [math.inf], shape=1, settings=RunSettings(t_final=30.0), progress=False)
     success, swing, ratio = scipy_run(HANGING, 30.0, u_max=u_max)
     assert not 0.5 <= ratio <= 2.0
     assert bool(ds.hanging_success.item()) == success
@@ -171,7 +177,7 @@ def test_limits_at_one_force_limit_agree_with_scipy_on_the_clipped_rhs():
 
 
 def test_a_track_limit_makes_runs_that_leave_it_off_track_and_failed():
-    ds = basin(3, t_final=10.0, x_max=0.05, progress=False)
+    ds = basin(3, settings=RunSettings(t_final=10.0, x_max=0.05), progress=False)
     far = ds.peak_x.values >= 0.05 - 1e-9
     assert far.any() and (ds.peak_x.values <= 0.05 + 1e-9).all()
     assert (ds.status.values[far] == "off-track").all() and not ds.success.values[far].any()
@@ -180,27 +186,30 @@ def test_a_track_limit_makes_runs_that_leave_it_off_track_and_failed():
 @pytest.mark.slow
 def test_a_dask_local_cluster_gives_the_identical_dataset():
     distributed = pytest.importorskip("dask.distributed")
-    local = basin((4, 3), t_final=5.0, progress=False)
+    local = basin((4, 3), settings=RunSettings(t_final=5.0), progress=False)
     with (
         distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster,
         distributed.Client(cluster) as client,
     ):
-        remote = basin((4, 3), t_final=5.0, chunk_size=5, executor=client.get_executor(), progress=False)
+        settings = RunSettings(t_final=5.0, chunk_size=5)
+        remote = basin((4, 3), settings=settings, executor=client.get_executor(), progress=False)
     xr.testing.assert_identical(local, remote)
 
 
 def test_chunking_does_not_change_the_result():
+    settings = RunSettings(t_final=5.0)
     xr.testing.assert_identical(
-        basin((3, 4), t_final=5.0, progress=False), basin((3, 4), t_final=5.0, chunk_size=5, progress=False)
+        basin((3, 4), settings=settings, progress=False),
+        basin((3, 4), settings=settings.replace(chunk_size=5), progress=False),
     )
 
 
 @pytest.mark.parametrize("suffix", [".nc", ".zarr"])
 def test_a_saved_study_reloads_identical(tmp_path, suffix):
     for ds in (
-        basin(3, t_final=5.0, x_max=1.0, progress=False),
-        limits([20.0, math.inf], [1.0, math.inf], shape=2, t_final=5.0, progress=False),
-        robustness_monte_carlo(3, t_final=5.0, progress=False),
+        basin(3, settings=RunSettings(t_final=5.0, x_max=1.0), progress=False),
+        limits([20.0, math.inf], [1.0, math.inf], shape=2, settings=RunSettings(t_final=5.0), progress=False),
+        robustness_monte_carlo(3, settings=RunSettings(t_final=5.0), progress=False),
     ):
         path = save(ds, tmp_path / f"{ds.attrs['study']}{suffix}")
         back = load(path)
@@ -209,16 +218,17 @@ def test_a_saved_study_reloads_identical(tmp_path, suffix):
 
 
 def test_progress_false_prints_nothing_on_stderr(capfd):
-    basin(2, t_final=2.0, progress=False)
+    basin(2, settings=RunSettings(t_final=2.0), progress=False)
     assert capfd.readouterr().err == ""
 
 
 def test_monte_carlo_reports_the_wilson_interval_of_its_success_rate():
-    ds = basin_monte_carlo(12, seed=5, t_final=20.0, progress=False)
+    settings = RunSettings(t_final=20.0)
+    ds = basin_monte_carlo(12, seed=5, settings=settings, progress=False)
     k = int(ds.success.sum())
     assert ds.attrs["success_rate"] == k / 12
     assert (ds.attrs["success_ci_low"], ds.attrs["success_ci_high"]) == wilson_interval(k, 12)
-    same = basin_monte_carlo(12, seed=5, t_final=20.0, progress=False)
+    same = basin_monte_carlo(12, seed=5, settings=settings, progress=False)
     xr.testing.assert_identical(ds, same)
 
 
@@ -236,34 +246,81 @@ def test_wilson_interval_matches_published_values():
 @pytest.mark.parametrize(
     ("call", "error", "words"),
     [
-        (lambda: basin((3000, 3000)), ValueError, "limit"),
-        (lambda: basin((0, 3)), ValueError, "shape[0] must be at least 1"),
-        (lambda: basin_monte_carlo(-5), ValueError, "n must be at least 1"),
-        (lambda: robustness_monte_carlo(0), ValueError, "n must be at least 1"),
-        (lambda: basin(3, plane=("theta", "thetadot0")), ValueError, "unknown coordinate 'theta'"),
-        (lambda: basin(3, plane=("x0", "x0")), ValueError, "two different"),
-        (lambda: basin(3, ranges={"theta0": (1.0, -1.0)}), ValueError, "swapped"),
-        (lambda: basin(3, params=Unified()), TypeError, "params must be a pendulum.Params"),
-        (lambda: basin(3, controller=Params()), TypeError, "controller must be a controller"),
-        (lambda: basin(Params()), ValueError, "shape must be an integer"),
-        (lambda: basin(3, u_max=-1.0), ValueError, "u_max must be a positive force in N or inf (no limit), got -1.0"),
-        (lambda: basin(3, x_max=0.0), ValueError, "x_max must be a positive track half-length in m or inf (no limit)"),
-        (lambda: robustness(3, vary=("M", "q")), ValueError, "unknown parameter 'q'"),
-        (lambda: robustness(3, spread=1.5), ValueError, "spread must be a fraction"),
-        (lambda: limits([10.0, 10.0]), ValueError, "given twice"),
-        (lambda: wilson_interval(5, 3), ValueError, "must not exceed n"),
+        (lambda: basin((3000, 3000)), InputError, "limit"),
+        (lambda: basin((0, 3)), InputError, "shape[0] must be at least 1"),
+        (lambda: basin_monte_carlo(-5), InputError, "n must be at least 1"),
+        (lambda: robustness_monte_carlo(0), InputError, "n must be at least 1"),
+        (lambda: basin(3, plane=("theta", "thetadot0")), InputError, "unknown coordinate 'theta'"),
+        (lambda: basin(3, plane=("x0", "x0")), InputError, "two different"),
+        (lambda: basin(3, ranges={"theta0": (1.0, -1.0)}), InputError, "swapped"),
+        (lambda: basin_monte_carlo(3, box={"q0": (0, 1)}), InputError, "box: 'q0' is not swept here"),
+        (lambda: basin(3, base_state="hanging"), InputError, "base_state must be 4 finite numbers"),
+        (lambda: basin(Params()), InputError, "shape must be an integer"),
+        (
+            lambda: basin(3, settings={"t_final": 5.0}),
+            InputTypeError,
+            "settings must be a pendulum.studies.RunSettings",
+        ),
+        (
+            lambda: basin(3, settings=RunSettings(params=Unified())),
+            InputTypeError,
+            "RunSettings.params must be a pendulum.Params",
+        ),
+        (
+            lambda: basin(3, settings=RunSettings(controller=Params())),
+            InputTypeError,
+            "RunSettings.controller must be a controller",
+        ),
+        (
+            lambda: RunSettings(u_max=-1.0),
+            InputError,
+            "RunSettings.u_max must be a positive force in N or inf (no limit), got -1.0",
+        ),
+        (
+            lambda: RunSettings(x_max=0.0),
+            InputError,
+            "RunSettings.x_max must be a positive track half-length in m or inf (no limit)",
+        ),
+        (lambda: RunSettings(t_final=0.0), InputError, "RunSettings.t_final must be a positive finite number of s"),
+        (lambda: RunSettings(rtol="1e-7"), InputTypeError, "RunSettings.rtol must be a number, got str"),
+        (lambda: RunSettings(output_dt=2.0, t_final=1.0), InputError, "RunSettings.output_dt (2 s) must not exceed"),
+        (lambda: RunSettings(chunk_size=0), InputError, "RunSettings.chunk_size must be at least 1"),
+        (lambda: RunSettings(tolerance=0.05), InputTypeError, "RunSettings.tolerance must be a pendulum.Tolerance"),
+        (lambda: RunSettings(method="rk4"), InputError, "RunSettings.method must be None (the package's default)"),
+        (lambda: RunSettings().replace(horizon=5.0), InputTypeError, "RunSettings has no field 'horizon'"),
+        (lambda: robustness(3, vary=("M", "q")), InputError, "unknown parameter 'q'"),
+        (lambda: robustness(3, spread=1.5), InputError, "spread must be a fraction"),
+        (lambda: robustness(3, rod_inertia="yes"), InputTypeError, "rod_inertia must be True or False"),
+        (lambda: limits([10.0, 10.0]), InputError, "given twice"),
+        (lambda: limits(settings=RunSettings(u_max=50.0)), InputError, "settings.u_max: limits sets the force limit"),
+        (lambda: limits(settings=RunSettings(x_max=1.0)), InputError, "settings.x_max: limits sets the track"),
+        (lambda: smallest_force(settings=RunSettings(u_max=50.0)), InputError, "settings.u_max: smallest_force"),
+        (lambda: smallest_force(low=5.0, high=2.0), InputError, "low (5 N) must be below high (2 N)"),
+        (lambda: basin(3, executor="local"), InputTypeError, "executor must be a concurrent.futures.Executor"),
+        (lambda: wilson_interval(5, 3), InputError, "must not exceed n"),
     ],
 )
-def test_bad_arguments_give_one_line_errors_naming_the_problem(call, error, words):
+def test_bad_arguments_give_one_line_input_errors_naming_the_problem(call, error, words):
     with pytest.raises(error) as info:
         call()
     assert words in str(info.value) and "\n" not in str(info.value)
 
 
+def test_run_settings_are_keyword_only_derived_by_replace_and_default_to_the_packages_method():
+    settings = RunSettings(t_final=10.0, u_max=50.0)
+    derived = settings.replace(u_max=None, chunk_size=64)
+    assert (derived.t_final, derived.u_max, derived.chunk_size) == (10.0, None, 64)
+    assert settings.u_max == 50.0  # frozen: replace derives a new one
+    assert RunSettings(x_max=math.inf).x_max is None  # inf: no limit, stored as None
+    assert RunSettings().method is None  # the package's default method
+    with pytest.raises(TypeError):
+        RunSettings(10.0)  # keyword-only: a horizon cannot be mistaken for another field
+
+
 def test_a_study_runs_the_energy_lqr_baseline_as_single_cvodes_runs_do():
     # Any controller: the baseline's basin cells, success for success, against single CVODES runs at 1e-10.
     controller, tol = pendulum.EnergyLQR(), Tolerance()
-    ds = basin((3, 3), t_final=10.0, controller=controller, progress=False)
+    ds = basin((3, 3), settings=RunSettings(t_final=10.0, controller=controller), progress=False)
     assert ds.attrs["controller"] == controller.name
     for i in range(3):
         for j in range(3):
@@ -278,3 +335,12 @@ def test_a_study_runs_the_energy_lqr_baseline_as_single_cvodes_runs_do():
                 and abs(xdot) <= tol.xdot and abs(thetadot) <= tol.thetadot
             )  # fmt: skip
             assert bool(ds.success[i, j]) == converged, (x0, run.states[-1])
+
+
+def test_the_studies_tolerances_decide_every_verdict_of_the_default_basin_as_1e_10_does():
+    # docs/studies.rst: at the studies' rtol = 1e-7, atol = 1e-8 no status of the 41 x 41 basin over 30 s changes
+    # against rtol = atol = 1e-10 (the same method, the package's default).
+    default = basin((41, 41), progress=False)
+    tight = basin((41, 41), settings=RunSettings(rtol=1e-10, atol=1e-10), progress=False)
+    assert default.attrs["integrator"] == tight.attrs["integrator"] == pendulum.simulation.default_method().name
+    np.testing.assert_array_equal(default["status"].values, tight["status"].values)

@@ -1,12 +1,11 @@
 """The studies evaluate a controller's own law, whatever its CasADi Function is called.
 
 Each study's ``peak_force`` and ``status`` are held against a SciPy DOP853 integration of the closed
-loop with the law written here and the plant of eqs. (1)-(2) solved by hand (cross-checked against
-tests/reference_model.py); neither shares code with pendulum's simulators or its force evaluation.
+loop with the law written here and the plant of eqs. (1)-(2) of tests/reference_model.py; neither
+shares code with pendulum's simulators or its force evaluation.
 """
 
 import functools
-import math
 
 import casadi as ca
 import numpy as np
@@ -14,7 +13,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 import pendulum
-from pendulum.studies import basin
+from pendulum.studies import RunSettings, basin
 from tests import reference_model as ref
 
 PLANT = pendulum.Params()
@@ -40,19 +39,8 @@ def casadi_law(name, law):
 
 
 def plant(s, u):
-    """[xddot, thetaddot] of eqs. (1)-(2): D qddot = r, D = [[M + m, m l cos], [m l cos, J + m l^2]]."""
-    M, m, l, g, beta, J = PLANT.vector().tolist()
-    _, th, xd, thd = s
-    d11, d12, d22 = M + m, m * l * math.cos(th), J + m * l * l
-    r1, r2 = u - beta * xd + m * l * math.sin(th) * thd * thd, m * g * l * math.sin(th)
-    det = d11 * d22 - d12 * d12
-    return [(d22 * r1 - d12 * r2) / det, (d11 * r2 - d12 * r1) / det]
-
-
-def test_the_test_plant_equals_the_reference_model(rng):
-    states, forces = ref.random_states(rng, 20), rng.uniform(-100, 100, 20)
-    expected = ref.accelerations(states, forces, np.tile(PLANT.vector(), (20, 1)))
-    np.testing.assert_allclose([plant(s, u) for s, u in zip(states, forces, strict=True)], expected, rtol=1e-12)
+    """[xddot, thetaddot] of eqs. (1)-(2) for PLANT (tests/reference_model.py, in plain floats)."""
+    return ref.scalar_accelerations(s, u, PLANT.vector().tolist())
 
 
 @functools.cache
@@ -95,7 +83,7 @@ def unified_expected():
 @pytest.mark.parametrize("name", ["f", "energy", "u_unified", "my_law"])
 def test_a_casadi_controller_named_like_a_generated_function_gets_its_own_forces(name, unified_expected):
     controller = pendulum.CasadiController(casadi_law(name, unified_law), GAINS, gain_names=pendulum.GAIN_NAMES)
-    ds = basin((3, 3), ranges=PLANE, t_final=T_FINAL, controller=controller, progress=False)
+    ds = basin((3, 3), ranges=PLANE, settings=RunSettings(t_final=T_FINAL, controller=controller), progress=False)
     peaks, converged = unified_expected
     np.testing.assert_allclose(ds.peak_force.values, peaks, rtol=1e-5)
     assert (ds.success.values == converged).all()
@@ -104,7 +92,7 @@ def test_a_casadi_controller_named_like_a_generated_function_gets_its_own_forces
 
 def test_a_six_gain_law_named_u_unified_is_not_given_law_9s_forces():
     controller = pendulum.CasadiController(casadi_law("u_unified", other_law), GAINS, gain_names=pendulum.GAIN_NAMES)
-    ds = basin((3, 3), ranges=PLANE, t_final=T_FINAL, controller=controller, progress=False)
+    ds = basin((3, 3), ranges=PLANE, settings=RunSettings(t_final=T_FINAL, controller=controller), progress=False)
     peaks, converged = expected_cells(other_law)
     law_9_peaks, _ = expected_cells(unified_law)
     assert np.abs(peaks - law_9_peaks).max() > 0.1  # the two laws are told apart by their peaks
@@ -117,7 +105,7 @@ def test_the_emitted_law_keeps_the_fast_numpy_path_and_agrees_with_scipy(unified
 
     assert _numpy_law(pendulum.Unified()) is not None
     assert _numpy_law(pendulum.CasadiController(casadi_law("u_unified", unified_law), GAINS)) is None
-    ds = basin((3, 3), ranges=PLANE, t_final=T_FINAL, progress=False)
+    ds = basin((3, 3), ranges=PLANE, settings=RunSettings(t_final=T_FINAL), progress=False)
     np.testing.assert_allclose(ds.peak_force.values, unified_expected[0], rtol=1e-5)
 
 
@@ -129,7 +117,8 @@ def test_a_law_that_returns_nan_under_a_force_limit_is_non_finite_with_a_nan_pea
 
     controller = pendulum.CasadiController(casadi_law("nan_law", nan_law), GAINS, gain_names=pendulum.GAIN_NAMES)
     ranges = {"theta0": (-0.2, 2.0), "thetadot0": (-0.5, 0.5)}
-    ds = basin((2, 2), ranges=ranges, t_final=T_FINAL, controller=controller, u_max=50.0, progress=False)
+    settings = RunSettings(t_final=T_FINAL, controller=controller, u_max=50.0)
+    ds = basin((2, 2), ranges=ranges, settings=settings, progress=False)
     nan_row, good_row = ds.sel(theta0=2.0), ds.sel(theta0=-0.2)
     assert nan_row.status.values.tolist() == ["non-finite", "non-finite"]
     assert not nan_row.success.values.any()

@@ -4,13 +4,15 @@ import pytest
 
 from pendulum import studies
 
+SHORT = studies.RunSettings(t_final=1.0)
+
 
 @pytest.mark.parametrize(
     "make",
     [
-        lambda: studies.basin((3, 3), t_final=1.0, progress=False),
-        lambda: studies.robustness((2, 2, 2), t_final=1.0, progress=False),
-        lambda: studies.limits(u_max=[20.0], x_max=[1.0], shape=(2, 2), t_final=1.0, progress=False),
+        lambda: studies.basin((3, 3), settings=SHORT, progress=False),
+        lambda: studies.robustness((2, 2, 2), settings=SHORT, progress=False),
+        lambda: studies.limits(u_max=[20.0], x_max=[1.0], shape=(2, 2), settings=SHORT, progress=False),
     ],
     ids=["basin", "robustness", "limits"],
 )

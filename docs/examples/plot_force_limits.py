@@ -15,7 +15,11 @@ import numpy as np
 from pendulum import studies
 
 limited = studies.limits(
-    u_max=[np.inf, 200.0, 100.0, 50.0], x_max=[np.inf, 2.0], shape=(11, 11), t_final=30.0, progress=False
+    u_max=[np.inf, 200.0, 100.0, 50.0],
+    x_max=[np.inf, 2.0],
+    shape=(11, 11),
+    settings=studies.RunSettings(t_final=30.0),  # limits sets u_max and x_max itself: none here
+    progress=False,
 )
 print(limited)
 fig = studies.limits_figure(limited)

@@ -13,6 +13,6 @@ the two clusters of the 21 x 21 x 21 study of :ref:`finding-studies` do.
 
 from pendulum import studies
 
-robust = studies.robustness(7, t_final=30.0, progress=False)
+robust = studies.robustness(7, settings=studies.RunSettings(t_final=30.0), progress=False)
 print(robust)
 fig = studies.robustness_figure(robust)

@@ -10,23 +10,36 @@
 - :func:`save` / :func:`load`: netCDF or zarr; :func:`plot_study` and one
   figure function per study.
 
-Every study runs through :func:`pendulum.simulate_batch` (adaptive DOPRI5) in
-chunks, locally or on any ``concurrent.futures.Executor`` (``executor=``),
-with the same result either way; every wait on an executor is bounded
-(``chunk_timeout``) and a dask cluster that loses its scheduler or all its
-workers fails the study with :class:`ClusterError`.  The per-run variables and
-the success rule are defined in ``pendulum/studies/_runs.py``.
+Every study takes its own arguments (which runs), one ``settings``
+(:class:`RunSettings`: horizon, plant, controller, tolerances, method, limits,
+chunk size; how each run is simulated and judged) and the execution keywords
+``executor``, ``chunk_timeout`` and ``progress`` (where the runs go, and how
+the caller waits for them).  It runs through :func:`pendulum.simulate_batch`
+in chunks, locally or on any ``concurrent.futures.Executor``, with the same
+result either way; every wait on an executor is bounded (``chunk_timeout``)
+and a dask cluster that loses its scheduler or all its workers fails the study
+with :class:`ClusterError`.  The per-run variables and the success rule are
+defined in ``pendulum/studies/_runs.py``.
+
+One :class:`Study` entry per study in :data:`REGISTRY` names its function,
+figure, command-line options and docs page: ``pendulum study <name>``,
+:func:`plot_study` and :func:`load`'s check follow from it, so a new study is
+one module and one :func:`register_study` call.
 """
 
-from pendulum.studies._basin import DEFAULT_BOX, PLANE_RANGES, basin, basin_monte_carlo, check_plane
-from pendulum.studies._figures import basin_figure, limits_figure, plot_study, robustness_figure
-from pendulum.studies._io import FORMATS, check_study_path, load, save
+from pendulum.studies._basin import DEFAULT_BOX, PLANE_RANGES, basin, basin_monte_carlo
+from pendulum.studies._figures import basin_figure, limits_figure, robustness_figure
+from pendulum.studies._io import (
+    FORMATS,
+    check_study_path,  # noqa: F401  (shared with pendulum.commands, not public)
+    load,
+    save,
+)
 from pendulum.studies._limits import DEFAULT_U_MAX, DEFAULT_X_MAX, limits, smallest_force
+from pendulum.studies._registry import REGISTRY, Study, plot_study, register_study
 from pendulum.studies._robustness import (
     PAPER_START,
     VARIABLE_PARAMS,
-    check_spread,
-    check_vary,
     robustness,
     robustness_monte_carlo,
 )
@@ -37,13 +50,13 @@ from pendulum.studies._runs import (
     RUN_VARIABLES,
     ClusterError,
     RunSettings,
-    run_chunk,
     wilson_interval,
 )
 
-#: The studies by name (``attrs["study"]`` of their Datasets), as :func:`plot_study` dispatches.
-STUDIES = ("basin", "basin_monte_carlo", "robustness", "robustness_monte_carlo", "limits")
+#: The built-in studies by name (``attrs["study"]`` of their Datasets): the names of :data:`REGISTRY` at import.
+STUDIES: tuple[str, ...] = tuple(REGISTRY)
 
+# Imported above but not in __all__ (shared with pendulum.commands, not the public API): check_study_path.
 __all__ = [
     "DEFAULT_ATOL",
     "DEFAULT_BOX",
@@ -54,26 +67,24 @@ __all__ = [
     "MAX_STUDY_RUNS",
     "PAPER_START",
     "PLANE_RANGES",
+    "REGISTRY",
     "RUN_VARIABLES",
     "STUDIES",
     "VARIABLE_PARAMS",
     "ClusterError",
     "RunSettings",
+    "Study",
     "basin",
     "basin_figure",
     "basin_monte_carlo",
-    "check_plane",
-    "check_spread",
-    "check_study_path",
-    "check_vary",
     "limits",
     "limits_figure",
     "load",
     "plot_study",
+    "register_study",
     "robustness",
     "robustness_figure",
     "robustness_monte_carlo",
-    "run_chunk",
     "save",
     "smallest_force",
     "wilson_interval",

@@ -7,10 +7,15 @@ Every run starts at ``base_state`` with two of its components swept
 the track).  Note that theta0 = +-pi, thetadot0 = 0 with ``x0 = xdot0 = 0`` is
 the hanging *equilibrium* of law (9) (zero force, so it never moves): the
 paper's case 1 starts at ``x0 = 0.01`` for that reason.
+
+Each study's command-line options (``add_*_options``, ``*_arguments``) and the
+variables its Dataset holds (``*_variables``, checked by :func:`~pendulum.studies.load`)
+are written beside it; its entry in :mod:`pendulum.studies._registry` names them.
 """
 
 from __future__ import annotations
 
+import argparse
 import json
 import math
 from collections.abc import Mapping, Sequence
@@ -18,16 +23,23 @@ from concurrent.futures import Executor
 
 import numpy as np
 
-from pendulum.model import Controller, Params, Unified
-from pendulum.simulation import Tolerance
+from pendulum.errors import InputError, InputTypeError
+from pendulum.studies._options import (
+    add_limit_options,
+    check_runs_option,
+    check_samples,
+    parse_grid,
+    parse_names,
+    with_limit_options,
+)
 from pendulum.studies._runs import (
-    DEFAULT_ATOL,
-    DEFAULT_RTOL,
+    RUN_VARIABLES,
     STATE_COORDS,
     Group,
     RunSettings,
     add_run_variables,
     check_runs,
+    check_settings,
     count,
     run_groups,
     settings_attrs,
@@ -35,7 +47,20 @@ from pendulum.studies._runs import (
     wilson_interval,
 )
 
-__all__ = ["DEFAULT_BOX", "PLANE_RANGES", "basin", "basin_monte_carlo", "check_plane", "check_ranges"]
+__all__ = [
+    "DEFAULT_BOX",
+    "PLANE_RANGES",
+    "add_basin_monte_carlo_options",
+    "add_basin_options",
+    "basin",
+    "basin_arguments",
+    "basin_monte_carlo",
+    "basin_monte_carlo_arguments",
+    "basin_variables",
+    "check_plane",
+    "check_ranges",
+    "sample_variables",
+]
 
 #: Default range of each initial-state coordinate when it is swept (m, rad, m/s, rad/s).
 PLANE_RANGES: dict[str, tuple[float, float]] = {
@@ -55,7 +80,7 @@ DEFAULT_BOX: dict[str, tuple[float, float]] = {
 
 
 def check_plane(plane, name: str = "plane") -> tuple[str, str]:
-    """``plane`` as two distinct names of initial-state coordinates, else ValueError naming the bad one.
+    """``plane`` as two distinct names of initial-state coordinates, else InputError naming the bad one.
 
     Parameters
     ----------
@@ -70,7 +95,7 @@ def check_plane(plane, name: str = "plane") -> tuple[str, str]:
 
     Raises
     ------
-    ValueError
+    InputError
         For an unknown or repeated name, or not exactly two.
 
     Examples
@@ -80,25 +105,29 @@ def check_plane(plane, name: str = "plane") -> tuple[str, str]:
     >>> check_plane(("theta", "thetadot0"))
     Traceback (most recent call last):
     ...
-    ValueError: plane: unknown coordinate 'theta'; expected two of x0, theta0, xdot0, thetadot0
+    pendulum.errors.InputError: plane: unknown coordinate 'theta'; expected two of x0, theta0, xdot0, thetadot0
     """
     if isinstance(plane, str) or not isinstance(plane, Sequence) or len(plane) != 2:
-        raise ValueError(f"{name} must be two names of {', '.join(STATE_COORDS)}, got {plane!r}")
+        raise InputError(f"{name} must be two names of {', '.join(STATE_COORDS)}, got {plane!r}")
     for coordinate in plane:
         if coordinate not in STATE_COORDS:
-            raise ValueError(f"{name}: unknown coordinate {coordinate!r}; expected two of {', '.join(STATE_COORDS)}")
+            raise InputError(f"{name}: unknown coordinate {coordinate!r}; expected two of {', '.join(STATE_COORDS)}")
     if plane[0] == plane[1]:
-        raise ValueError(f"{name}: give two different coordinates, got {plane[0]!r} twice")
+        raise InputError(f"{name}: give two different coordinates, got {plane[0]!r} twice")
     return (str(plane[0]), str(plane[1]))
 
 
 def check_ranges(
-    ranges: Mapping[str, Sequence[float]] | None, names: Sequence[str], defaults: Mapping[str, tuple[float, float]]
+    ranges: Mapping[str, Sequence[float]] | None,
+    names: Sequence[str],
+    defaults: Mapping[str, tuple[float, float]],
+    what: str = "ranges",
 ) -> dict[str, tuple[float, float]]:
     """The (low, high) range of each of ``names``: from ``ranges`` where given, else ``defaults``.
 
-    Raises ValueError for a name not among ``names``, a range that is not two
-    finite numbers, or ``low >= high`` (swapped ends).
+    Raises InputError naming ``what`` (the argument) for a name not among
+    ``names``, a range that is not two finite numbers, or ``low >= high``
+    (swapped ends).
 
     Examples
     --------
@@ -107,23 +136,25 @@ def check_ranges(
     >>> check_ranges({"theta0": (1, -1)}, ["theta0"], PLANE_RANGES)
     Traceback (most recent call last):
     ...
-    ValueError: ranges['theta0']: low must be below high, got (1.0, -1.0) (swapped?)
+    pendulum.errors.InputError: ranges['theta0']: low must be below high, got (1.0, -1.0) (swapped?)
     """
+    if ranges is not None and not isinstance(ranges, Mapping):
+        raise InputTypeError(f"{what} must be a mapping {{name: (low, high)}}, got {type(ranges).__name__}")
     ranges = {} if ranges is None else dict(ranges)
     for name in ranges:
         if name not in names:
-            raise ValueError(f"ranges: {name!r} is not swept here; expected some of {', '.join(names)}")
+            raise InputError(f"{what}: {name!r} is not swept here; expected some of {', '.join(names)}")
     out = {}
     for name in names:
         value = ranges.get(name, defaults[name])
         try:
             low, high = (float(v) for v in value)
         except (TypeError, ValueError):
-            raise ValueError(f"ranges[{name!r}] must be two numbers (low, high), got {value!r}") from None
+            raise InputError(f"{what}[{name!r}] must be two numbers (low, high), got {value!r}") from None
         if not (math.isfinite(low) and math.isfinite(high)):
-            raise ValueError(f"ranges[{name!r}] must be finite, got {(low, high)!r}")
+            raise InputError(f"{what}[{name!r}] must be finite, got {(low, high)!r}")
         if low >= high:
-            raise ValueError(f"ranges[{name!r}]: low must be below high, got {(low, high)!r} (swapped?)")
+            raise InputError(f"{what}[{name!r}]: low must be below high, got {(low, high)!r} (swapped?)")
         out[name] = (low, high)
     return out
 
@@ -133,16 +164,20 @@ def _shape(shape, dims: int, what: str = "shape") -> tuple[int, ...]:
     if isinstance(shape, (int, np.integer)) and not isinstance(shape, bool):
         shape = (shape,) * dims
     if isinstance(shape, str) or not isinstance(shape, Sequence) or len(shape) != dims:
-        raise ValueError(f"{what} must be an integer or {dims} integers, got {shape!r}")
+        raise InputError(f"{what} must be an integer or {dims} integers, got {shape!r}")
     sizes = tuple(count(f"{what}[{k}]", n) for k, n in enumerate(shape))
     check_runs(math.prod(sizes), what)
     return sizes
 
 
-def _base_state(base_state) -> np.ndarray:
-    state = np.asarray(base_state, dtype=float)
-    if state.shape != (4,) or not np.isfinite(state).all():
-        raise ValueError(f"base_state must be 4 finite numbers [x, theta, xdot, thetadot], got {base_state!r}")
+def state_vector(value, name: str) -> np.ndarray:
+    """``value`` as 4 finite numbers ``[x, theta, xdot, thetadot]``, else InputError naming ``name``."""
+    try:
+        state = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        state = None
+    if state is None or state.shape != (4,) or not np.isfinite(state).all():
+        raise InputError(f"{name} must be 4 finite numbers [x, theta, xdot, thetadot], got {value!r}")
     return state
 
 
@@ -152,16 +187,7 @@ def basin(
     plane: Sequence[str] = ("theta0", "thetadot0"),
     ranges: Mapping[str, Sequence[float]] | None = None,
     base_state: Sequence[float] = (0.0, 0.0, 0.0, 0.0),
-    t_final: float = 30.0,
-    params: Params = Params(),
-    controller: Controller = Unified(),
-    tolerance: Tolerance = Tolerance(),
-    u_max: float | None = None,
-    x_max: float | None = None,
-    rtol: float = DEFAULT_RTOL,
-    atol: float = DEFAULT_ATOL,
-    output_dt: float = 0.02,
-    chunk_size: int = 1024,
+    settings: RunSettings = RunSettings(),
     executor: Executor | None = None,
     chunk_timeout: float | None = None,
     progress: bool = True,
@@ -180,22 +206,11 @@ def basin(
         :data:`PLANE_RANGES`), both ends included.
     base_state : sequence of 4 float
         The initial state's components that are not swept.
-    t_final : float
-        Horizon, s.
-    params : Params
-        The plant.
-    controller : Controller
-        The law and its gains (default law (9) with the paper's gains, x_ref = 0).
-    tolerance : Tolerance
-        Thresholds of "converged".
-    u_max, x_max : float, optional
-        Force limit, N, and track half-length (``|x| <= x_max``), m; None or inf: none.
-    rtol, atol : float
-        Local tolerances of DOPRI5 (see :class:`~pendulum.studies.RunSettings`).
-    output_dt : float
-        Output grid of the metrics, s.
-    chunk_size : int
-        Runs per chunk (one call of :func:`pendulum.simulate_batch`, and one executor task).
+    settings : RunSettings
+        How every run is simulated and judged: horizon, plant, controller
+        (default law (9) with the paper's gains, x_ref = 0), tolerances,
+        method, force and track limit, chunk size (see
+        :class:`~pendulum.studies.RunSettings`).
     executor : concurrent.futures.Executor, optional
         Where to run the chunks (default: this process, all cores).  A dask
         executor (``Client.get_executor()``) is watched: the study fails if its
@@ -217,18 +232,18 @@ def basin(
 
     Raises
     ------
-    TypeError
-        If ``params``, ``controller``, ``tolerance`` or ``executor`` has the wrong type.
-    ValueError
-        For a bad shape, plane, range, base state, limit, tolerance or
-        chunk_timeout, or a grid beyond :data:`~pendulum.studies.MAX_STUDY_RUNS`.
+    InputError
+        For a bad shape, plane, range, base state or chunk_timeout, or a grid
+        beyond :data:`~pendulum.studies.MAX_STUDY_RUNS`; an
+        :class:`~pendulum.errors.InputTypeError` if ``settings`` or ``executor``
+        has the wrong type.
     ClusterError
         If ``executor`` gives no result within ``chunk_timeout``, or its dask
         scheduler or all of its workers are lost.
 
     Examples
     --------
-    >>> ds = basin((3, 3), t_final=20.0, progress=False)
+    >>> ds = basin((3, 3), settings=RunSettings(t_final=20.0), progress=False)
     >>> ds.success.dims, int(ds.success.sum())
     (('theta0', 'thetadot0'), 9)
     >>> ds.status.sel(theta0=0.0, thetadot0=0.0).item()
@@ -237,11 +252,8 @@ def basin(
     plane = check_plane(plane)
     shape = _shape(shape, 2)
     ranges = check_ranges(ranges, plane, PLANE_RANGES)
-    base = _base_state(base_state)
-    settings = RunSettings(
-        t_final=t_final, params=params, controller=controller, tolerance=tolerance, rtol=rtol, atol=atol,
-        output_dt=output_dt, u_max=u_max, x_max=x_max, chunk_size=chunk_size,
-    )  # fmt: skip
+    base = state_vector(base_state, "base_state")
+    settings = check_settings(settings)
     axes = {name: np.linspace(*ranges[name], n) for name, n in zip(plane, shape, strict=True)}
     mesh = np.meshgrid(*axes.values(), indexing="ij")
     x0 = state_rows(base, {name: grid.ravel() for name, grid in zip(plane, mesh, strict=True)})
@@ -253,6 +265,26 @@ def basin(
         plane=json.dumps(list(plane)), base_state=base, grid=json.dumps(list(shape)),
         ranges=json.dumps(ranges), seed="none",
     )  # fmt: skip
+
+
+def add_basin_options(parser: argparse.ArgumentParser) -> None:
+    """The options of ``pendulum study basin``."""
+    parser.add_argument("--grid", help="grid points, NxM (default 201x201)")
+    parser.add_argument("--plane", default="theta0,thetadot0", help="two of x0,theta0,xdot0,thetadot0")
+    add_limit_options(parser)
+
+
+def basin_arguments(args: argparse.Namespace, settings: RunSettings) -> dict:
+    """The keyword arguments of :func:`basin` from ``pendulum study basin``'s options, checked."""
+    plane = check_plane(parse_names(args.plane), "--plane")
+    shape = parse_grid(args.grid, 2, (201, 201))
+    check_runs_option(math.prod(shape), "--grid")
+    return {"shape": shape, "plane": plane, "settings": with_limit_options(args, settings)}
+
+
+def basin_variables(attrs: Mapping) -> dict[str, tuple[str, ...]]:
+    """The variables every :func:`basin` Dataset holds, and their dims (the ``plane`` of its attrs)."""
+    return {name: tuple(json.loads(attrs["plane"])) for name in RUN_VARIABLES}
 
 
 def grid_dataset(study: str, settings: RunSettings, axes: dict[str, np.ndarray], values: dict, **extra):
@@ -287,16 +319,7 @@ def basin_monte_carlo(
     *,
     box: Mapping[str, Sequence[float]] | None = None,
     seed: int = 0,
-    t_final: float = 30.0,
-    params: Params = Params(),
-    controller: Controller = Unified(),
-    tolerance: Tolerance = Tolerance(),
-    u_max: float | None = None,
-    x_max: float | None = None,
-    rtol: float = DEFAULT_RTOL,
-    atol: float = DEFAULT_ATOL,
-    output_dt: float = 0.02,
-    chunk_size: int = 1024,
+    settings: RunSettings = RunSettings(),
     executor: Executor | None = None,
     chunk_timeout: float | None = None,
     progress: bool = True,
@@ -312,8 +335,7 @@ def basin_monte_carlo(
         the others from :data:`DEFAULT_BOX`.
     seed : int
         Seed of ``numpy.random.default_rng`` (the samples depend on it only).
-    t_final, params, controller, tolerance, u_max, x_max, rtol, atol, output_dt, chunk_size, executor, chunk_timeout,
-    progress
+    settings, executor, chunk_timeout, progress
         As for :func:`basin`.
 
     Returns
@@ -326,23 +348,21 @@ def basin_monte_carlo(
 
     Raises
     ------
-    TypeError, ValueError
-        As for :func:`basin`; ValueError also for ``n < 1`` or a bad box.
+    InputError
+        As for :func:`basin`; also for ``n < 1`` or a bad box.
 
     Examples
     --------
-    >>> ds = basin_monte_carlo(8, box={"theta0": (-0.3, 0.3)}, seed=1, t_final=20.0, progress=False)
+    >>> ds = basin_monte_carlo(8, box={"theta0": (-0.3, 0.3)}, seed=1, settings=RunSettings(t_final=20.0),
+    ...                        progress=False)
     >>> ds.sizes["sample"], ds.attrs["success_rate"], ds.attrs["success_ci_low"] > 0.6
     (8, 1.0, True)
     """
     n = count("n", n)
     check_runs(n, "n")
     seed = count("seed", seed, minimum=0)
-    box = check_ranges(box, STATE_COORDS, DEFAULT_BOX)
-    settings = RunSettings(
-        t_final=t_final, params=params, controller=controller, tolerance=tolerance, rtol=rtol, atol=atol,
-        output_dt=output_dt, u_max=u_max, x_max=x_max, chunk_size=chunk_size,
-    )  # fmt: skip
+    box = check_ranges(box, STATE_COORDS, DEFAULT_BOX, "box")
+    settings = check_settings(settings)
     rng = np.random.default_rng(seed)
     low = np.array([box[name][0] for name in STATE_COORDS])
     high = np.array([box[name][1] for name in STATE_COORDS])
@@ -358,6 +378,37 @@ def basin_monte_carlo(
         "basin_monte_carlo", settings, {name: x0[:, k] for k, name in enumerate(STATE_COORDS)}, values,
         box=json.dumps(box), seed=seed, grid=json.dumps([n]),
     )  # fmt: skip
+
+
+def add_sample_options(parser: argparse.ArgumentParser, what: str) -> None:
+    """``-n/--samples`` and ``--seed`` of a Monte-Carlo study of ``what``."""
+    parser.add_argument(
+        "-n", "--samples", type=int, default=10_000, metavar="N", help=f"{what} to sample (default: %(default)s)"
+    )
+    parser.add_argument("--seed", type=int, default=0, help="seed of the samples (default: %(default)s)")
+
+
+def sample_arguments(args: argparse.Namespace) -> dict:
+    """``n`` and ``seed`` from the options of :func:`add_sample_options`, checked."""
+    if args.seed < 0:
+        raise InputError(f"--seed must be a non-negative integer, got {args.seed}")
+    return {"n": check_samples(args.samples, "--samples"), "seed": args.seed}
+
+
+def add_basin_monte_carlo_options(parser: argparse.ArgumentParser) -> None:
+    """The options of ``pendulum study basin-monte-carlo``."""
+    add_sample_options(parser, "initial states of the 4-D box")
+    add_limit_options(parser)
+
+
+def basin_monte_carlo_arguments(args: argparse.Namespace, settings: RunSettings) -> dict:
+    """The keyword arguments of :func:`basin_monte_carlo` from its command's options, checked."""
+    return {**sample_arguments(args), "settings": with_limit_options(args, settings)}
+
+
+def sample_variables(attrs: Mapping) -> dict[str, tuple[str, ...]]:
+    """The per-run variables of a Monte-Carlo study, over ``sample``."""
+    return {name: ("sample",) for name in RUN_VARIABLES}
 
 
 def sample_dataset(study: str, settings: RunSettings, samples: dict[str, np.ndarray], values: dict, **extra):

@@ -1,4 +1,8 @@
-"""Figures of study Datasets (matplotlib, Agg canvas; no pyplot), one function per figure, and :func:`plot_study`."""
+"""Figures of study Datasets (matplotlib, Agg canvas; no pyplot), one function per figure.
+
+Each study's registry entry names its figure; :func:`pendulum.studies.plot_study` picks it by
+``attrs["study"]``.
+"""
 
 from __future__ import annotations
 
@@ -9,11 +13,12 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from pendulum._figure import agg_figure
+from pendulum.errors import InputError
 
 if TYPE_CHECKING:  # matplotlib is imported when a figure is drawn
     from matplotlib.figure import Figure
 
-__all__ = ["basin_figure", "limits_figure", "plot_study", "robustness_figure"]
+__all__ = ["basin_figure", "limits_figure", "robustness_figure"]
 
 #: Statuses in the order of the basin's colour map, and their colours.
 STATUS_COLOURS = {
@@ -44,7 +49,7 @@ LABELS = {
 def _require(dataset, studies: tuple[str, ...]) -> str:
     study = dataset.attrs.get("study")
     if study not in studies:
-        raise ValueError(f"expected a Dataset of study {' or '.join(studies)}, got study {study!r}")
+        raise InputError(f"expected a Dataset of study {' or '.join(studies)}, got study {study!r}")
     return study
 
 
@@ -100,13 +105,14 @@ def basin_figure(dataset) -> Figure:
 
     Raises
     ------
-    ValueError
+    InputError
         If the Dataset is not a basin study.
 
     Examples
     --------
     >>> from pendulum.studies import basin
-    >>> fig = basin_figure(basin(3, t_final=5.0, progress=False))
+    >>> from pendulum.studies import RunSettings
+    >>> fig = basin_figure(basin(3, settings=RunSettings(t_final=5.0), progress=False))
     >>> [ax.get_xlabel() for ax in fig.axes[:2]]
     ['initial angle θ₀ (rad)', 'initial angle θ₀ (rad)']
     """
@@ -171,13 +177,14 @@ def robustness_figure(dataset, slices: int = 3) -> Figure:
 
     Raises
     ------
-    ValueError
+    InputError
         If the Dataset is not a robustness study.
 
     Examples
     --------
     >>> from pendulum.studies import robustness
-    >>> fig = robustness_figure(robustness(2, vary=("M", "l"), t_final=5.0, progress=False))
+    >>> from pendulum.studies import RunSettings
+    >>> fig = robustness_figure(robustness(2, vary=("M", "l"), settings=RunSettings(t_final=5.0), progress=False))
     >>> fig.axes[0].get_xlabel(), fig.axes[0].get_ylabel()
     ('cart mass M (kg)', 'pivot to centre of mass l (m)')
     """
@@ -261,13 +268,14 @@ def limits_figure(dataset) -> Figure:
 
     Raises
     ------
-    ValueError
+    InputError
         If the Dataset is not a limits study.
 
     Examples
     --------
     >>> from pendulum.studies import limits
-    >>> fig = limits_figure(limits([20.0, 400.0], [1.0], shape=2, t_final=5.0, progress=False))
+    >>> from pendulum.studies import RunSettings
+    >>> fig = limits_figure(limits([20.0, 400.0], [1.0], shape=2, settings=RunSettings(t_final=5.0), progress=False))
     >>> fig.axes[0].get_xlabel()
     'force limit u_max (N)'
     """
@@ -297,40 +305,3 @@ def limits_figure(dataset) -> Figure:
         fontsize=10,
     )
     return fig
-
-
-def plot_study(dataset) -> Figure:
-    """The figure of any study Dataset, chosen by ``dataset.attrs["study"]``.
-
-    Parameters
-    ----------
-    dataset : xarray.Dataset
-        A result of one of the studies (or one reloaded with :func:`pendulum.studies.load`).
-
-    Returns
-    -------
-    matplotlib.figure.Figure
-
-    Raises
-    ------
-    ValueError
-        If ``attrs["study"]`` is missing or unknown.
-
-    Examples
-    --------
-    >>> from pendulum.studies import basin_monte_carlo
-    >>> fig = plot_study(basin_monte_carlo(4, seed=2, t_final=5.0, progress=False))
-    >>> fig.axes[0].get_ylabel()
-    'initial angular velocity θ̇₀ (rad/s)'
-    """
-    study = dataset.attrs.get("study")
-    if study in ("basin", "basin_monte_carlo"):
-        return basin_figure(dataset)
-    if study in ("robustness", "robustness_monte_carlo"):
-        return robustness_figure(dataset)
-    if study == "limits":
-        return limits_figure(dataset)
-    raise ValueError(
-        f"not a study Dataset: attrs['study'] is {study!r}; expected basin, basin_monte_carlo, robustness, "
-        "robustness_monte_carlo or limits"
-    )

@@ -9,7 +9,9 @@ import os
 import numpy as np
 
 from pendulum._files import atomic_path, check_writable, deferred_interrupts
-from pendulum.studies._runs import RUN_VARIABLES, STATUS_DTYPE
+from pendulum.errors import InputError
+from pendulum.studies._registry import study_variables
+from pendulum.studies._runs import STATUS_DTYPE
 
 __all__ = ["FORMATS", "check_study_path", "load", "save"]
 
@@ -18,7 +20,7 @@ FORMATS = {".nc": "netCDF4 (h5netcdf)", ".zarr": "zarr"}
 
 
 def check_study_path(path: str | os.PathLike, *, must_exist: bool = False, option: str = "") -> str:
-    """``path`` as a string if its extension is one of :data:`FORMATS` and it can be read (or written), else ValueError.
+    """``path`` as a string if its extension is one of :data:`FORMATS` and it can be read (or written), else InputError.
 
     Parameters
     ----------
@@ -36,48 +38,48 @@ def check_study_path(path: str | os.PathLike, *, must_exist: bool = False, optio
 
     Raises
     ------
-    ValueError
+    InputError
         For another extension, a missing file (``must_exist``), or a path that cannot be written.
 
     Examples
     --------
     >>> check_study_path("basin.nc")
     'basin.nc'
-    >>> check_study_path("basin.csv")
+    >>> check_study_path("basin.csv")  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
-    ValueError: cannot tell the format of 'basin.csv': the extension must be .nc (netCDF) or .zarr (zarr)
+    pendulum.errors.InputError: cannot tell the format of 'basin.csv': the extension must be .nc (netCDF) or ...
     >>> check_study_path("/sys/basin.nc", option="--save")
     Traceback (most recent call last):
     ...
-    ValueError: --save: cannot write '/sys/basin.nc': Permission denied
+    pendulum.errors.InputError: --save: cannot write '/sys/basin.nc': Permission denied
     """
     path = os.fspath(path)
     prefix = f"{option}: " if option else ""
     extension = os.path.splitext(path.rstrip("/"))[1].lower()
     if extension not in FORMATS:
-        raise ValueError(
+        raise InputError(
             f"{prefix}cannot tell the format of {path!r}: the extension must be .nc (netCDF) or .zarr (zarr)"
         )
     if must_exist:
         if not os.path.exists(path):
-            raise ValueError(f"{prefix}no such study file: {path!r}")
+            raise InputError(f"{prefix}no such study file: {path!r}")
         return path
     folder = os.path.dirname(path.rstrip("/")) or "."
     if not os.path.isdir(folder):
-        raise ValueError(f"{prefix}cannot write {path!r}: the directory {folder!r} does not exist")
+        raise InputError(f"{prefix}cannot write {path!r}: the directory {folder!r} does not exist")
     return check_writable(path, option, directory=extension == ".zarr")
 
 
 def _check_attrs(dataset) -> None:
-    """ValueError naming an attribute netCDF cannot hold (None, bool, dict, ...)."""
+    """InputError naming an attribute netCDF cannot hold (None, bool, dict, ...)."""
     for owner, attrs in [("dataset", dataset.attrs)] + [(name, v.attrs) for name, v in dataset.variables.items()]:
         for key, value in attrs.items():
             ok = isinstance(value, (str, int, float, np.integer, np.floating, np.ndarray)) and not isinstance(
                 value, (bool, np.bool_)
             )
             if not ok:
-                raise ValueError(
+                raise InputError(
                     f"attribute {key!r} of {owner} is a {type(value).__name__}, which netCDF cannot store; "
                     "use a string (JSON), a number or an array"
                 )
@@ -107,7 +109,7 @@ def save(dataset, path: str | os.PathLike) -> str:
 
     Raises
     ------
-    ValueError
+    InputError
         For an unknown extension, a path that cannot be written (the message names the reason, e.g.
         ``File too large``), or an attribute netCDF cannot hold.
 
@@ -132,7 +134,7 @@ def save(dataset, path: str | os.PathLike) -> str:
         with atomic_path(path, directory=not netcdf) as temporary, deferred_interrupts():
             (_write_netcdf if netcdf else _write_zarr)(dataset, temporary, mark)
     except OSError as error:
-        raise ValueError(f"cannot write {path!r}: {error.strerror or error}") from None
+        raise InputError(f"cannot write {path!r}: {error.strerror or error}") from None
     return path
 
 
@@ -248,7 +250,7 @@ def load(path: str | os.PathLike):
 
     Raises
     ------
-    ValueError
+    InputError
         One line naming the file, for an unknown extension, a path that does not exist, or a file
         that is not whole (truncated, empty, not netCDF/zarr, a missing variable, mark or chunk).
 
@@ -294,7 +296,7 @@ def _first_line(error: BaseException) -> str:
 
 
 def _refuse(path: str, problem: str):
-    return ValueError(f"study file {path!r} {problem}")
+    return InputError(f"study file {path!r} {problem}")
 
 
 def _read_netcdf(path: str):
@@ -343,33 +345,16 @@ def _read_zarr(path: str):
 
 
 def _study_variables(dataset) -> dict[str, tuple[str, ...]]:
-    """The variables (and their dims) every Dataset of ``attrs["study"]`` holds; {} for a study it does not know."""
-    attrs = dataset.attrs
-    study = attrs.get("study")
+    """The variables (and their dims) every Dataset of ``attrs["study"]`` holds (its registry entry says which);
+    {} for a study that is not registered."""
     try:
-        if study == "basin":
-            dims = tuple(json.loads(attrs["plane"]))
-        elif study == "robustness":
-            dims = tuple(json.loads(attrs["vary"]))
-        elif study in ("basin_monte_carlo", "robustness_monte_carlo"):
-            dims = ("sample",)
-        elif study == "limits":
-            dims = ("u_max", "x_max", *json.loads(attrs["plane"]))
-        else:
-            return {}
+        return study_variables(dataset.attrs)
     except (KeyError, TypeError, ValueError) as error:
-        raise ValueError(f"attribute {error} is missing or not JSON") from None
-    expected = {name: dims for name in RUN_VARIABLES}
-    if study.startswith("robustness"):
-        expected["admissible"] = dims
-    if study == "limits":
-        expected.update({f"hanging_{name}": dims[:2] for name in RUN_VARIABLES})
-        expected["basin_success_rate"] = dims[:2]
-    return expected
+        raise InputError(f"attribute {error} is missing or not JSON") from None
 
 
 def _check_complete(dataset, path: str, mark) -> None:
-    """ValueError naming ``path`` unless it holds the completeness mark, the variables it lists and its study's."""
+    """InputError naming ``path`` unless it holds the completeness mark, the variables it lists and its study's."""
     hint = "(an interrupted save?)"
     if not isinstance(mark, str):
         raise _refuse(

@@ -10,6 +10,7 @@ second or two) and cached on disk.
 
 from __future__ import annotations
 
+import argparse
 import json
 import math
 from collections.abc import Mapping, Sequence
@@ -18,26 +19,34 @@ from concurrent.futures import Executor
 import numpy as np
 
 from pendulum._validate import limit
-from pendulum.model import Controller, Params, Unified
-from pendulum.simulation import Tolerance
-from pendulum.studies._basin import PLANE_RANGES, _shape, check_plane, check_ranges, summary_attrs
-from pendulum.studies._robustness import PAPER_START, _x0
+from pendulum.errors import InputError
+from pendulum.studies._basin import PLANE_RANGES, _shape, check_plane, check_ranges, state_vector, summary_attrs
+from pendulum.studies._options import check_runs_option, parse_grid, parse_limit_list
+from pendulum.studies._robustness import PAPER_START
 from pendulum.studies._runs import (
-    DEFAULT_ATOL,
-    DEFAULT_RTOL,
+    RUN_VARIABLES,
     Group,
     RunSettings,
     add_run_variables,
     check_runs,
+    check_settings,
     positive,
     run_chunk,
     run_groups,
     settings_attrs,
     state_rows,
-    with_limits,
 )
 
-__all__ = ["DEFAULT_U_MAX", "DEFAULT_X_MAX", "limits", "smallest_force"]
+__all__ = [
+    "DEFAULT_U_MAX",
+    "DEFAULT_X_MAX",
+    "add_limits_options",
+    "limits",
+    "limits_arguments",
+    "limits_report",
+    "limits_variables",
+    "smallest_force",
+]
 
 #: Default force limits of :func:`limits`: 15 values log-spaced from 10 to 500 N.
 DEFAULT_U_MAX: tuple[float, ...] = tuple(np.geomspace(10.0, 500.0, 15).tolist())
@@ -50,15 +59,26 @@ def _limits(values, name: str, unit: str) -> np.ndarray:
     if isinstance(values, (int, float, np.integer, np.floating)) and not isinstance(values, bool):
         values = [values]
     if isinstance(values, str) or not isinstance(values, Sequence | np.ndarray) or len(values) == 0:
-        raise ValueError(f"{name} must be a non-empty sequence of limits in {unit}, got {values!r}")
+        raise InputError(f"{name} must be a non-empty sequence of limits in {unit}, got {values!r}")
     out = []
     for v in values:
         checked = limit("", name, v, unit=unit, allow_inf=True)
         out.append(math.inf if checked is None else checked)  # None: no limit, as inf
     array = np.asarray(out, dtype=float)
     if np.unique(array).size != array.size:
-        raise ValueError(f"{name}: a value is given twice in {array.tolist()!r}")
+        raise InputError(f"{name}: a value is given twice in {array.tolist()!r}")
     return array
+
+
+def _unswept(settings: RunSettings, what: str) -> RunSettings:
+    """``settings`` checked, and without a force limit (``what`` sweeps or bisects it)."""
+    settings = check_settings(settings)
+    if settings.u_max is not None:
+        raise InputError(
+            f"settings.u_max: {what} sets the force limit itself; leave RunSettings.u_max None "
+            f"(got {settings.u_max:g} N) and give the force limits to {what}"
+        )
+    return settings
 
 
 def limits(
@@ -69,14 +89,7 @@ def limits(
     plane: Sequence[str] = ("theta0", "thetadot0"),
     ranges: Mapping[str, Sequence[float]] | None = None,
     x0: Sequence[float] = PAPER_START,
-    t_final: float = 30.0,
-    params: Params = Params(),
-    controller: Controller = Unified(),
-    tolerance: Tolerance = Tolerance(),
-    rtol: float = DEFAULT_RTOL,
-    atol: float = DEFAULT_ATOL,
-    output_dt: float = 0.02,
-    chunk_size: int = 1024,
+    settings: RunSettings = RunSettings(),
     executor: Executor | None = None,
     chunk_timeout: float | None = None,
     progress: bool = True,
@@ -95,8 +108,11 @@ def limits(
         As for :func:`pendulum.studies.basin` (``x0 = xdot0 = 0`` off the plane).
     x0 : sequence of 4 float
         The swing-up start (default the paper's case 1, :data:`~pendulum.studies.PAPER_START`).
-    t_final, params, controller, tolerance, rtol, atol, output_dt, chunk_size, executor, chunk_timeout,
-    progress
+    settings : RunSettings
+        As for :func:`pendulum.studies.basin`, without limits: the study sets
+        ``u_max`` and ``x_max`` of each group of runs, so ``settings.u_max``
+        and ``settings.x_max`` must be None.
+    executor, chunk_timeout, progress
         As for :func:`pendulum.studies.basin`.
 
     Returns
@@ -109,13 +125,13 @@ def limits(
 
     Raises
     ------
-    TypeError, ValueError
-        As for :func:`pendulum.studies.basin`; ValueError also for a limit
-        that is not positive, or given twice.
+    InputError
+        As for :func:`pendulum.studies.basin`; also for a limit that is not
+        positive or is given twice, and for ``settings`` with a limit.
 
     Examples
     --------
-    >>> ds = limits([1.0, 1e6], [math.inf], shape=2, t_final=10.0, progress=False)
+    >>> ds = limits([1.0, 1e6], [math.inf], shape=2, settings=RunSettings(t_final=10.0), progress=False)
     >>> ds.hanging_success.sel(x_max=math.inf).values.tolist()
     [False, True]
     """
@@ -125,18 +141,61 @@ def limits(
     shape = _shape(shape, 2)
     check_runs(u_values.size * x_values.size * (math.prod(shape) + 1), "limits")
     ranges = check_ranges(ranges, plane, PLANE_RANGES)
-    start = _x0(x0)
-    base = RunSettings(
-        t_final=t_final, params=params, controller=controller, tolerance=tolerance, rtol=rtol, atol=atol,
-        output_dt=output_dt, chunk_size=chunk_size,
-    )  # fmt: skip
+    start = state_vector(x0, "x0")
+    base = _unswept(settings, "limits")
+    if base.x_max is not None:
+        raise InputError(
+            f"settings.x_max: limits sets the track half-length itself; leave RunSettings.x_max None "
+            f"(got {base.x_max:g} m) and give the track half-lengths to limits"
+        )
     axes = {name: np.linspace(*ranges[name], n) for name, n in zip(plane, shape, strict=True)}
     mesh = np.meshgrid(*axes.values(), indexing="ij")
     grid = state_rows(np.zeros(4), {name: g.ravel() for name, g in zip(plane, mesh, strict=True)})
     runs = np.concatenate([start[None, :], grid])
-    groups = [Group(with_limits(base, u, x), runs) for u in u_values for x in x_values]
+    groups = [Group(base.replace(u_max=u, x_max=x), runs) for u in u_values for x in x_values]
     values = run_groups(groups, executor=executor, chunk_timeout=chunk_timeout, progress=progress, desc="limits")
     return _dataset(base, u_values, x_values, axes, values, shape, plane, ranges, start)
+
+
+def add_limits_options(parser: argparse.ArgumentParser) -> None:
+    """The options of ``pendulum study limits``."""
+    parser.add_argument("--grid", help="number of u_max values log-spaced over 10..500 N (default 15)")
+    parser.add_argument("--u-max", help="force limits, N, comma-separated (inf: none); overrides --grid")
+    parser.add_argument("--x-max", default="0.5,1,2,inf", help="track half-lengths, m (default: %(default)s)")
+    parser.add_argument("--basin-grid", default="21x21", help="coarse basin grid, NxM (default: %(default)s)")
+
+
+def limits_arguments(args: argparse.Namespace, settings: RunSettings) -> dict:
+    """The keyword arguments of :func:`limits` from ``pendulum study limits``'s options, checked."""
+    if args.u_max is not None:
+        u_max = parse_limit_list(args.u_max, "--u-max", "N")
+    else:
+        u_max = np.geomspace(10.0, 500.0, parse_grid(args.grid, 1, (15,))[0]).tolist()
+    x_max = parse_limit_list(args.x_max, "--x-max", "m")
+    shape = parse_grid(args.basin_grid, 2, (21, 21), "--basin-grid")
+    check_runs_option(math.prod(shape), "--basin-grid")
+    check_runs_option(len(u_max) * len(x_max) * (math.prod(shape) + 1), "--u-max x --x-max x --basin-grid")
+    return {"u_max": u_max, "x_max": x_max, "shape": shape, "settings": settings}
+
+
+def limits_variables(attrs: Mapping) -> dict[str, tuple[str, ...]]:
+    """The variables every :func:`limits` Dataset holds, and their dims."""
+    dims = ("u_max", "x_max", *json.loads(attrs["plane"]))
+    expected = {name: dims for name in RUN_VARIABLES}
+    expected.update({f"hanging_{name}": dims[:2] for name in RUN_VARIABLES})
+    expected["basin_success_rate"] = dims[:2]
+    return expected
+
+
+def limits_report(dataset) -> dict:
+    """What ``pendulum study limits --json`` adds to the summary: the rates over (u_max, x_max)."""
+    return {
+        "basin_success_rate": dataset.basin_success_rate.values.tolist(),
+        "hanging_success": dataset.hanging_success.values.tolist(),
+        "hanging_swing_up_time": [
+            [None if math.isnan(v) else v for v in row] for row in dataset.hanging_swing_up_time.values.tolist()
+        ],
+    }
 
 
 def _dataset(base, u_values, x_values, axes, values, shape, plane, ranges, start):
@@ -176,21 +235,15 @@ def smallest_force(
     high: float = 500.0,
     resolution: float = 1.0,
     x0: Sequence[float] = PAPER_START,
-    x_max: float | None = None,
-    t_final: float = 30.0,
-    params: Params = Params(),
-    controller: Controller = Unified(),
-    tolerance: Tolerance = Tolerance(),
-    rtol: float = DEFAULT_RTOL,
-    atol: float = DEFAULT_ATOL,
-    output_dt: float = 0.02,
+    settings: RunSettings = RunSettings(),
 ) -> tuple[float, float]:
     """Bisect the force limit at which the swing-up from ``x0`` still succeeds.
 
     Success need not be monotonic in ``u_max``; the bisection keeps the
     invariant "fails at the lower end, succeeds at the upper end" and so
     returns *a* threshold of that bracket (scan first with :func:`limits` to
-    see whether there is more than one).
+    see whether there is more than one).  Not a registered study: it returns
+    a bracket, not a Dataset.
 
     Parameters
     ----------
@@ -198,8 +251,11 @@ def smallest_force(
         Initial bracket, N: the swing-up must fail under ``low`` and succeed under ``high``.
     resolution : float
         Stop when ``high - low <= resolution``, N.
-    x0, x_max, t_final, params, controller, tolerance, rtol, atol, output_dt
-        As for :func:`limits` (one track limit).
+    x0 : sequence of 4 float
+        The swing-up start (default the paper's case 1).
+    settings : RunSettings
+        As for :func:`pendulum.studies.basin`; ``settings.x_max`` is the one
+        track limit, and ``settings.u_max`` must be None (it is bisected).
 
     Returns
     -------
@@ -208,33 +264,31 @@ def smallest_force(
 
     Raises
     ------
-    ValueError
-        If ``low >= high``, a bound is not positive, or the bracket does not
-        hold (success at ``low`` or failure at ``high``).
+    InputError
+        If ``low >= high``, a bound is not positive, ``settings.u_max`` is
+        set, or the bracket does not hold (success at ``low`` or failure at
+        ``high``).
 
     Examples
     --------
-    >>> lo, hi = smallest_force(low=1.0, high=400.0, resolution=200.0, t_final=10.0)
+    >>> lo, hi = smallest_force(low=1.0, high=400.0, resolution=200.0, settings=RunSettings(t_final=10.0))
     >>> lo < hi <= 400.0 and hi - lo <= 200.0
     True
     """
     low, high = positive("low", low, "N"), positive("high", high, "N")
     resolution = positive("resolution", resolution, "N")
     if low >= high:
-        raise ValueError(f"low ({low:g} N) must be below high ({high:g} N)")
-    start = _x0(x0)
-    base = RunSettings(
-        t_final=t_final, params=params, controller=controller, tolerance=tolerance, rtol=rtol, atol=atol,
-        output_dt=output_dt, x_max=x_max, chunk_size=1,
-    )  # fmt: skip
+        raise InputError(f"low ({low:g} N) must be below high ({high:g} N)")
+    start = state_vector(x0, "x0")
+    base = _unswept(settings, "smallest_force")
 
     def succeeds(u: float) -> bool:
-        return bool(run_chunk(with_limits(base, u, base.x_max), start[None, :])["success"][0])
+        return bool(run_chunk(base.replace(u_max=u), start[None, :])["success"][0])
 
     if succeeds(low):
-        raise ValueError(f"the swing-up already succeeds at low = {low:g} N; lower it")
+        raise InputError(f"the swing-up already succeeds at low = {low:g} N; lower it")
     if not succeeds(high):
-        raise ValueError(f"the swing-up fails at high = {high:g} N; raise it")
+        raise InputError(f"the swing-up fails at high = {high:g} N; raise it")
     while high - low > resolution:
         middle = 0.5 * (low + high)
         low, high = (low, middle) if succeeds(middle) else (middle, high)

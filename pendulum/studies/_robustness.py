@@ -14,32 +14,60 @@ For each plant two verdicts are recorded:
     ``[0, pi, 0, 0]`` is an equilibrium of law (9)) ends "converged".
 
 The plant's inertia follows the rod, ``J = m l^2 / 3``, unless ``J`` is varied
-or ``rod_inertia=False`` (then ``params.J`` is kept).
+or ``rod_inertia=False`` (then ``settings.params.J`` is kept).
 """
 
 from __future__ import annotations
 
+import argparse
 import json
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from concurrent.futures import Executor
 
 import numpy as np
 
-from pendulum.model import PARAM_NAMES, Controller, Params, Unified
-from pendulum.simulation import Tolerance
-from pendulum.studies._basin import _shape, grid_dataset, sample_dataset
+from pendulum.errors import InputError, InputTypeError
+from pendulum.model import PARAM_NAMES, Params
+from pendulum.studies._basin import (
+    _shape,
+    add_sample_options,
+    grid_dataset,
+    sample_arguments,
+    sample_dataset,
+    state_vector,
+)
+from pendulum.studies._options import (
+    add_limit_options,
+    check_runs_option,
+    parse_grid,
+    parse_names,
+    with_limit_options,
+)
 from pendulum.studies._runs import (
-    DEFAULT_ATOL,
-    DEFAULT_RTOL,
+    RUN_VARIABLES,
     Group,
     RunSettings,
     check_runs,
+    check_settings,
     count,
     run_groups,
 )
 
-__all__ = ["PAPER_START", "VARIABLE_PARAMS", "check_spread", "check_vary", "robustness", "robustness_monte_carlo"]
+__all__ = [
+    "PAPER_START",
+    "VARIABLE_PARAMS",
+    "add_robustness_monte_carlo_options",
+    "add_robustness_options",
+    "check_spread",
+    "check_vary",
+    "robustness",
+    "robustness_arguments",
+    "robustness_monte_carlo",
+    "robustness_monte_carlo_arguments",
+    "robustness_monte_carlo_variables",
+    "robustness_variables",
+]
 
 #: The paper's case-1 start, [x, theta, xdot, thetadot]: hanging, the cart 1 cm off the command.
 PAPER_START: tuple[float, float, float, float] = (0.01, math.pi, 0.0, 0.0)
@@ -73,7 +101,7 @@ def admissible_plants(settings: RunSettings, plants: np.ndarray) -> np.ndarray:
 
 
 def check_vary(vary, what: str = "vary") -> tuple[str, ...]:
-    """``vary`` as distinct names of :data:`VARIABLE_PARAMS`, else ValueError naming ``what``.
+    """``vary`` as distinct names of :data:`VARIABLE_PARAMS`, else InputError naming ``what``.
 
     Parameters
     ----------
@@ -88,7 +116,7 @@ def check_vary(vary, what: str = "vary") -> tuple[str, ...]:
 
     Raises
     ------
-    ValueError
+    InputError
         For an empty sequence, an unknown or a repeated name.
 
     Examples
@@ -98,20 +126,20 @@ def check_vary(vary, what: str = "vary") -> tuple[str, ...]:
     >>> check_vary(["M", "q"], "--vary")
     Traceback (most recent call last):
     ...
-    ValueError: --vary: unknown parameter 'q'; expected some of M, m, l, beta, J
+    pendulum.errors.InputError: --vary: unknown parameter 'q'; expected some of M, m, l, beta, J
     """
     if isinstance(vary, str) or not isinstance(vary, Sequence) or not vary:
-        raise ValueError(f"{what} must be a non-empty sequence of names of {', '.join(VARIABLE_PARAMS)}, got {vary!r}")
+        raise InputError(f"{what} must be a non-empty sequence of names of {', '.join(VARIABLE_PARAMS)}, got {vary!r}")
     for name in vary:
         if name not in VARIABLE_PARAMS:
-            raise ValueError(f"{what}: unknown parameter {name!r}; expected some of {', '.join(VARIABLE_PARAMS)}")
+            raise InputError(f"{what}: unknown parameter {name!r}; expected some of {', '.join(VARIABLE_PARAMS)}")
     if len(set(vary)) != len(vary):
-        raise ValueError(f"{what}: a parameter is given twice in {list(vary)!r}")
+        raise InputError(f"{what}: a parameter is given twice in {list(vary)!r}")
     return tuple(str(v) for v in vary)
 
 
 def check_spread(spread, what: str = "spread") -> float:
-    """``spread`` as a fraction in [0, 1), else TypeError or ValueError naming ``what``.
+    """``spread`` as a fraction in [0, 1), else InputTypeError or InputError naming ``what``.
 
     Parameters
     ----------
@@ -126,9 +154,9 @@ def check_spread(spread, what: str = "spread") -> float:
 
     Raises
     ------
-    TypeError
+    InputTypeError
         If ``spread`` is not a number.
-    ValueError
+    InputError
         If it is outside [0, 1).
 
     Examples
@@ -137,15 +165,17 @@ def check_spread(spread, what: str = "spread") -> float:
     0.5
     """
     if isinstance(spread, bool) or not isinstance(spread, (int, float, np.integer, np.floating)):
-        raise TypeError(f"{what} must be a number, got {type(spread).__name__}")
+        raise InputTypeError(f"{what} must be a number, got {type(spread).__name__}")
     spread = float(spread)
     if not 0 <= spread < 1:
-        raise ValueError(f"{what} must be a fraction in [0, 1) (0.5 is +-50 %), got {spread!r}")
+        raise InputError(f"{what} must be a fraction in [0, 1) (0.5 is +-50 %), got {spread!r}")
     return spread
 
 
 def _plant_rows(params: Params, varied: dict[str, np.ndarray], rod_inertia: bool) -> np.ndarray:
     """(B, 6) plants: ``params`` with the varied columns, and J = m l^2/3 where the rod rule applies."""
+    if not isinstance(rod_inertia, (bool, np.bool_)):
+        raise InputTypeError(f"rod_inertia must be True or False, got {rod_inertia!r}")
     size = next(iter(varied.values())).size
     rows = np.tile(params.vector(), (size, 1))
     for name, values in varied.items():
@@ -153,13 +183,6 @@ def _plant_rows(params: Params, varied: dict[str, np.ndarray], rod_inertia: bool
     if rod_inertia and "J" not in varied:
         rows[:, PARAM_NAMES.index("J")] = rows[:, PARAM_NAMES.index("m")] * rows[:, PARAM_NAMES.index("l")] ** 2 / 3
     return rows
-
-
-def _x0(x0) -> np.ndarray:
-    state = np.asarray(x0, dtype=float)
-    if state.shape != (4,) or not np.isfinite(state).all():
-        raise ValueError(f"x0 must be 4 finite numbers [x, theta, xdot, thetadot], got {x0!r}")
-    return state
 
 
 def _disagreements(values: dict, coords: dict[str, np.ndarray]) -> dict:
@@ -187,16 +210,7 @@ def robustness(
     vary: Sequence[str] = ("M", "m", "l"),
     x0: Sequence[float] = PAPER_START,
     rod_inertia: bool = True,
-    t_final: float = 30.0,
-    params: Params = Params(),
-    controller: Controller = Unified(),
-    tolerance: Tolerance = Tolerance(),
-    u_max: float | None = None,
-    x_max: float | None = None,
-    rtol: float = DEFAULT_RTOL,
-    atol: float = DEFAULT_ATOL,
-    output_dt: float = 0.02,
-    chunk_size: int = 1024,
+    settings: RunSettings = RunSettings(),
     executor: Executor | None = None,
     chunk_timeout: float | None = None,
     progress: bool = True,
@@ -216,14 +230,12 @@ def robustness(
         The start of every swing-up (default :data:`PAPER_START`).
     rod_inertia : bool
         Unless ``J`` is varied: J = m l^2/3 of each plant (True, the paper's
-        rod) or ``params.J`` throughout (False).
-    t_final, tolerance, u_max, x_max, rtol, atol, output_dt, chunk_size, executor, chunk_timeout,
-    progress
+        rod) or ``settings.params.J`` throughout (False).
+    settings : RunSettings
+        As for :func:`pendulum.studies.basin`; ``settings.params`` is the
+        nominal plant, and ``settings.controller`` holds the fixed gains.
+    executor, chunk_timeout, progress
         As for :func:`pendulum.studies.basin`.
-    params : Params
-        The nominal plant.
-    controller : Controller
-        The law with its fixed gains.
 
     Returns
     -------
@@ -236,26 +248,23 @@ def robustness(
 
     Raises
     ------
-    TypeError
-        For a wrong type of ``params``, ``controller``, ``tolerance``, ``spread`` or ``executor``.
-    ValueError
-        For a bad shape, spread, parameter name, start, limit or a grid
-        beyond :data:`~pendulum.studies.MAX_STUDY_RUNS`.
+    InputError
+        For a bad shape, spread, parameter name or start, or a grid beyond
+        :data:`~pendulum.studies.MAX_STUDY_RUNS`; an
+        :class:`~pendulum.errors.InputTypeError` for a wrong type of
+        ``spread``, ``settings`` or ``executor``.
 
     Examples
     --------
-    >>> ds = robustness(2, vary=("M", "l"), spread=0.2, t_final=20.0, progress=False)
+    >>> ds = robustness(2, vary=("M", "l"), spread=0.2, settings=RunSettings(t_final=20.0), progress=False)
     >>> ds.success.dims, ds.attrs["admissible_rate"], ds.attrs["success_rate"]
     (('M', 'l'), 1.0, 1.0)
     """
     vary = check_vary(vary)
     spread = check_spread(spread)
     shape = _shape(shape, len(vary))
-    start = _x0(x0)
-    settings = RunSettings(
-        t_final=t_final, params=params, controller=controller, tolerance=tolerance, rtol=rtol, atol=atol,
-        output_dt=output_dt, u_max=u_max, x_max=x_max, chunk_size=chunk_size,
-    )  # fmt: skip
+    start = state_vector(x0, "x0")
+    settings = check_settings(settings)
     nominal = settings.params
     axes = {
         name: getattr(nominal, name) * np.linspace(1 - spread, 1 + spread, n)
@@ -271,6 +280,41 @@ def robustness(
         **_disagreements(values, varied), **_common_attrs(vary, spread, start, rod_inertia, settings),
         grid=json.dumps(list(shape)), seed="none",
     )  # fmt: skip
+
+
+def _add_plant_options(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--spread", type=float, default=0.5, help="+- fraction of nominal (default: 0.5)")
+    parser.add_argument("--vary", default="M,m,l", help="varied parameters, of M,m,l,beta,J (default M,m,l)")
+    add_limit_options(parser)
+
+
+def _plant_arguments(args: argparse.Namespace, settings: RunSettings) -> dict:
+    return {
+        "spread": check_spread(args.spread, "--spread"),
+        "vary": check_vary(parse_names(args.vary), "--vary"),
+        "settings": with_limit_options(args, settings),
+    }
+
+
+def add_robustness_options(parser: argparse.ArgumentParser) -> None:
+    """The options of ``pendulum study robustness``."""
+    parser.add_argument("--grid", help="points per varied parameter, N or NxMxK (default 21)")
+    _add_plant_options(parser)
+
+
+def robustness_arguments(args: argparse.Namespace, settings: RunSettings) -> dict:
+    """The keyword arguments of :func:`robustness` from ``pendulum study robustness``'s options, checked."""
+    arguments = _plant_arguments(args, settings)
+    dims = len(arguments["vary"])
+    shape = parse_grid(args.grid, dims, (21,) * dims)
+    check_runs_option(math.prod(shape), "--grid")
+    return {"shape": shape, **arguments}
+
+
+def robustness_variables(attrs: Mapping) -> dict[str, tuple[str, ...]]:
+    """The variables every :func:`robustness` Dataset holds, and their dims (the ``vary`` of its attrs)."""
+    dims = tuple(json.loads(attrs["vary"]))
+    return {name: dims for name in (*RUN_VARIABLES, "admissible")}
 
 
 def _common_attrs(vary, spread, start, rod_inertia, settings) -> dict:
@@ -294,16 +338,7 @@ def robustness_monte_carlo(
     seed: int = 0,
     x0: Sequence[float] = PAPER_START,
     rod_inertia: bool = True,
-    t_final: float = 30.0,
-    params: Params = Params(),
-    controller: Controller = Unified(),
-    tolerance: Tolerance = Tolerance(),
-    u_max: float | None = None,
-    x_max: float | None = None,
-    rtol: float = DEFAULT_RTOL,
-    atol: float = DEFAULT_ATOL,
-    output_dt: float = 0.02,
-    chunk_size: int = 1024,
+    settings: RunSettings = RunSettings(),
     executor: Executor | None = None,
     chunk_timeout: float | None = None,
     progress: bool = True,
@@ -316,8 +351,7 @@ def robustness_monte_carlo(
         Number of plants (>= 1).
     seed : int
         Seed of ``numpy.random.default_rng``.
-    spread, vary, x0, rod_inertia, t_final, params, controller, tolerance, u_max, x_max, rtol, atol, output_dt,
-    chunk_size, executor, chunk_timeout, progress
+    spread, vary, x0, rod_inertia, settings, executor, chunk_timeout, progress
         As for :func:`robustness`.
 
     Returns
@@ -329,12 +363,12 @@ def robustness_monte_carlo(
 
     Raises
     ------
-    TypeError, ValueError
-        As for :func:`robustness`, and ValueError for ``n < 1``.
+    InputError
+        As for :func:`robustness`, and for ``n < 1``.
 
     Examples
     --------
-    >>> ds = robustness_monte_carlo(4, spread=0.1, seed=3, t_final=20.0, progress=False)
+    >>> ds = robustness_monte_carlo(4, spread=0.1, seed=3, settings=RunSettings(t_final=20.0), progress=False)
     >>> ds.sizes["sample"], ds.attrs["admissible_rate"]
     (4, 1.0)
     """
@@ -343,11 +377,8 @@ def robustness_monte_carlo(
     seed = count("seed", seed, minimum=0)
     vary = check_vary(vary)
     spread = check_spread(spread)
-    start = _x0(x0)
-    settings = RunSettings(
-        t_final=t_final, params=params, controller=controller, tolerance=tolerance, rtol=rtol, atol=atol,
-        output_dt=output_dt, u_max=u_max, x_max=x_max, chunk_size=chunk_size,
-    )  # fmt: skip
+    start = state_vector(x0, "x0")
+    settings = check_settings(settings)
     rng = np.random.default_rng(seed)
     factors = rng.uniform(1 - spread, 1 + spread, size=(n, len(vary)))
     varied = {name: getattr(settings.params, name) * factors[:, k] for k, name in enumerate(vary)}
@@ -361,3 +392,19 @@ def robustness_monte_carlo(
         **_disagreements(values, varied), **_common_attrs(vary, spread, start, rod_inertia, settings),
         grid=json.dumps([n]), seed=seed,
     )  # fmt: skip
+
+
+def add_robustness_monte_carlo_options(parser: argparse.ArgumentParser) -> None:
+    """The options of ``pendulum study robustness-monte-carlo``."""
+    add_sample_options(parser, "plants of the box")
+    _add_plant_options(parser)
+
+
+def robustness_monte_carlo_arguments(args: argparse.Namespace, settings: RunSettings) -> dict:
+    """The keyword arguments of :func:`robustness_monte_carlo` from its command's options, checked."""
+    return {**sample_arguments(args), **_plant_arguments(args, settings)}
+
+
+def robustness_monte_carlo_variables(attrs: Mapping) -> dict[str, tuple[str, ...]]:
+    """The variables every :func:`robustness_monte_carlo` Dataset holds, over ``sample``."""
+    return {name: ("sample",) for name in (*RUN_VARIABLES, "admissible")}

@@ -4,7 +4,7 @@ A study is a list of *runs* (initial state, plant, force limit, track limit).
 They are split into chunks of at most ``chunk_size`` runs that share a force
 and a track limit; each chunk goes to :func:`run_chunk`, a top-level (hence
 picklable) function that simulates it with :func:`pendulum.simulate_batch`
-(adaptive DOPRI5, stopped early on runaway), computes the per-run variables of
+(an adaptive method, ``RunSettings.method``; stopped early on runaway), computes the per-run variables of
 :data:`RUN_VARIABLES` on a coarse output grid and drops the trajectories.  The
 chunks run in this process, or on any :class:`concurrent.futures.Executor`
 (``dask.distributed.Client(...).get_executor()`` included); they are gathered
@@ -42,7 +42,6 @@ Per-run variables (``RUN_VARIABLES``):
 
 from __future__ import annotations
 
-import inspect
 import json
 import math
 import sys
@@ -54,7 +53,7 @@ from dataclasses import asdict, dataclass, fields, replace
 import numpy as np
 
 from pendulum._validate import limit
-from pendulum.errors import PendulumError
+from pendulum.errors import InputError, InputTypeError, PendulumError
 from pendulum.model import (
     FUNCTION_NAMES,
     PARAM_NAMES,
@@ -69,7 +68,13 @@ from pendulum.model import (
     function_key,
     numpy_expressions,
 )
-from pendulum.simulation import MAX_OUTPUT_VALUES, STATUSES, Tolerance, metric_arrays, simulate_batch
+from pendulum.simulation import (
+    MAX_OUTPUT_VALUES,
+    STATUSES,
+    Tolerance,
+    metric_arrays,
+    simulate_batch,
+)
 
 __all__ = [
     "DEFAULT_ATOL",
@@ -78,12 +83,13 @@ __all__ = [
     "RUN_VARIABLES",
     "ClusterError",
     "RunSettings",
+    "check_settings",
     "default_chunk_timeout",
     "run_chunk",
     "wilson_interval",
 ]
 
-#: Local tolerances of the adaptive DOPRI5 every study uses by default (see :class:`RunSettings`).
+#: Local tolerances of the adaptive method every study uses by default (see :class:`RunSettings`).
 DEFAULT_RTOL = 1e-7
 DEFAULT_ATOL = 1e-8
 
@@ -105,77 +111,113 @@ RUN_VARIABLES = {
 #: Fixed width of the status strings (so that they round-trip through netCDF and zarr unchanged).
 STATUS_DTYPE = "<U10"
 
-# simulate_batch(..., x_max=) is being added; pass it only where the installed simulator takes it.
-_SIMULATOR_TAKES_X_MAX = "x_max" in inspect.signature(simulate_batch).parameters
 
-
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class RunSettings:
-    """How every run of a study is simulated and judged.
+    """How every run of a study is simulated and judged: one object that every study takes as ``settings``.
+
+    A study's own arguments say *which* runs it makes (the plane and grid, the box and samples, the
+    varied parameters, the force limits); its execution arguments (``executor``, ``chunk_timeout``,
+    ``progress``) say *where* they run and how the caller waits for them.  Everything else is here:
+    what each run integrates and how it is judged (recorded in the Dataset's attrs), and how many
+    runs go into one call of :func:`pendulum.simulate_batch` (``chunk_size``, bounded together
+    with ``t_final`` and ``output_dt`` by the memory of one chunk).  A RunSettings is picklable and
+    travels with each chunk to a worker.
+
+    Every field is keyword-only and checked when the object is built, with an
+    :class:`~pendulum.errors.InputError` naming the field; :meth:`replace` derives another.
 
     Parameters
     ----------
     t_final : float
         Horizon, s.
     params : Params
-        The plant (unless a study gives one per run).
+        The plant (the nominal plant of a robustness study, which varies it).
     controller : Controller
         The law and its (fixed) gains.
     tolerance : Tolerance
         Thresholds of the final status.
+    method : str or None
+        The adaptive method of :func:`pendulum.simulate_batch`, one of
+        the methods with error control (``rtol``, ``atol``) of
+        :data:`pendulum.simulation.METHODS`; None (default): the package's
+        default method.
     rtol, atol : float
-        Local tolerances of DOPRI5.  The defaults 1e-7 / 1e-8 keep the state
-        error far below the :class:`~pendulum.Tolerance` thresholds (0.05 rad,
-        0.5 m) over 30 s while taking ~1300 steps per run; near a basin
-        boundary no tolerance decides the outcome robustly, and the tests
+        Local tolerances of the adaptive method.  The defaults 1e-7 / 1e-8 keep
+        the state error far below the :class:`~pendulum.Tolerance` thresholds
+        (0.05 rad, 0.5 m) over 30 s while taking ~1300 steps per run; near a
+        basin boundary no tolerance decides the outcome robustly, and the tests
         exclude such cells.
     output_dt : float
         Spacing of the output grid on which the metrics are computed, s.
     u_max, x_max : float or None
-        Force limit (N) and track half-length (m); None: none.
+        Force limit (N) and track half-length (m); None or inf: none.  A study
+        that sweeps them (:func:`~pendulum.studies.limits`) takes them as its
+        own arguments instead.
     chunk_size : int
-        Most runs per chunk (one call of :func:`pendulum.simulate_batch`).
-    method : str
-        The adaptive method of :func:`pendulum.simulate_batch`.
+        Most runs per chunk (one call of :func:`pendulum.simulate_batch`, and one
+        executor task); the result does not depend on it.
+
+    Raises
+    ------
+    InputError
+        For a value out of range, naming the field (``RunSettings.t_final must be ...``);
+        an :class:`~pendulum.errors.InputTypeError` for a value of the wrong type.
 
     Examples
     --------
-    >>> RunSettings().n_points
-    1501
+    >>> settings = RunSettings(t_final=10.0)
+    >>> settings.n_points, settings.method is None
+    (501, True)
+    >>> settings.replace(u_max=50.0).u_max
+    50.0
+    >>> RunSettings(t_final=-1.0)
+    Traceback (most recent call last):
+    ...
+    pendulum.errors.InputError: RunSettings.t_final must be a positive finite number of s, got -1.0
     """
 
     t_final: float = 30.0
     params: Params = Params()
     controller: Controller = Unified()
     tolerance: Tolerance = Tolerance()
+    method: str | None = None
     rtol: float = DEFAULT_RTOL
     atol: float = DEFAULT_ATOL
     output_dt: float = 0.02
     u_max: float | None = None
     x_max: float | None = None
     chunk_size: int = 1024
-    method: str = "dopri5"
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "params", check_params(self.params))
-        object.__setattr__(self, "controller", check_controller(self.controller))
+        owner = "RunSettings"
+        object.__setattr__(self, "params", check_params(self.params, f"{owner}.params"))
+        object.__setattr__(self, "controller", check_controller(self.controller, f"{owner}.controller"))
         if not isinstance(self.tolerance, Tolerance):
-            raise TypeError(f"tolerance must be a pendulum.Tolerance, got {type(self.tolerance).__name__}")
-        object.__setattr__(self, "t_final", positive("t_final", self.t_final, "s"))
-        object.__setattr__(self, "output_dt", positive("output_dt", self.output_dt, "s"))
+            raise InputTypeError(f"{owner}.tolerance must be a pendulum.Tolerance, got {type(self.tolerance).__name__}")
+        if self.method is not None and self.method not in _adaptive_methods():
+            raise InputError(
+                f"{owner}.method must be None (the package's default) or a method of simulate_batch with error "
+                f"control (rtol, atol), one of {', '.join(map(repr, _adaptive_methods()))}; got {self.method!r}"
+            )
+        object.__setattr__(self, "t_final", positive(f"{owner}.t_final", self.t_final, "s"))
+        object.__setattr__(self, "output_dt", positive(f"{owner}.output_dt", self.output_dt, "s"))
         if self.output_dt > self.t_final:
-            raise ValueError(f"output_dt ({self.output_dt:g} s) must not exceed t_final ({self.t_final:g} s)")
+            raise InputError(
+                f"{owner}.output_dt ({self.output_dt:g} s) must not exceed RunSettings.t_final ({self.t_final:g} s)"
+            )
         for name in ("rtol", "atol"):
-            object.__setattr__(self, name, positive(name, getattr(self, name)))
+            object.__setattr__(self, name, positive(f"{owner}.{name}", getattr(self, name)))
         for name, unit in (("u_max", "N"), ("x_max", "m")):
-            value = limit("", name, getattr(self, name), unit=unit, allow_inf=True)
+            value = limit(owner, name, getattr(self, name), unit=unit, allow_inf=True)
             object.__setattr__(self, name, None if value == math.inf else value)  # inf: no limit
-        object.__setattr__(self, "chunk_size", count("chunk_size", self.chunk_size))
+        object.__setattr__(self, "chunk_size", count(f"{owner}.chunk_size", self.chunk_size))
         values = self.chunk_size * self.n_points * 4
         if values > MAX_OUTPUT_VALUES:  # the trajectories of one chunk, held while its metrics are computed
-            raise ValueError(
-                f"chunk_size: {self.chunk_size} runs x {self.n_points} output times x 4 states is {values:.3g} "
-                f"numbers, more than the limit of {MAX_OUTPUT_VALUES:.3g}; use a smaller chunk_size or output_dt"
+            raise InputError(
+                f"{owner}.chunk_size: {self.chunk_size} runs x {self.n_points} output times x 4 states is "
+                f"{values:.3g} numbers, more than the limit of {MAX_OUTPUT_VALUES:.3g}; use a smaller chunk_size "
+                "or a larger output_dt"
             )
 
     @property
@@ -183,31 +225,105 @@ class RunSettings:
         """Output times per run, ``t_final / output_dt + 1`` rounded up."""
         return math.ceil(self.t_final / self.output_dt - 1e-9) + 1
 
+    def replace(self, **changes) -> RunSettings:
+        """A copy with the fields ``changes`` replaced, checked as when built.
+
+        Parameters
+        ----------
+        **changes
+            New values of fields (``t_final=10.0``, ``u_max=50.0``, ...).
+
+        Returns
+        -------
+        RunSettings
+
+        Raises
+        ------
+        InputError
+            For a bad value; an :class:`~pendulum.errors.InputTypeError` for a name that is not a field.
+
+        Examples
+        --------
+        >>> RunSettings().replace(t_final=5.0, chunk_size=64).t_final
+        5.0
+        >>> RunSettings().replace(tfinal=5.0)  # doctest: +ELLIPSIS
+        Traceback (most recent call last):
+        ...
+        pendulum.errors.InputTypeError: RunSettings has no field 'tfinal'; its fields are t_final, params, ...
+        """
+        unknown = [name for name in changes if name not in SETTINGS_FIELDS]
+        if unknown:
+            raise InputTypeError(
+                f"RunSettings has no field {unknown[0]!r}; its fields are {', '.join(SETTINGS_FIELDS)}"
+            )
+        return replace(self, **changes)
+
+
+#: Names of the :class:`RunSettings` fields, in order.
+SETTINGS_FIELDS: tuple[str, ...] = tuple(f.name for f in fields(RunSettings))
+
+
+def check_settings(settings: object, name: str = "settings") -> RunSettings:
+    """``settings`` if it is a :class:`RunSettings`, else an InputTypeError naming ``name`` and the remedy."""
+    if not isinstance(settings, RunSettings):
+        hint = " (pass RunSettings(**that_dict))" if isinstance(settings, dict) else ""
+        raise InputTypeError(
+            f"{name} must be a pendulum.studies.RunSettings, got {type(settings).__name__}{hint}; the horizon, "
+            "plant, controller, tolerances and limits of a study go there, e.g. settings=RunSettings(t_final=10.0)"
+        )
+    return settings
+
+
+def simulator_method(method: str | None) -> tuple[str | None, str]:
+    """What a study passes to ``simulate_batch(method=)`` for ``RunSettings.method``, and the name it records.
+
+    The one place a study turns its ``method`` into the simulator's: ``(passed, name)``, where
+    ``passed`` goes to :func:`pendulum.simulate_batch` (None: the package's default method) and
+    ``name`` is the method that runs, which the Dataset's ``attrs["integrator"]`` records.
+
+    Examples
+    --------
+    >>> simulator_method("dop853")
+    ('dop853', 'dop853')
+    """
+    if method is not None:
+        return method, method
+    from pendulum.simulation import default_method
+
+    return None, default_method(warn=False).name
+
+
+def _adaptive_methods() -> tuple[str, ...]:
+    """The names of the methods of :func:`pendulum.simulate_batch` with error control (they take ``rtol``/``atol``)."""
+    from pendulum import simulation
+
+    return tuple(name for name, m in simulation.METHODS.items() if m.adaptive)
+
 
 def positive(name: str, value, unit: str = "") -> float:
-    """``value`` as a positive finite float, else ValueError naming ``name``."""
+    """``value`` as a positive finite float, else InputError naming ``name`` (InputTypeError if not a number)."""
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise TypeError(f"{name} must be a number, got {type(value).__name__}")
+        raise InputTypeError(f"{name} must be a number, got {type(value).__name__}")
     value = float(value)
     if not (math.isfinite(value) and value > 0):
-        raise ValueError(f"{name} must be a positive finite number{' of ' + unit if unit else ''}, got {value!r}")
+        raise InputError(f"{name} must be a positive finite number{' of ' + unit if unit else ''}, got {value!r}")
     return value
 
 
 def count(name: str, value, minimum: int = 1) -> int:
-    """``value`` as an int >= ``minimum``, else ValueError (TypeError for a non-integer) naming ``name``."""
+    """``value`` as an int >= ``minimum``, else InputError (InputTypeError for a non-integer) naming ``name``."""
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-        raise TypeError(f"{name} must be an integer, got {type(value).__name__}")
+        raise InputTypeError(f"{name} must be an integer, got {type(value).__name__}")
     if value < minimum:
-        raise ValueError(f"{name} must be at least {minimum}, got {value}")
+        raise InputError(f"{name} must be at least {minimum}, got {value}")
     return int(value)
 
 
 def check_runs(runs: int, what: str) -> None:
-    """ValueError naming ``what`` if a study of ``runs`` runs exceeds :data:`MAX_STUDY_RUNS`."""
+    """InputError naming ``what`` if a study of ``runs`` runs exceeds :data:`MAX_STUDY_RUNS`."""
     if runs > MAX_STUDY_RUNS:
-        raise ValueError(
-            f"{what}: {runs} runs is more than the limit of {MAX_STUDY_RUNS:,} per study; ask for a smaller grid"
+        raise InputError(
+            f"{what}: {runs:,} runs is more than the limit of {MAX_STUDY_RUNS:,} per study; ask for a smaller grid"
         )
 
 
@@ -281,7 +397,7 @@ def run_chunk(
     x0 = np.asarray(x0, dtype=float)
     kwargs = {
         "controller": settings.controller,
-        "method": settings.method,
+        "method": simulator_method(settings.method)[0],
         "rtol": settings.rtol,
         "atol": settings.atol,
         "tolerance": settings.tolerance,
@@ -293,7 +409,7 @@ def run_chunk(
         kwargs["params"] = settings.params
     else:
         kwargs["plants"] = plants
-    if settings.x_max is not None and _SIMULATOR_TAKES_X_MAX:
+    if settings.x_max is not None:
         kwargs["x_max"] = settings.x_max
     result = simulate_batch(x0, settings.t_final, **kwargs)
     states, t, x_ref = result.states, result.t, result.x_ref
@@ -391,7 +507,7 @@ def run_groups(
         its scheduler or all its workers, or gives up on a chunk.
     """
     if executor is not None and not isinstance(executor, Executor):
-        raise TypeError(f"executor must be a concurrent.futures.Executor, got {type(executor).__name__}")
+        raise InputTypeError(f"executor must be a concurrent.futures.Executor, got {type(executor).__name__}")
     tasks = [
         (group, start, min(len(group), start + group.settings.chunk_size))
         for group in groups
@@ -455,12 +571,12 @@ def default_chunk_timeout(runs: int, t_final: float) -> float:
 
 
 def check_chunk_timeout(value) -> float:
-    """``value`` as a positive number of seconds (inf: no bound), else ValueError naming ``chunk_timeout``."""
+    """``value`` as a positive number of seconds (inf: no bound), else InputError naming ``chunk_timeout``."""
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise TypeError(f"chunk_timeout must be a number of seconds, got {type(value).__name__}")
+        raise InputTypeError(f"chunk_timeout must be a number of seconds, got {type(value).__name__}")
     value = float(value)
     if not value > 0:  # NaN too
-        raise ValueError(f"chunk_timeout must be a positive number of seconds (inf: no bound), got {value!r}")
+        raise InputError(f"chunk_timeout must be a positive number of seconds (inf: no bound), got {value!r}")
     return value
 
 
@@ -585,7 +701,7 @@ def wilson_interval(k: int, n: int, confidence: float = 0.95) -> tuple[float, fl
 
     Raises
     ------
-    ValueError
+    InputError
         If ``n < 1``, ``k`` is outside ``[0, n]`` or ``confidence`` outside (0, 1).
 
     Examples
@@ -600,9 +716,9 @@ def wilson_interval(k: int, n: int, confidence: float = 0.95) -> tuple[float, fl
     n = count("n", n)
     k = count("k", k, minimum=0)
     if k > n:
-        raise ValueError(f"k (successes) must not exceed n (trials): got k={k}, n={n}")
+        raise InputError(f"k (successes) must not exceed n (trials): got k={k}, n={n}")
     if not 0 < confidence < 1:
-        raise ValueError(f"confidence must be in (0, 1), got {confidence!r}")
+        raise InputError(f"confidence must be in (0, 1), got {confidence!r}")
     z = NormalDist().inv_cdf(0.5 + confidence / 2)
     p = k / n
     denominator = 1 + z * z / n
@@ -626,14 +742,14 @@ def settings_attrs(settings: RunSettings, **extra) -> dict:
         "gains": json.dumps(gains),
         "plant": json.dumps(asdict(settings.params)),
         "t_final": settings.t_final,
-        "integrator": settings.method,
+        "integrator": simulator_method(settings.method)[1],
         "rtol": settings.rtol,
         "atol": settings.atol,
         "output_dt": settings.output_dt,
         "tolerance": json.dumps(asdict(settings.tolerance)),
         "u_max": math.inf if settings.u_max is None else settings.u_max,
         "x_max": math.inf if settings.x_max is None else settings.x_max,
-        "x_max_applied_by": "simulate_batch" if _SIMULATOR_TAKES_X_MAX else "output grid",
+        "x_max_applied_by": "simulate_batch",
         "success_definition": "final status 'converged' (within tolerance of upright at x_ref at t_final) "
         "and max |x| <= x_max",
         "final_error_definition": "max(|x - x_ref|, |wrap(theta)|, |xdot|, |thetadot|) at t_final; NaN if stopped",
@@ -705,13 +821,3 @@ STATE_COORDS: tuple[str, ...] = tuple(f"{name}0" for name in STATE_NAMES)
 
 #: Names of the plant coordinates, in parameter order.
 PLANT_COORDS: tuple[str, ...] = PARAM_NAMES
-
-
-def with_limits(settings: RunSettings, u_max, x_max) -> RunSettings:
-    """``settings`` with another force and track limit (validated)."""
-    return replace(settings, u_max=u_max, x_max=x_max)
-
-
-def settings_fields() -> tuple[str, ...]:
-    """Names of the :class:`RunSettings` fields (the keyword arguments every study forwards)."""
-    return tuple(f.name for f in fields(RunSettings))
