@@ -24,6 +24,8 @@ import threading
 from collections.abc import Iterator
 from typing import TYPE_CHECKING
 
+from pendulum.errors import InputError
+
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
@@ -74,7 +76,7 @@ def check_writable(path: str | os.PathLike, option: str = "", *, directory: bool
 
     Raises
     ------
-    ValueError
+    pendulum.errors.InputError
         One line, starting with ``option:``, saying what is wrong.
 
     Examples
@@ -86,31 +88,31 @@ def check_writable(path: str | os.PathLike, option: str = "", *, directory: bool
     >>> check_writable(folder, "--output")  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
-    ValueError: --output: '...' is a directory; give a file name, e.g. .../figure.png
+    pendulum.errors.InputError: --output: '...' is a directory; give a file name, e.g. .../figure.png
     >>> check_writable("/sys/x.nc", "--save")
     Traceback (most recent call last):
     ...
-    ValueError: --save: cannot write '/sys/x.nc': Permission denied
+    pendulum.errors.InputError: --save: cannot write '/sys/x.nc': Permission denied
     """
     prefix = f"{option}: " if option else ""
     path, folder, name = _split(path)
     if not name.strip():
-        raise ValueError(f"{prefix}give a file name, e.g. {'study.zarr' if directory else 'figure.png'}")
+        raise InputError(f"{prefix}give a file name, e.g. {'study.zarr' if directory else 'figure.png'}")
     if not directory and os.path.isdir(path):
         extension = os.path.splitext(name)[1].lower()
         example = os.path.join(path, ("study" if extension in (".nc", ".zarr") else "figure") + (extension or ".png"))
-        raise ValueError(f"{prefix}{path!r} is a directory; give a file name, e.g. {example}")
+        raise InputError(f"{prefix}{path!r} is a directory; give a file name, e.g. {example}")
     if directory and os.path.lexists(path) and not os.path.isdir(path):
-        raise ValueError(f"{prefix}{path!r} is a file, not a directory store; remove it or give another name")
+        raise InputError(f"{prefix}{path!r} is a file, not a directory store; remove it or give another name")
     if not os.path.isdir(folder):
-        raise ValueError(f"{prefix}the directory {folder!r} does not exist")
+        raise InputError(f"{prefix}the directory {folder!r} does not exist")
     probe = os.path.join(folder, f".{name}.probe-{secrets.token_hex(4)}")
     try:
         with deferred_interrupts():  # a Ctrl-C between the two calls left the probe behind
             os.close(os.open(probe, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600))
             os.unlink(probe)
     except OSError as error:
-        raise ValueError(f"{prefix}cannot write {path!r}: {error.strerror or error}") from None
+        raise InputError(f"{prefix}cannot write {path!r}: {error.strerror or error}") from None
     return path
 
 
@@ -124,10 +126,19 @@ def deferred_interrupts() -> Iterator[None]:
 
     Examples
     --------
-    >>> with deferred_interrupts():
-    ...     total = sum(range(10))
-    >>> total
-    45
+    A Ctrl-C half-way through the block (here raised by the block itself) waits for its end:
+
+    >>> previous = signal.signal(signal.SIGINT, signal.default_int_handler)  # Python's own, as in a script
+    >>> try:
+    ...     with deferred_interrupts():
+    ...         signal.raise_signal(signal.SIGINT)
+    ...         print("the block runs to its end")
+    ... except KeyboardInterrupt:
+    ...     print("then KeyboardInterrupt")
+    ... finally:
+    ...     _ = signal.signal(signal.SIGINT, previous)
+    the block runs to its end
+    then KeyboardInterrupt
     """
     if threading.current_thread() is not threading.main_thread():
         yield
@@ -288,7 +299,7 @@ def save_figure(fig: Figure, path: str | os.PathLike, *, dpi: float, option: str
 
     Raises
     ------
-    ValueError
+    pendulum.errors.InputError
         One line naming ``option`` if the file cannot be written (the old file is left as it was).
 
     Examples
@@ -307,5 +318,5 @@ def save_figure(fig: Figure, path: str | os.PathLike, *, dpi: float, option: str
         with atomic_path(path) as temporary:
             fig.savefig(temporary, dpi=dpi, format=extension or None)
     except OSError as error:
-        raise ValueError(f"{prefix}cannot write {path!r}: {error.strerror or error}") from None
+        raise InputError(f"{prefix}cannot write {path!r}: {error.strerror or error}") from None
     return path

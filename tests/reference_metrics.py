@@ -1,8 +1,9 @@
 """The paper's two cases on an independent reference solution, and their metrics, for tests only.
 
-The reference integrates :func:`tests.reference_model.closed_loop` (eqs. (1)-(2) and law (9),
-written from the paper, not from derive/) with SciPy's DOP853 at rtol = atol = 1e-12 and keeps
-the dense output.  The paper's data (Section IV) are written here again, not read from pendulum.
+The reference integrates eqs. (1)-(2) and law (9) of tests/reference_model.py (written from the
+paper, not from derive/; its plain-float form :func:`tests.reference_model.scalar_closed_loop`)
+with SciPy's DOP853 at rtol = atol = 1e-12 and keeps the dense output.  The paper's data
+(Section IV) are written here again, not read from pendulum.
 
 Each metric is written again from the definitions in the docstring of
 pendulum/simulation/_metrics.py, without calling pendulum, and in continuous time rather than on
@@ -78,7 +79,7 @@ def solve_reference(number: int, n_points: int = 30_001, refine: int = 10) -> Re
     gains = np.array([*GAINS, x_ref])
     t = np.linspace(0.0, T_FINAL, n_points)
     result = solve_ivp(
-        lambda _t, s: reference_model.closed_loop(s, gains, PLANT),
+        reference_model.scalar_closed_loop(PLANT, gains),
         (0.0, T_FINAL),
         X0,
         method="DOP853",

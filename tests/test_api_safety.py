@@ -13,6 +13,7 @@ import math
 import pytest
 
 import pendulum
+from tests import reference_model as ref
 
 SUBPACKAGES = (
     "pendulum",
@@ -125,7 +126,9 @@ def test_the_reported_swap_no_longer_returns_a_number():
         pendulum.closed_loop(s, pendulum.Params(), pendulum.Unified())
     with pytest.raises(TypeError, match=r"params must be a pendulum\.Params, got Unified"):
         pendulum.closed_loop(s, params=pendulum.Unified(), controller=pendulum.Params())
-    assert pendulum.closed_loop(s)[2] == pytest.approx(40.8303789, rel=1e-7)
+    # the right call: xddot of eqs. (1)-(2) under law (9) at Section IV's plant and gains, by tests/reference_model.py
+    expected = ref.closed_loop(s, [2.0, 140.0, 6.0, 60.0, 3.0, 0.0], [1.0, 1.0, 0.3, 9.81, 1e-4, 0.03])
+    assert pendulum.closed_loop(s)[2] == pytest.approx(expected[2], rel=1e-12)
 
 
 def test_a_controller_or_plant_passed_as_gains_is_a_type_error():

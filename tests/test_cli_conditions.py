@@ -1,5 +1,6 @@
 """``pendulum conditions``: its JSON, text and LaTeX against numbers computed elsewhere."""
 
+import functools
 import json
 import re
 import subprocess
@@ -8,13 +9,27 @@ import sys
 import numpy as np
 import pytest
 import sympy
+from scipy.optimize import brentq
 
 import pendulum
 from pendulum import Params, Unified
 from pendulum.cli import main
+from tests import reference_model as ref
 
 NAMES = ("M", "m", "l", "g", "beta", "J", "k1", "k2", "k3", "k4")
 SYMS = {name: sympy.Symbol(name) for name in NAMES}
+
+
+def reference_k2_bound() -> float:
+    """The smallest k2 (k1, k3, k4 = 2, 6, 60, the paper's plant) at which upright is stable: where the rightmost
+    eigenvalue of the complex-step Jacobian of tests/reference_model.py crosses the imaginary axis (brentq)."""
+    plant = [1.0, 1.0, 0.3, 9.81, 1e-4, 0.03]
+
+    def rightmost(k2):
+        A = ref.closed_loop_jacobian(np.zeros(4), [2.0, k2, 6.0, 60.0, 3.0, 0.0], plant)
+        return np.linalg.eigvals(A).real.max()
+
+    return brentq(rightmost, 30.0, 60.0, xtol=1e-12)
 
 
 def run_cli(capsys, *argv):
@@ -41,7 +56,14 @@ def numbers(params: Params, gains: Unified) -> dict:
 
 
 def value(text: str, subs: dict) -> float:
-    return float(sympy.sympify(text, locals=SYMS).subs(subs))
+    """The expression ``text`` at the numbers ``subs`` (by symbol), in floats."""
+    return float(_parsed(text)(*(subs[SYMS[name]] for name in NAMES)))
+
+
+@functools.cache
+def _parsed(text: str):
+    """``text`` parsed by SymPy once, as a function of NAMES (each test evaluates the same strings many times)."""
+    return sympy.lambdify([SYMS[name] for name in NAMES], sympy.sympify(text, locals=SYMS), modules="math")
 
 
 def random_cases(rng, n):
@@ -126,7 +148,7 @@ def test_gains_print_each_condition_with_value_verdict_and_the_eigenvalues(capsy
     for eig in pendulum.eigenvalues("up", params=Params(), controller=Unified()):
         assert f"{eig.real:+.6f} {eig.imag:+.6f}j" in out
     assert "admissible (up stable and down unstable): yes" in out
-    assert "k2 alone may range over (40.1313, inf)" in out
+    assert f"k2 alone may range over ({reference_k2_bound():.6g}, inf)" in out  # (40.1313, inf)
 
 
 def test_gains_json_evaluation_agrees_with_the_api(capsys):

@@ -5,6 +5,7 @@ from scipy.integrate import solve_ivp
 
 import pendulum
 from pendulum.model import casadi_function, closed_loop_of, evaluate
+from tests import reference_model as ref
 
 T_FINAL = 20.0
 
@@ -37,11 +38,10 @@ def test_energy_change_equals_work_of_control_minus_friction_losses():
     controller = pendulum.Unified()
     f_cl = closed_loop_of(controller).rhs
     k, p = controller.vector(), params.vector()
-    k1, k2, k3, k4, c, x_ref = k
 
     def rhs(_t, y):
-        x, th, xd, thd = y[:4]
-        u = k1 * (x - x_ref) + k2 * np.sin(th) + (k3 - c * thd**2) * xd + k4 * thd  # law (9), by hand
+        u = ref.unified_force(y[:4], k)  # law (9), tests/reference_model.py
+        xd = y[2]
         power = u * xd - params.beta * xd**2
         return np.append(np.asarray(f_cl(y[:4], k, p)).ravel(), power)
 

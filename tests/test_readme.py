@@ -43,9 +43,8 @@ def test_the_readme_is_short():
 
 @pytest.mark.slow
 @pytest.mark.parametrize("code", BLOCKS, ids=[f"block{i}" for i in range(len(BLOCKS))])
-def test_readme_python_block_runs(code, tmp_path, tmp_path_factory, monkeypatch):
+def test_readme_python_block_runs(code, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    monkeypatch.setenv("PENDULUM_CACHE_DIR", str(tmp_path_factory.getbasetemp() / "pendulum-cache"))
     exec(compile(code, str(README), "exec"), {"__name__": "readme"})
 
 

@@ -34,6 +34,7 @@ import casadi as ca
 import numpy as np
 
 from pendulum._validate import finite_array, real_number
+from pendulum.errors import InputError, InputTypeError
 from pendulum.model._functions import EMITTED_CONTROLLERS, PARAM_NAMES, STATE_NAMES, casadi_function
 from pendulum.model._params import Params
 
@@ -59,8 +60,8 @@ class Controller(Protocol):
 
     Examples
     --------
-    >>> isinstance(Unified(), Controller)
-    True
+    >>> isinstance(Unified(), Controller), isinstance(Params(), Controller)  # a plant is not a controller
+    (True, False)
     """
 
     name: str
@@ -101,7 +102,8 @@ def check_controller(value: object, name: str = "controller") -> Controller:
     >>> check_controller(Params())
     Traceback (most recent call last):
     ...
-    TypeError: controller must be a controller (pendulum.Unified, pendulum.CasadiController, ...), got Params
+    pendulum.errors.InputTypeError: controller must be a controller (pendulum.Unified, \
+pendulum.CasadiController, ...), got Params
     """
     if type(value) in _CONFORMING:  # the runtime Protocol check costs ~15 us: once per class of ours
         return value
@@ -117,7 +119,7 @@ def check_controller(value: object, name: str = "controller") -> Controller:
             remedy = (
                 "; for linear state feedback u = -K (x - [x_ref, 0, 0, 0]) use pendulum.LinearFeedback(K, x_ref=0.0)"
             )
-        raise TypeError(
+        raise InputTypeError(
             f"{name} must be a controller (pendulum.Unified, pendulum.CasadiController, ...), "
             f"got {type(value).__name__}{remedy}"
         )
@@ -162,10 +164,10 @@ class Unified:
 
     Examples
     --------
-    >>> Unified().vector()
+    >>> Unified().vector()  # [k1, k2, k3, k4, c, x_ref]: case 1
     array([  2., 140.,   6.,  60.,   3.,   0.])
-    >>> Unified(x_ref=3.0).x_ref
-    3.0
+    >>> Unified(x_ref=3.0) == Unified().with_gains([2, 140, 6, 60, 3, 3.0])  # case 2
+    True
     """
 
     name: ClassVar[str] = "unified"
@@ -195,7 +197,7 @@ class Unified:
         """A :class:`Unified` with the gain vector ``gains`` ordered as :data:`GAIN_NAMES`."""
         values = finite_array("gains", gains, f"of shape ({len(GAIN_NAMES)},)")
         if values.shape != (len(GAIN_NAMES),):
-            raise ValueError(
+            raise InputError(
                 f"gains must have shape ({len(GAIN_NAMES)},) ordered {list(GAIN_NAMES)}, got {values.shape}"
             )
         return replace(self, **dict(zip(GAIN_NAMES, values.tolist(), strict=True)))
@@ -254,37 +256,37 @@ class CasadiController:
         name: str | None = None,
     ) -> None:
         if not isinstance(function, ca.Function):
-            raise TypeError(f"function must be a casadi.Function, got {type(function).__name__}")
+            raise InputTypeError(f"function must be a casadi.Function, got {type(function).__name__}")
         if function.n_in() != 3 or function.n_out() < 1:
-            raise ValueError(
+            raise InputError(
                 f"function must map (state, gains, params) to u; {function.name()} has "
                 f"{function.n_in()} inputs and {function.n_out()} outputs"
             )
         state_size, param_size = len(STATE_NAMES), len(PARAM_NAMES)
         sizes = [function.size_in(i) for i in range(3)]
         if sizes[0] != (state_size, 1) or sizes[2] != (param_size, 1) or sizes[1][1] != 1:
-            raise ValueError(
+            raise InputError(
                 f"function inputs must be column vectors of sizes {state_size}, k and {param_size} "
                 f"(state, gains, params); {function.name()} has {sizes}"
             )
         if function.size_out(0) != (1, 1):
-            raise ValueError(f"function output must be the scalar force u, got shape {function.size_out(0)}")
+            raise InputError(f"function output must be the scalar force u, got shape {function.size_out(0)}")
         if function.is_a("MXFunction"):
             function = function.expand()  # SX: the closed loop is composed and code-generated as one graph
         values = finite_array("gains", gains, f"of shape ({sizes[1][0]},)")
         if values.shape != (sizes[1][0],):
-            raise ValueError(f"gains must be {sizes[1][0]} numbers for {function.name()}, got shape {values.shape}")
+            raise InputError(f"gains must be {sizes[1][0]} numbers for {function.name()}, got shape {values.shape}")
         names = tuple(f"gain{i}" for i in range(values.size)) if gain_names is None else tuple(gain_names)
         if len(names) != values.size or len(set(names)) != len(names) or not all(isinstance(n, str) for n in names):
-            raise ValueError(f"gain_names must be {values.size} distinct strings, got {gain_names!r}")
+            raise InputError(f"gain_names must be {values.size} distinct strings, got {gain_names!r}")
         if x_ref is not None and "x_ref" in names:
-            raise ValueError("x_ref is one of the gains; give it there, not as x_ref=")
+            raise InputError("x_ref is one of the gains; give it there, not as x_ref=")
         self._function = function
         self._gains = values
         self.gain_names = names
         self.name = name or function.name()
         if not self.name.isidentifier():
-            raise ValueError(f"name must be an identifier, got {self.name!r}")
+            raise InputError(f"name must be an identifier, got {self.name!r}")
         self._x_ref = real_number("CasadiController", "x_ref", 0.0 if x_ref is None else x_ref)
 
     @property
@@ -358,7 +360,7 @@ class LinearFeedback(CasadiController):
     def __init__(self, K, *, x_ref: float = 0.0) -> None:
         gains = finite_array("K", K, "of shape (4,) or (1, 4)")
         if gains.size != len(STATE_NAMES) or (gains.ndim == 2 and 1 not in gains.shape) or gains.ndim > 2:
-            raise ValueError(
+            raise InputError(
                 f"K must be 4 gains on [{', '.join(STATE_NAMES)}] (shape (4,) or control.lqr's (1, 4)), "
                 f"got shape {gains.shape}"
             )
@@ -374,7 +376,7 @@ class LinearFeedback(CasadiController):
         """The same feedback with the gain vector ``gains`` (``[K, x_ref]``)."""
         values = finite_array("gains", gains, "of shape (5,)").ravel()
         if values.size != len(LINEAR_GAIN_NAMES):
-            raise ValueError(f"gains must be 5 numbers {', '.join(LINEAR_GAIN_NAMES)}, got shape {values.shape}")
+            raise InputError(f"gains must be 5 numbers {', '.join(LINEAR_GAIN_NAMES)}, got shape {values.shape}")
         return LinearFeedback(values[:4], x_ref=values[4])
 
     def __repr__(self) -> str:
@@ -424,13 +426,13 @@ def gain_rows(controller: Controller, gains=None, *, complete: bool = True) -> t
     if gains is None:
         return base[None, :].copy(), False
     if isinstance(gains, (Params, Controller)):
-        raise TypeError(
+        raise InputTypeError(
             f"gains must be an array of gain values, got {type(gains).__name__}; "
             "pass a controller as controller= and a plant as params="
         )
     array = finite_array("gains", gains, f"of shape (j,) or (B, j) with j <= {k}")
     if array.ndim not in (1, 2) or array.size == 0 or not 1 <= array.shape[-1] <= k:
-        raise ValueError(
+        raise InputError(
             f"gains must have shape (j,) or (B, j) with 1 <= j <= {k} (columns "
             f"{', '.join(controller.gain_names)}; the rest from the controller), got {array.shape}"
         )

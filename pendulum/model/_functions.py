@@ -13,6 +13,7 @@ from types import SimpleNamespace
 import casadi as ca
 import numpy as np
 
+from pendulum.errors import InputError
 from pendulum.generated import functions as _generated
 
 __all__ = [
@@ -118,8 +119,12 @@ def function_key(function: ca.Function) -> str:
 
     Examples
     --------
-    >>> function_key(casadi_function("f")) == function_key(casadi_function("f"))
-    True
+    >>> import casadi as ca
+    >>> def power(n):
+    ...     x = ca.SX.sym("x")
+    ...     return ca.Function("power", [x], [x**n])
+    >>> function_key(power(3)) == function_key(power(3)), function_key(power(3)) == function_key(power(4))
+    (True, False)
     """
     return hashlib.sha256(function.serialize().encode()).hexdigest()[:16]
 
@@ -166,20 +171,20 @@ def evaluate_function(function: ca.Function, *args) -> tuple[np.ndarray, ...]:
            [ 9., 16.]])
     """
     if len(args) != function.n_in():
-        raise ValueError(
+        raise InputError(
             f"{function.name()} takes {function.n_in()} inputs ({', '.join(function.name_in())}), got {len(args)}"
         )
     arrays = [np.asarray(a, dtype=float) for a in args]
     for k, a in enumerate(arrays):
         size = function.nnz_in(k)
         if a.ndim not in (1, 2) or a.shape[-1] != size:
-            raise ValueError(
+            raise InputError(
                 f"{function.name()}: input {function.name_in(k)} must have shape ({size},) or "
                 f"(B, {size}), got {a.shape}"
             )
     batches = {a.shape[0] for a in arrays if a.ndim == 2}
     if len(batches) > 1:
-        raise ValueError(f"{function.name()}: inputs have different batch sizes {sorted(batches)}")
+        raise InputError(f"{function.name()}: inputs have different batch sizes {sorted(batches)}")
     if not batches:
         results = function.call([ca.DM(a) for a in arrays])
         return tuple(_squeeze(np.asarray(r)) for r in results)

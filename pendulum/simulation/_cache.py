@@ -53,7 +53,7 @@ from pathlib import Path
 
 import casadi as ca
 
-from pendulum.errors import PendulumError
+from pendulum.errors import InputError, InputTypeError, PendulumError
 
 try:
     import fcntl
@@ -125,8 +125,9 @@ def find_compiler() -> str | None:
 
     Examples
     --------
-    >>> find_compiler() is None or Path(find_compiler()).name in ("gcc", "cc")
-    True
+    >>> import subprocess
+    >>> subprocess.run([find_compiler(), "--version"], capture_output=True).returncode  # it runs
+    0
     """
     return shutil.which("gcc") or shutil.which("cc")
 
@@ -145,8 +146,13 @@ def cache_dir() -> Path:
 
     Examples
     --------
-    >>> cache_dir().name == "pendulum" or "PENDULUM_CACHE_DIR" in os.environ
-    True
+    >>> from unittest import mock
+    >>> with mock.patch.dict(os.environ, {"PENDULUM_CACHE_DIR": "/scratch/pendulum-cache"}):
+    ...     str(cache_dir())
+    '/scratch/pendulum-cache'
+    >>> with mock.patch.dict(os.environ, {"PENDULUM_CACHE_DIR": "", "XDG_CACHE_HOME": "/var/cache/me"}):
+    ...     str(cache_dir())  # an empty PENDULUM_CACHE_DIR counts as unset
+    '/var/cache/me/pendulum'
     """
     if os.environ.get("PENDULUM_CACHE_DIR"):
         return Path(os.environ["PENDULUM_CACHE_DIR"]).expanduser()
@@ -334,15 +340,15 @@ def _cached(name: str, source: str, compiler: str, flags: tuple[str, ...], opene
 
 def _check_name(name: str) -> None:
     if not (isinstance(name, str) and name.isidentifier() and name.isascii()):
-        raise ValueError(f"name must be the C identifier of the generated function, got {name!r}")
+        raise InputError(f"name must be the C identifier of the generated function, got {name!r}")
 
 
 def _check_flags(flags) -> tuple[str, ...]:
     if isinstance(flags, (str, bytes)) or not isinstance(flags, Sequence):
-        raise ValueError(f"flags must be a sequence of compiler options such as ('-fopenmp',), got {flags!r}")
+        raise InputError(f"flags must be a sequence of compiler options such as ('-fopenmp',), got {flags!r}")
     for flag in flags:
         if not (isinstance(flag, str) and flag.startswith("-") and "\0" not in flag):
-            raise ValueError(f"flags must be compiler options starting with '-', got {flag!r}")
+            raise InputError(f"flags must be compiler options starting with '-', got {flag!r}")
     return tuple(flags)
 
 
@@ -476,7 +482,7 @@ def set_compile_notes(enabled: bool) -> bool:
     False
     """
     if not isinstance(enabled, bool):
-        raise TypeError(f"enabled must be True or False, got {type(enabled).__name__}")
+        raise InputTypeError(f"enabled must be True or False, got {type(enabled).__name__}")
     before, _COMPILE_NOTES[0] = _COMPILE_NOTES[0], enabled
     return before
 

@@ -33,6 +33,7 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
+from pendulum.errors import InputError
 from pendulum.model import PARAM_NAMES, STATE_NAMES, ClosedLoop, evaluate_function
 from pendulum.simulation._cache import load_function
 
@@ -129,7 +130,7 @@ def _plant(plant) -> tuple[float, ...] | None:
         return None
     values = tuple(float(v) for v in np.asarray(plant, dtype=float).ravel())
     if len(values) != _NP:
-        raise ValueError(f"plant must hold the {_NP} parameters [{', '.join(PARAM_NAMES)}], got {len(values)}")
+        raise InputError(f"plant must hold the {_NP} parameters [{', '.join(PARAM_NAMES)}], got {len(values)}")
     return values
 
 
@@ -188,7 +189,7 @@ def rk4_graph(
     [1.0, 257.0]
     """
     if steps_per_output < 1 or n_outputs < 1:
-        raise ValueError(f"steps_per_output and n_outputs must be >= 1, got {steps_per_output}, {n_outputs}")
+        raise InputError(f"steps_per_output and n_outputs must be >= 1, got {steps_per_output}, {n_outputs}")
     return _graph(loop, int(steps_per_output), int(n_outputs), _plant(plant), bool(track))
 
 
@@ -251,8 +252,8 @@ def rk4_source(
     >>> from pendulum import Unified
     >>> from pendulum.model import closed_loop_of
     >>> name, source = rk4_source(closed_loop_of(Unified()), 10, 2)
-    >>> name in source
-    True
+    >>> print(next(line for line in source.splitlines() if line.startswith(f"/* {name}:")))  # doctest: +ELLIPSIS
+    /* pendulum_rk4_..._10x2:(x0[4],gains[6],params[6],h)->(X[4x2]) */
     """
     plant, track = _plant(plant), bool(track)
     rk4_graph(loop, steps_per_output, n_outputs, plant, track=track)  # validates the sizes
@@ -324,7 +325,7 @@ def _output_view(out: np.ndarray | None, n_outputs: int, batch: int) -> np.ndarr
     if out is None:
         return np.empty((_NX, n_outputs, batch))
     if out.shape != (batch, n_outputs, _NX):
-        raise ValueError(f"out must have shape {(batch, n_outputs, _NX)}, got {out.shape}")
+        raise InputError(f"out must have shape {(batch, n_outputs, _NX)}, got {out.shape}")
     return out.transpose(2, 1, 0)
 
 
