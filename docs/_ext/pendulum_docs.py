@@ -147,6 +147,14 @@ def write_api_pages(srcdir: Path) -> list[str]:
         "",
     ]
     _write_if_changed(api / "index.rst", "\n".join(index))
+    # A name that left an __all__ leaves its stub page too (a stale stub would document, or fail to import, it).
+    current = {f"{m}.{n}" for m in modules for n in public_names(m)}
+    for stale in (api / "generated").glob("*.rst") if (api / "generated").is_dir() else ():
+        if stale.stem not in current:
+            stale.unlink()
+    for stale in api.glob("pendulum*.rst"):
+        if stale.stem not in modules:
+            stale.unlink()
     for module_name in modules:
         lines = [
             module_name,
@@ -162,6 +170,38 @@ def write_api_pages(srcdir: Path) -> list[str]:
         own = [n for n in names if canonical(f"{module_name}.{n}") == f"{module_name}.{n}"]
         elsewhere = [n for n in names if n not in own]
         (api / "generated").mkdir(exist_ok=True)
+        if elsewhere:
+            title = "The main names"
+            lines += [
+                title,
+                "-" * len(title),
+                "",
+                f"What a user calls first: these names of ``{module_name}.__all__`` are also importable from "
+                ":mod:`pendulum` and are documented there.",
+                "",
+                ".. list-table::",
+                "   :widths: 40 60",
+                "",
+            ]
+            for n in elsewhere:
+                target = canonical(f"{module_name}.{n}")
+                role = {"function": "func", "class": "class", "exception": "exc", "data": "data"}[kind(target)]
+                lines += [f"   * - :{role}:`{module_name}.{n} <{target}>`", f"     - {_rst_inline(summary(target))}"]
+            lines += ["", ".. toctree::", "   :hidden:", ""]
+            lines += [f"   generated/{module_name}.{n}" for n in elsewhere]
+            lines.append("")
+            for n in elsewhere:
+                full, target = f"{module_name}.{n}", canonical(f"{module_name}.{n}")
+                role = {"function": "func", "class": "class", "exception": "exc", "data": "data"}[kind(target)]
+                page = [
+                    _title(full),
+                    "=" * len(_title(full)),
+                    "",
+                    f"``{full}`` is :{role}:`{target}`, the same object, documented there.",
+                    "",
+                ]
+                _write_if_changed(api / "generated" / f"{full}.rst", "\n".join(page))
+                written.add(f"generated/{full}.rst")
         groups = (("Classes", ("class",)), ("Exceptions", ("exception",)), ("Functions", ("function",)))
         for title, kinds in groups:
             chosen = [n for n in own if kind(f"{module_name}.{n}") in kinds]
@@ -205,37 +245,6 @@ def write_api_pages(srcdir: Path) -> list[str]:
                     "",
                 ]
                 _write_if_changed(api / "generated" / f"{full}.rst", "\n".join(page))
-        if elsewhere:
-            title = "Re-exported"
-            lines += [
-                title,
-                "-" * len(title),
-                "",
-                f"These names of ``{module_name}.__all__`` are documented where they are re-exported:",
-                "",
-                ".. list-table::",
-                "   :widths: 40 60",
-                "",
-            ]
-            for n in elsewhere:
-                target = canonical(f"{module_name}.{n}")
-                role = {"function": "func", "class": "class", "exception": "exc", "data": "data"}[kind(target)]
-                lines += [f"   * - :{role}:`{module_name}.{n} <{target}>`", f"     - {_rst_inline(summary(target))}"]
-            lines += ["", ".. toctree::", "   :hidden:", ""]
-            lines += [f"   generated/{module_name}.{n}" for n in elsewhere]
-            lines.append("")
-            for n in elsewhere:
-                full, target = f"{module_name}.{n}", canonical(f"{module_name}.{n}")
-                role = {"function": "func", "class": "class", "exception": "exc", "data": "data"}[kind(target)]
-                page = [
-                    _title(full),
-                    "=" * len(_title(full)),
-                    "",
-                    f"``{full}`` is :{role}:`{target}`, the same object, documented there.",
-                    "",
-                ]
-                _write_if_changed(api / "generated" / f"{full}.rst", "\n".join(page))
-                written.add(f"generated/{full}.rst")
         _write_if_changed(api / f"{module_name}.rst", "\n".join(lines))
         written.add(f"{module_name}.rst")
     return modules

@@ -9,7 +9,9 @@ standard alternative); :class:`CasadiController` wraps a law of your own.
 """
 
 from pendulum.model._closed_loop import ClosedLoop, closed_loop_of
-from pendulum.model._controllers import (
+
+# Checks and helpers the other subpackages share: importable from here, not part of the public API (__all__).
+from pendulum.model._controllers import (  # noqa: F401
     GAIN_NAMES,
     CasadiController,
     Controller,
@@ -30,7 +32,7 @@ from pendulum.model._dynamics import (
     open_loop_linearization,
 )
 from pendulum.model._energy_lqr import ENERGY_LQR_GAIN_NAMES, LQR_Q, LQR_R, EnergyLQR, statespace
-from pendulum.model._functions import (
+from pendulum.model._functions import (  # noqa: F401
     EMITTED_CONTROLLERS,
     FUNCTION_NAMES,
     NUMPY_OPS,
@@ -43,8 +45,10 @@ from pendulum.model._functions import (
     function_key,
     numpy_expressions,
 )
-from pendulum.model._params import Params, check_params, plant_rows
+from pendulum.model._params import Params, check_params, plant_rows  # noqa: F401
 
+# Imported above but not in __all__ (checks and helpers the other subpackages share, not the public API):
+# check_controller, x_refs, NUMPY_OPS, function_key, check_params, plant_rows.
 __all__ = [
     "EMITTED_CONTROLLERS",
     "ENERGY_LQR_GAIN_NAMES",
@@ -52,7 +56,6 @@ __all__ = [
     "GAIN_NAMES",
     "LQR_Q",
     "LQR_R",
-    "NUMPY_OPS",
     "OPEN_LOOP_EQUILIBRIA",
     "PARAM_NAMES",
     "SIGNATURES",
@@ -65,8 +68,6 @@ __all__ = [
     "Params",
     "Unified",
     "casadi_function",
-    "check_controller",
-    "check_params",
     "closed_loop",
     "closed_loop_jacobian",
     "closed_loop_of",
@@ -76,11 +77,8 @@ __all__ = [
     "energy_rate",
     "evaluate",
     "evaluate_function",
-    "function_key",
     "gain_rows",
     "numpy_expressions",
     "open_loop_linearization",
-    "plant_rows",
     "statespace",
-    "x_refs",
 ]
