@@ -36,6 +36,7 @@ import numpy as np
 from pendulum.errors import InputError
 from pendulum.model import PARAM_NAMES, STATE_NAMES, ClosedLoop, evaluate_function
 from pendulum.simulation._cache import load_function
+from pendulum.simulation._events import first_crossing
 
 __all__ = ["MAX_FOLD", "rk4_compiled", "rk4_graph", "rk4_numpy", "rk4_source", "track_events"]
 
@@ -46,8 +47,6 @@ _NX, _NP = len(STATE_NAMES), len(PARAM_NAMES)
 _IX = STATE_NAMES.index("x")
 # The event record of a tracked run: [off (0 or 1), steps taken on the track, the state before the crossing step].
 _NE = 2 + _NX
-# Crossings are bracketed among this many equal parts of the crossing step, then bisected this many times.
-_SAMPLES, _BISECTIONS = 16, 50
 
 
 def _rk4_update(f, x, gains, params, h):
@@ -442,9 +441,10 @@ def track_events(
     The crossing step of a run goes from ``x_prev`` (time ``steps * h``) to
     ``after`` (one step later).  On it, every state component is the cubic
     Hermite interpolant of its values and derivatives (the closed loop's
-    right-hand side) at both ends; the cart position's is searched for its
-    first crossing of the edge among 16 equal parts of the step, then
-    bisected 50 times.  The interpolant's error, O(h^4) in the state, is of
+    right-hand side) at both ends, on which the one locator of the methods
+    outside the compiled driver (:func:`pendulum.simulation._events.first_crossing`:
+    8 samples, then the Illinois method) finds the crossing of the edge.  The
+    interpolant's error, O(h^4) in the state, is of
     the order of RK4's own.
 
     Parameters
@@ -503,17 +503,12 @@ def track_events(
         column = (lambda a: a[:, i, None]) if isinstance(i, int) else (lambda a: a)
         return h00 * column(before) + h10 * column(d0) + h01 * column(end) + h11 * column(d1)
 
-    side = np.where(end[:, _IX] < 0, -1.0, 1.0)
-    grid = np.linspace(0.0, 1.0, _SAMPLES + 1)[1:]
-    samples = side[:, None] * hermite(np.broadcast_to(grid, (off.size, _SAMPLES)), _IX) - x_max
-    samples[:, -1] = side * end[:, _IX] - x_max  # > 0: the crossing step ends off the track
-    first = np.argmax(samples > 0, axis=1)
-    lo, hi = grid[first] - 1.0 / _SAMPLES, grid[first]
-    for _ in range(_BISECTIONS):
-        mid = 0.5 * (lo + hi)
-        beyond = side * hermite(mid[:, None], _IX)[:, 0] - x_max > 0
-        lo, hi = np.where(beyond, lo, mid), np.where(beyond, mid, hi)
-    hi[np.abs(before[:, _IX]) > x_max] = 0.0  # the run started off the track: the event is at t = 0
-    t_off[off] = (events[off, 1] + hi) * h
-    state[off] = hermite(hi[:, None], slice(None))
+    for j, run in enumerate(off):  # the one locator of the methods outside the compiled driver, on the interpolant
+        if abs(before[j, _IX]) > x_max:  # the run started off the track: the event is at t = 0
+            t_off[run], state[run] = events[run, 1] * h, before[j]
+            continue
+        found = first_crossing(lambda theta, j=j: hermite(np.array([[theta]]), slice(None))[j], before[j], end[j],
+                               x_max, _IX)  # fmt: skip
+        theta, at = found if found is not None else (1.0, end[j])  # (the crossing step ends off the track)
+        t_off[run], state[run] = (events[run, 1] + theta) * h, at
     return t_off, state

@@ -10,6 +10,7 @@ import casadi as ca
 import numpy as np
 
 from pendulum.model import ClosedLoop
+from pendulum.simulation._events import first_crossing
 from pendulum.simulation._methods._base import Method, Outcome, Runs, Settings
 
 __all__ = ["CVODES"]
@@ -128,11 +129,6 @@ def _cvodes_run(
     return totals
 
 
-# Points at which a CVODES output interval that may hold a track crossing is sampled (as the adaptive
-# driver samples its steps), and the Illinois iterations of the crossing's time.
-_TRACK_SAMPLES, _TRACK_ITERATIONS = 8, 60
-
-
 def _cvodes_track_event(
     loop: ClosedLoop, t: np.ndarray, states: np.ndarray, gains: np.ndarray, plant: np.ndarray, x_max: float,
     rtol: float, atol: float, max_steps: int,
@@ -141,9 +137,10 @@ def _cvodes_track_event(
 
     An output interval is searched when its end is off the track or when the cubic Hermite bound
     ``max(|x0|, |x1|) + 4/27 h (|xdot0| + |xdot1|)`` of x over it, with a safety factor of 3, reaches
-    ``x_max`` (the adaptive driver's rule); the first such interval with a sampled point off the track
-    brackets the crossing, which the Illinois method locates by integrating from the interval's start for
-    a trial duration (:func:`_cvodes_span`), to 1e-14 s or 60 iterations."""
+    ``x_max`` (the adaptive driver's rule); the first such interval in which
+    :func:`pendulum.simulation._events.first_crossing` (the compiled driver's locator) finds the cart off
+    the track holds the event, the state at a fraction of the interval coming from integrating from its
+    start for that duration (:func:`_cvodes_span`)."""
     x, xdot = np.abs(states[:, 0]), np.abs(states[:, 2])
     h = np.diff(t)
     bound = np.maximum(x[:-1], x[1:]) + 3.0 * 4.0 / 27.0 * h * (xdot[:-1] + xdot[1:])
@@ -152,46 +149,14 @@ def _cvodes_track_event(
         return None
     span = _cvodes_span(loop, rtol, atol, max_steps)
     base = np.concatenate([gains, plant])
-
-    def state_after(i: int, duration: float) -> np.ndarray:
-        if duration == 0.0:
-            return states[i]
-        return np.asarray(span(x0=states[i], p=np.append(base, duration))["xf"]).ravel()
-
     for i in suspects:
-        lo, x_lo = 0.0, states[i]
-        hi = x_hi = None
-        for k in range(1, _TRACK_SAMPLES + 1):
-            trial = h[i] * k / _TRACK_SAMPLES
-            point = states[i + 1] if k == _TRACK_SAMPLES else state_after(i, trial)
-            if not abs(point[0]) <= x_max:
-                hi, x_hi = trial, point
-                break
-            lo, x_lo = trial, point
-        if hi is None:
-            continue
-        side = 1.0 if x_hi[0] > 0 else -1.0
-        g_lo, g_hi = side * x_lo[0] - x_max, side * x_hi[0] - x_max  # g_lo <= 0 < g_hi
-        kept = 0
-        for _ in range(_TRACK_ITERATIONS):
-            if hi - lo <= 1e-14:
-                break
-            trial = hi - g_hi * (hi - lo) / (g_hi - g_lo)
-            if not lo < trial < hi:
-                trial = 0.5 * (lo + hi)
-            point = state_after(i, trial)
-            g = side * point[0] - x_max
-            if g <= 0.0:
-                lo, x_lo, g_lo = trial, point, g
-                g_hi = 0.5 * g_hi if kept == 1 else g_hi
-                kept = 1
-            else:
-                hi, x_hi, g_hi = trial, point, g
-                g_lo = 0.5 * g_lo if kept == -1 else g_lo
-                kept = -1
-        if -g_lo < g_hi and lo > 0.0:
-            return float(t[i] + lo), x_lo
-        return float(t[i] + hi), x_hi
+
+        def state_at(theta: float, i: int = i) -> np.ndarray:
+            return np.asarray(span(x0=states[i], p=np.append(base, theta * h[i]))["xf"]).ravel()
+
+        found = first_crossing(state_at, states[i], states[i + 1], x_max)
+        if found is not None:
+            return float(t[i] + found[0] * h[i]), found[1]
     return None
 
 
@@ -202,7 +167,7 @@ class Cvodes(Method):
     summary = "SUNDIALS CVODES: variable-order BDF, Newton on CasADi's exact Jacobian (no compiler needed)"
     adaptive = True
     batched = False
-    events = "each output interval whose cubic Hermite bound of x reaches the edge, then the Illinois method"
+    events = "each output interval whose cubic Hermite bound of x reaches the edge, by the one locator (_events)"
     needs_compiler = False
     grid_free_metrics = False
     implicit = True

@@ -204,7 +204,7 @@ class Rk4(Method):
 
     adaptive = False
     batched = True
-    events = "after each step; the crossing inside the step by cubic Hermite interpolation, then bisection"
+    events = "after each step; the crossing inside it on the cubic Hermite interpolant, by the one locator (_events)"
     needs_compiler = False
     grid_free_metrics = False
 
