@@ -43,6 +43,7 @@ __all__ = ["MAX_ANGLE", "Trajectory", "check_track_limit", "simulate", "wrap_ang
 MAX_ANGLE = 1e6
 
 _N = len(STATE_NAMES)
+_ITHETA = STATE_NAMES.index("theta")
 
 
 class _ComputedOnce:
@@ -248,7 +249,7 @@ class Trajectory:
 def check_angles(states: np.ndarray, name: str = "x0") -> None:
     """ValueError naming ``name`` if an initial angle of the (4,) or (B, 4) states is beyond :data:`MAX_ANGLE`
     (the one check of simulate and simulate_batch)."""
-    theta = np.abs(np.atleast_2d(states)[:, STATE_NAMES.index("theta")])
+    theta = np.abs(states[..., _ITHETA])
     if theta.size and theta.max() > MAX_ANGLE:
         worst = float(np.atleast_2d(states)[int(np.argmax(theta)), STATE_NAMES.index("theta")])
         raise InputError(

@@ -127,19 +127,20 @@ def statuses(codes: np.ndarray, final: np.ndarray, x_ref: np.ndarray, tolerance:
     diverged (beyond ``tolerance.runaway``), converged or unsettled; a run that stopped early has the
     status of its stop code.  ``"inaccurate"`` is the caller's (it depends on the settings).
     """
-    with np.errstate(invalid="ignore"):
-        ex = np.abs(final[:, _IX] - x_ref)
-        speed = np.abs(final[:, _IXDOT])
-        near = (
-            (ex <= tolerance.x)
-            & (np.abs(wrap_angle(final[:, _ITHETA])) <= tolerance.theta)
-            & (speed <= tolerance.xdot)
-            & (np.abs(final[:, _ITHETADOT]) <= tolerance.thetadot)
-        )
-        runaway = (ex > tolerance.runaway) | (speed > tolerance.runaway)
+    finite = np.isfinite(final).all(axis=1)
+    safe = np.where(finite[:, None], final, 0.0)  # (a non-finite row is classified below; no warnings from it)
+    size = np.abs(safe)
+    ex = np.abs(safe[:, _IX] - x_ref)
+    near = (
+        (ex <= tolerance.x)
+        & (np.abs(wrap_angle(safe[:, _ITHETA])) <= tolerance.theta)
+        & (size[:, _IXDOT] <= tolerance.xdot)
+        & (size[:, _ITHETADOT] <= tolerance.thetadot)
+    )
+    runaway = (ex > tolerance.runaway) | (size[:, _IXDOT] > tolerance.runaway)
     index = np.where(near, 0, 1)  # indices into STATUSES: converged, else unsettled
     index[runaway] = 2
-    index[~np.isfinite(final).all(axis=1)] = 3
+    index[~finite] = 3
     stopped = codes != "ok"
     if stopped.any():
         for code, name in _STOPPED.items():
