@@ -47,7 +47,7 @@ DT = 1e-3
 #: Runs of the accuracy subset (DOP853 at 1e-12 takes ~0.15 s per run).
 SUBSET = 200
 #: Steady-state calls per contender.
-REPEATS = 2
+REPEATS = 4
 #: Thread counts measured, the first one the headline.
 THREADS = (2, 1)
 #: The adaptive method of the batch (DOP853 switching to BDF where a run is stiff: the upright tails), and

@@ -166,7 +166,9 @@ def test_a_20_percent_heavier_pendulum_through_the_api_swings_up_and_is_caught_b
     assert np.abs(wrap(states[t >= t_catch, 1])).max() < math.pi / 2
     np.testing.assert_allclose([states[-1, 0], wrap(states[-1, 1]), *states[-1, 2:]], 0.0, atol=1e-6)
     controller = pendulum.EnergyLQR()
-    traj = pendulum.simulate(HANGING, 30.0, params=Params(m=1.2), controller=controller, n_points=3001)
+    traj = pendulum.simulate(
+        HANGING, 30.0, params=Params(m=1.2), controller=controller, n_points=3001, rtol=1e-10, atol=1e-10
+    )
     assert traj.metrics().swing_up_time == pytest.approx(1.42, abs=0.011)
     np.testing.assert_allclose(traj.states, states, rtol=0, atol=1e-4)
     assert product_status(HANGING, 30.0, params=Params(m=1.2), controller=controller) == "converged"

@@ -105,8 +105,8 @@ class BatchResult:
     {'converged': 1, 'unsettled': 0, 'diverged': 1, 'non-finite': 0, 'off-track': 0, 'failed': 0, 'inaccurate': 0}
     >>> result.states.shape, result.converged.tolist()
     ((2, 101, 4), [True, False])
-    >>> result.message(1).split(" (")[0]
-    'diverged: |xdot| = 101 m/s beyond the runaway bound 100 at t = 3.69654 s of 10 s'
+    >>> result.message(1).split(" at t = ")[0]
+    'diverged: |xdot| = 100 m/s beyond the runaway bound 100'
     """
 
     final: np.ndarray
@@ -420,7 +420,7 @@ def simulate_batch(
         Thresholds of the per-run status.
     rtol, atol : float, optional
         Tolerances of the adaptive methods, with SciPy's meaning (> 0;
-        default 1e-8 each; ``rtol`` at least 2.2e-14).  Only for the adaptive
+        default 5e-8 each, as :func:`pendulum.simulate`; ``rtol`` at least 2.2e-14).  Only for the adaptive
         methods.
     max_steps : int, optional
         Most steps of one adaptive run, accepted and rejected (default

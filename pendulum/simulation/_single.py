@@ -388,7 +388,8 @@ def simulate(
         - ``"cvodes"``: SUNDIALS CVODES (BDF, Newton on the exact Jacobian); needs no compiler.
         - ``"rk4"``, ``"rk4-numpy"``: classical fixed-step Runge-Kutta with step ``dt``.
     rtol, atol : float, optional
-        Relative and absolute tolerances of the adaptive methods (> 0; default 1e-8 each), with
+        Relative and absolute tolerances of the adaptive methods (> 0; default 5e-8 each,
+        :data:`pendulum.simulation.DEFAULT_RTOL`), with
         SciPy's meaning (``rtol`` at least 2.2e-14).  Not for RK4.
     n_points : int
         Number of output times, evenly spaced over [0, t_final] (>= 2).  The metrics of an

@@ -15,8 +15,11 @@ from pendulum.simulation._limits import check_max_steps, tolerance_problems
 
 __all__ = ["DEFAULT_ATOL", "DEFAULT_DT", "DEFAULT_MAX_STEPS", "DEFAULT_RTOL", "Method", "Outcome", "Runs", "Settings"]
 
-#: The default tolerances of every adaptive method (SciPy's meaning).
-DEFAULT_RTOL = DEFAULT_ATOL = 1e-8
+#: The default tolerances of every adaptive method, single runs and batches (SciPy's meaning).  The loosest
+#: of the half-decade grid 1e-6, 5e-7, 2e-7, 1e-7, 5e-8, ... at which the default method's final states of
+#: the benchmark's sweep (10,000 starts [0.01, theta0, 0, 0], 10 s; bench/batch.py) meet its accuracy bar
+#: against DOP853 at 1e-12, median <= 1e-6 and 99th percentile <= 1e-4: at 5e-8 9.5e-5 (at 1e-7 1.0e-4).
+DEFAULT_RTOL = DEFAULT_ATOL = 5e-8
 #: The default step limit of an adaptive run (accepted and rejected steps; CVODES: between two outputs).
 DEFAULT_MAX_STEPS = 100_000
 #: The default step of fixed-step RK4, s.
