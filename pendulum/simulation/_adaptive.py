@@ -602,17 +602,20 @@ def _run_one(
     out: np.ndarray | None = None,
     trace_capacity: int = 0,
     trace_samples: int = 1,
+    runaway: float = math.inf,
+    x_ref: float = 0.0,
 ) -> AdaptiveRuns:
     """One run for :func:`pendulum.simulate`, which has validated everything but the adaptive tolerances and the
     trace (``out``: where the (n_out, 4) states go, C-contiguous).  ``trace_capacity`` > 0 records up to that many
-    rows of the accepted steps, ``trace_samples`` rows per step (see :class:`AdaptiveRuns`, ``trace``)."""
+    rows of the accepted steps, ``trace_samples`` rows per step (see :class:`AdaptiveRuns`, ``trace``); the run
+    stops where ``|x - x_ref|`` or ``|xdot|`` exceeds ``runaway``."""
     rtol, atol = _tolerance("rtol", rtol, _MIN_RTOL), _tolerance("atol", atol, 0.0)
     trace_capacity = _count("trace_capacity", trace_capacity, 0)
     trace_samples = _count("trace_samples", trace_samples, 1)
     library = _library(loop, compiler)
     return _run(library, method, 1, np.ascontiguousarray(state0[None, :]), np.ascontiguousarray(gains[None, :]),
-                np.ascontiguousarray(plant[None, :]), np.zeros(1), np.ascontiguousarray(t_out), rtol, atol,
-                max_steps, math.inf, library.beta[method], 1, 1, trace_capacity=trace_capacity, x_max=x_max,
+                np.ascontiguousarray(plant[None, :]), np.array([float(x_ref)]), np.ascontiguousarray(t_out), rtol,
+                atol, max_steps, runaway, library.beta[method], 1, 1, trace_capacity=trace_capacity, x_max=x_max,
                 out=None if out is None else out[None], trace_samples=trace_samples)  # fmt: skip
 
 

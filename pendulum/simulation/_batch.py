@@ -16,7 +16,7 @@ from functools import cached_property
 
 import numpy as np
 
-from pendulum._validate import named_rows, real_number
+from pendulum._validate import named_rows
 from pendulum.errors import InputError, InputTypeError
 from pendulum.model import (
     PARAM_NAMES,
@@ -35,8 +35,9 @@ from pendulum.model import (
 from pendulum.simulation._driver import drive
 from pendulum.simulation._limits import check_max_steps, check_output_size
 from pendulum.simulation._methods import Runs, default_method, method_named
+from pendulum.simulation._methods._base import positive
 from pendulum.simulation._methods.rk4 import available_threads
-from pendulum.simulation._metrics import Metrics, metric_arrays, metrics_at
+from pendulum.simulation._metrics import METRIC_NAMES, Metrics, metric_arrays, metrics_at
 from pendulum.simulation._single import (
     Trajectory,
     _message,
@@ -45,6 +46,7 @@ from pendulum.simulation._single import (
     check_force_limit,
     check_track_limit,
     force_along,
+    step_metrics,
 )
 from pendulum.simulation._status import STATUSES, Tolerance, statuses
 
@@ -208,10 +210,9 @@ class BatchResult:
                 raise InputError(
                     f"basis='steps': method {self.method!r} has no dense output of its steps; use basis='grid'"
                 )
-            per_run = [self.metrics_of(i, threshold=threshold) for i in range(len(self))]
-            return {
-                name: np.array([getattr(m, name) for m in per_run]) for name in per_run[0].as_dict() if name != "basis"
-            }
+            runs, settings = self._runs(), self._settings()  # (once: rebuilding them per run cost as much again)
+            per_run = [self._step_metrics(method, runs, settings, i, threshold) for i in range(len(self))]
+            return {name: np.array([getattr(m, name) for m in per_run]) for name in METRIC_NAMES}
         states = self._require_states()
         with np.errstate(invalid="ignore", over="ignore"):
             return metric_arrays(self.t, states, self.u, self.x_ref, threshold=threshold)
@@ -236,14 +237,14 @@ class BatchResult:
         method = method_named(self.method)
         if not method.grid_free_metrics:
             return metrics_at(self.metrics(threshold, basis="grid"), i)
-        from pendulum.simulation._metrics import compute_metrics
+        return self._step_metrics(method, self._runs(), self._settings(), i, threshold)
 
-        runs, settings = self._runs(), self._settings()
+    def _step_metrics(self, method, runs: Runs, settings, i: int, threshold: float) -> Metrics:
+        """Run ``i``'s metrics from its steps (:func:`pendulum.simulation._single.step_metrics`)."""
         t, states = method.samples(runs, settings, i)
-        loop = runs.loop
-        with np.errstate(all="ignore"):
-            u = force_along(loop.force, states[None], self.gains[i : i + 1], self.params[i : i + 1])[0]
-        return compute_metrics(t, states, u, x_ref=float(self.x_ref[i]), threshold=threshold, basis="steps")
+        return step_metrics(
+            runs.loop, t, states, self.gains[i], self.params[i], float(self.x_ref[i]), threshold=threshold
+        )
 
     def message(self, i: int) -> str:
         """One sentence on how run ``i`` ended, with the remedy that fits (as ``Trajectory.message``)."""
@@ -293,13 +294,10 @@ class BatchResult:
         states, t, u = self._require_states()[i], self.t, self.u[i]
         stopped = str(self.info["stop"][i]) != "ok"
         if stopped:
-            t_stop, final = float(self.info["t_reached"][i]), self.final[i]
-            if np.isfinite(final).all():
-                t, states = _until_event(self.t, states, t_stop, final)
-                u = np.append(u[: t.size - 1], self._force_at(final[None], i))
-            else:
-                keep = max(1, int(np.searchsorted(self.t, t_stop, side="left")))
-                t, states, u = t[:keep], states[:keep], u[:keep]
+            final = self.final[i]
+            t, states = _until_event(self.t, states, float(self.info["t_reached"][i]), final)
+            appended = np.isfinite(final).all()  # the stop itself is the last sample, with its force
+            u = np.append(u[: t.size - 1], self._force_at(final[None], i)) if appended else u[: t.size]
         params = Params(**dict(zip(PARAM_NAMES, self.params[i].tolist(), strict=True)))
         method = method_named(self.method)
         info = {"t_reached": float(self.info["t_reached"][i])}
@@ -497,9 +495,7 @@ def simulate_batch(
         raise InputTypeError(f"tolerance must be a pendulum.Tolerance, got {type(tolerance).__name__}")
     states0 = named_rows("x0", x0, STATE_NAMES)
     check_angles(states0)
-    t_final = real_number("simulate_batch", "t_final", t_final)
-    if not t_final > 0:
-        raise InputError(f"t_final must be positive, got {t_final!r}")
+    t_final = positive("simulate_batch", "t_final", t_final)
     if n_points is not None and (
         isinstance(n_points, bool) or not isinstance(n_points, (int, np.integer)) or n_points < 2
     ):

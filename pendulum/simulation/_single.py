@@ -16,10 +16,11 @@ from typing import TYPE_CHECKING
 import casadi as ca
 import numpy as np
 
-from pendulum._validate import finite_array, limit, real_number
+from pendulum._validate import finite_array, limit
 from pendulum.errors import InputError, InputTypeError
 from pendulum.model import (
     STATE_NAMES,
+    ClosedLoop,
     Controller,
     Params,
     Unified,
@@ -32,6 +33,7 @@ from pendulum.simulation import _adaptive
 from pendulum.simulation._driver import drive
 from pendulum.simulation._limits import check_output_size
 from pendulum.simulation._methods import Method, Runs, default_method, method_named
+from pendulum.simulation._methods._base import positive
 from pendulum.simulation._status import Tolerance, diagnose, status_message, statuses, wrap_angle
 
 if TYPE_CHECKING:
@@ -236,14 +238,21 @@ class Trajectory:
             if self.t.size < 2:
                 return undefined_metrics("grid")
             return compute_metrics(self.t, self.states, self.u, x_ref=self.controller.x_ref, **options)
-        t, states = samples
-        if t.size < 2:
-            return undefined_metrics("steps")
         loop = closed_loop_of(self.controller, u_max=self.u_max)
-        gains = np.asarray(self.controller.vector(), dtype=float)[None]
-        with np.errstate(all="ignore"):
-            u = force_along(loop.force, states[None], gains, self.params.vector()[None])[0]
-        return compute_metrics(t, states, u, x_ref=self.controller.x_ref, basis="steps", **options)
+        gains = np.asarray(self.controller.vector(), dtype=float)
+        return step_metrics(loop, *samples, gains, self.params.vector(), self.controller.x_ref, **options)
+
+
+def step_metrics(loop: ClosedLoop, t, states, gains, plant, x_ref: float, **options) -> Metrics:
+    """The metrics (``basis="steps"``) of a run's samples (t, states) from its accepted steps and dense output,
+    the force from the closed loop with that run's gains and plant (the one rule of Trajectory and BatchResult)."""
+    from pendulum.simulation._metrics import compute_metrics, undefined_metrics
+
+    if t.size < 2:
+        return undefined_metrics("steps")
+    with np.errstate(all="ignore"):
+        u = force_along(loop.force, states[None], np.asarray(gains)[None], np.asarray(plant)[None])[0]
+    return compute_metrics(t, states, u, x_ref=float(x_ref), basis="steps", **options)
 
 
 def check_angles(states: np.ndarray, name: str = "x0") -> None:
@@ -264,13 +273,6 @@ def _x0(x0) -> np.ndarray:
         raise InputError(f"x0 must have shape ({_N},) ordered [{', '.join(STATE_NAMES)}], got shape {array.shape}")
     check_angles(array)
     return np.array(array, dtype=float, order="C")  # a contiguous copy, safe to hand to CasADi buffers
-
-
-def _positive(name: str, value) -> float:
-    value = real_number("simulate", name, value)
-    if value <= 0:
-        raise InputError(f"{name} must be positive, got {value!r}")
-    return value
 
 
 def _n_points(n_points) -> int:
@@ -314,8 +316,12 @@ def check_track_limit(x_max, owner: str = "simulate") -> float | None:
 
 
 def _until_event(t: np.ndarray, states: np.ndarray, t_event: float, state_event: np.ndarray):
-    """The output times and states before ``t_event``, then the event itself as the last sample."""
+    """The output times and states before ``t_event``, then the event itself as the last sample if its state is
+    finite (else the outputs before it, at least the first)."""
     keep = int(np.searchsorted(t, t_event, side="left"))
+    if not np.isfinite(state_event).all():
+        keep = max(keep, 1)
+        return t[:keep], states[:keep]
     return np.append(t[:keep], t_event), np.concatenate([states[:keep], state_event[None, :]])
 
 
@@ -465,7 +471,7 @@ def simulate(
     if not isinstance(tolerance, Tolerance):
         raise InputTypeError(f"tolerance must be a pendulum.Tolerance, got {type(tolerance).__name__}")
     state0 = _x0(x0)
-    t_final = _positive("t_final", t_final)
+    t_final = positive("simulate", "t_final", t_final)
     n_points = _n_points(n_points)
     u_max = check_force_limit(u_max)
     x_max = check_track_limit(x_max)
@@ -499,16 +505,8 @@ def simulate(
     info["t_reached"] = t_reached
     if problems:
         info["warnings"] = problems
-    if code != "ok":  # stopped early: the outputs before the stop, then the stop (if its state is finite)
-        keep = int(np.searchsorted(t, t_reached, side="left"))
-        if np.isfinite(final).all() and keep < n_points:
-            t, states = np.append(t[:keep], t_reached), np.concatenate([states[:keep], final[None]])
-        else:
-            keep = max(keep, 1)
-            t, states = t[:keep], states[:keep]
-    elif not np.isfinite(states[-1]).all():  # (RK4 and CVODES classify the end: cut the non-finite tail)
-        keep = max(1, int(np.argmin(np.isfinite(states).all(axis=1))))
-        t, states = t[:keep], states[:keep]
+    if code != "ok":  # stopped early: the outputs before the stop, then the stop
+        t, states = _until_event(t, states, t_reached, final)
     info["stop"], info["t_final"] = code, t_final
     if settings.max_steps is not None:
         info["max_steps"] = settings.max_steps

@@ -9,11 +9,22 @@ from typing import ClassVar
 
 import numpy as np
 
+from pendulum._validate import real_number
 from pendulum.errors import InputError
 from pendulum.model import ClosedLoop
 from pendulum.simulation._limits import check_max_steps, tolerance_problems
 
-__all__ = ["DEFAULT_ATOL", "DEFAULT_DT", "DEFAULT_MAX_STEPS", "DEFAULT_RTOL", "Method", "Outcome", "Runs", "Settings"]
+__all__ = [
+    "DEFAULT_ATOL",
+    "DEFAULT_DT",
+    "DEFAULT_MAX_STEPS",
+    "DEFAULT_RTOL",
+    "Method",
+    "Outcome",
+    "Runs",
+    "Settings",
+    "positive",
+]
 
 #: The default tolerances of every adaptive method, single runs and batches (SciPy's meaning).  The loosest
 #: of the half-decade grid 1e-6, 5e-7, 2e-7, 1e-7, 5e-8, ... at which the default method's final states of
@@ -84,9 +95,8 @@ class Outcome:
     detail: list[str | None] | None = None
 
 
-def _positive(owner: str, name: str, value) -> float:
-    from pendulum._validate import real_number
-
+def positive(owner: str, name: str, value) -> float:
+    """``value`` as a positive finite float, else an InputError naming ``name`` (of ``owner``)."""
     value = real_number(owner, name, value)
     if not value > 0:
         raise InputError(f"{name} must be positive, got {value!r}")
@@ -151,11 +161,11 @@ class Method:
             )
         if self.adaptive:
             return Settings(
-                rtol=DEFAULT_RTOL if rtol is None else _positive(owner, "rtol", rtol),
-                atol=DEFAULT_ATOL if atol is None else _positive(owner, "atol", atol),
+                rtol=DEFAULT_RTOL if rtol is None else positive(owner, "rtol", rtol),
+                atol=DEFAULT_ATOL if atol is None else positive(owner, "atol", atol),
                 max_steps=DEFAULT_MAX_STEPS if max_steps is None else check_max_steps(max_steps, owner),
             )
-        return Settings(dt=DEFAULT_DT if dt is None else _positive(owner, "dt", dt))
+        return Settings(dt=DEFAULT_DT if dt is None else positive(owner, "dt", dt))
 
     def option_names(self) -> tuple[str, ...]:
         return ("rtol", "atol", "max_steps") if self.adaptive else ("dt",)

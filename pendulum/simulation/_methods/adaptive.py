@@ -58,12 +58,10 @@ class Adaptive(Method):
 
     def _one(self, runs: Runs, settings: Settings, compiler: str, i: int, out: np.ndarray, **trace):
         """Run ``i`` alone, into ``out`` (1, n_out, 4); ``trace``: the driver's trace options."""
-        library = _adaptive._library(runs.loop, compiler)
-        rows = [np.ascontiguousarray(runs.row(name, i)[None]) for name in ("x0", "gains", "plants")]
-        return _adaptive._run(
-            library, self.name, 1, *rows, np.array([float(runs.row("x_ref", i))]), runs.t_out, settings.rtol,
-            settings.atol, settings.max_steps, runs.runaway, library.beta[self.name], 1, 1, x_max=runs.x_max,
-            out=out, **trace,
+        return _adaptive._run_one(
+            runs.loop, compiler, self.name, runs.row("x0", i), runs.row("gains", i), runs.row("plants", i),
+            runs.t_out, settings.rtol, settings.atol, settings.max_steps, runs.x_max, out=out[0], **trace,
+            runaway=runs.runaway, x_ref=float(runs.row("x_ref", i)),
         )  # fmt: skip
 
     def _batch(self, runs: Runs, settings: Settings, out: np.ndarray, compiler: str):
