@@ -19,15 +19,29 @@ typedef struct {
     double F[MAX_DENSE_TERMS][NX];
 } dense_output;
 
-/* y(t + theta step) from the dense output of the step from (t, y). */
+/* The nested product of dense_eval over `terms` terms (a constant where it is unrolled). */
+#define DENSE_NEST(terms)                                                                                   \
+    for (int i = 0; i < NX; ++i) {                                                                          \
+        double acc = 0.0;                                                                                   \
+        UNROLL                                                                                              \
+        for (int k = (terms) - 1; k >= 0; --k) acc = (D->F[k][i] + acc) * weight[k & 1];                    \
+        out[i] = y[i] + acc;                                                                                \
+    }
+
+/* y(t + theta step) from the dense output of the step from (t, y).  The number of terms of DOP853 (7) and
+ * DOPRI5 (5) gets its own unrolled copy of the same arithmetic: an output costs half as much. */
 static inline __attribute__((always_inline)) void dense_eval(const dense_output *D, const double *y, double theta,
                                                              double *out) {
     const double weight[2] = {theta, D->hairer ? 1.0 - theta : theta};
-    for (int i = 0; i < NX; ++i) {
-        double acc = 0.0;
-        UNROLL
-        for (int k = D->terms - 1; k >= 0; --k) acc = (D->F[k][i] + acc) * weight[k & 1];
-        out[i] = y[i] + acc;
+    switch (D->terms) {
+    case 7:
+        DENSE_NEST(7)
+        return;
+    case 5:
+        DENSE_NEST(5)
+        return;
+    default:
+        DENSE_NEST(D->terms)
     }
 }
 
