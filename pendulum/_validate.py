@@ -20,6 +20,8 @@ _LIMIT_KINDS = {"N": "force", "m": "track half-length"}
 
 def real_number(owner: str, name: str, value: object) -> float:
     """Return ``value`` as a finite float, or raise ValueError naming ``owner.name``."""
+    if type(value) is float and math.isfinite(value):  # the common case, without the ABC check of Real
+        return value
     if isinstance(value, bool) or not isinstance(value, (Real, np.floating, np.integer)):
         raise InputError(f"{owner}.{name} must be a real number, got {value!r}")
     value = float(value)

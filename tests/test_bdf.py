@@ -46,7 +46,7 @@ CASES = {
 }
 
 
-def driver(case: str, tol: float, samples: int = 1) -> adaptive.AdaptiveRuns:
+def driver(case: str, tol: float, samples: int = 1) -> adaptive.OneRun:
     """The driver's "bdf" on a case to T_FINAL, with every accepted step traced (``samples`` rows each)."""
     law, x0 = CASES[case]
     return adaptive._run_one(
@@ -83,16 +83,16 @@ def scipy_bdf(case: str, tol: float):
 def test_bdf_takes_scipys_steps_with_scipys_orders_evaluations_and_jacobians(case, tol):
     ours = driver(case, tol)
     theirs, _, solver = scipy_bdf(case, tol)
-    assert ours.status[0] == "ok" and ours.trace_complete
+    assert ours.status == "ok" and ours.trace_complete
     assert ours.trace.shape == (len(theirs), 6) and len(theirs) > 50
     np.testing.assert_array_equal(ours.trace[:, 5], theirs[:, 5])  # the order of every step
     assert ours.trace[0, 5] == 1 and ours.trace[:, 5].max() >= 4  # from order 1 up
-    assert (ours.evaluations[0], ours.jacobians[0]) == (solver.nfev, solver.njev)
-    assert ours.trace[-1, 0] == T_FINAL and ours.t_reached[0] == T_FINAL
+    assert (ours.evaluations, ours.jacobians) == (solver.nfev, solver.njev)
+    assert ours.trace[-1, 0] == T_FINAL and ours.t_reached == T_FINAL
     np.testing.assert_allclose(ours.trace[:, 0], theirs[:, 0], rtol=20 * EPS / tol, atol=0)
     state_bound = 100 * EPS / tol * (1.0 + np.abs(theirs[:, 1:5]))
     assert np.all(np.abs(ours.trace[:, 1:5] - theirs[:, 1:5]) <= state_bound)
-    np.testing.assert_array_equal(ours.final[0], ours.trace[-1, 1:5])
+    np.testing.assert_array_equal(ours.final, ours.trace[-1, 1:5])
 
 
 @pytest.mark.parametrize("case", list(CASES))
@@ -102,7 +102,7 @@ def test_bdf_trace_samples_are_scipys_dense_output_and_end_each_step_on_the_step
     _, dense, _ = scipy_bdf(case, tol)
     rows = sampled.trace.reshape(-1, SAMPLES, 6)
     np.testing.assert_array_equal(rows[:, -1], stepped.trace)  # sampling does not change the steps
-    assert sampled.accepted[0] == stepped.accepted[0] and sampled.evaluations[0] == stepped.evaluations[0]
+    assert sampled.accepted == stepped.accepted and sampled.evaluations == stepped.evaluations
     inner = rows[:, :-1].reshape(-1, 6)
     np.testing.assert_array_equal(inner[:, 5], np.repeat(stepped.trace[:, 5], SAMPLES - 1))  # the step's order
     np.testing.assert_allclose(inner[:, 0], dense[:, 0], rtol=20 * EPS / tol, atol=0)
@@ -165,15 +165,15 @@ def test_bdf_stops_on_the_track_edge_where_scipy_sees_the_cart_leave_it():
         closed_loop_of(law), find_compiler(), "bdf", np.array(x0), law.vector(), PLANT.vector(),
         np.linspace(0.01, 3.0, 300), 1e-10, 1e-10, 100_000, x_max=x_max, trace_capacity=100_000, trace_samples=3,
     )  # fmt: skip
-    assert runs.status[0] == "off-track" and abs(runs.t_reached[0] - t_event) < 1e-7
-    np.testing.assert_allclose(runs.final[0], expected.y_events[0][0], rtol=0, atol=1e-7)
-    assert abs(abs(runs.final[0, 0]) - x_max) < 1e-12
+    assert runs.status == "off-track" and abs(runs.t_reached - t_event) < 1e-7
+    np.testing.assert_allclose(runs.final, expected.y_events[0][0], rtol=0, atol=1e-7)
+    assert abs(abs(runs.final[0]) - x_max) < 1e-12
     # the last traced step ends at the event, its samples a third and two thirds of the way there
-    assert runs.trace.shape == (3 * runs.accepted[0], 6) and runs.trace_complete
-    np.testing.assert_array_equal(runs.trace[-1, :5], [runs.t_reached[0], *runs.final[0]])
+    assert runs.trace.shape == (3 * runs.accepted, 6) and runs.trace_complete
+    np.testing.assert_array_equal(runs.trace[-1, :5], [runs.t_reached, *runs.final])
     t_start = runs.trace[-4, 0]
-    np.testing.assert_allclose(np.diff(runs.trace[-4:, 0]), (runs.t_reached[0] - t_start) / 3, rtol=1e-9)
-    assert np.isnan(runs.states[0][np.linspace(0.01, 3.0, 300) > t_event]).all()
+    np.testing.assert_allclose(np.diff(runs.trace[-4:, 0]), (runs.t_reached - t_start) / 3, rtol=1e-9)
+    assert np.isnan(runs.states[np.linspace(0.01, 3.0, 300) > t_event]).all()
 
 
 def test_bdf_gives_up_on_a_sliding_mode_where_scipys_bdf_does():

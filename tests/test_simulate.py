@@ -94,7 +94,10 @@ def test_trajectory_force_is_evaluated_once_on_first_read_and_of_the_simulated_s
     expected = ref.unified_force(traj.states, [*GAINS, 0.0])  # law (9), tests/reference_model.py
     assert callable(traj.__dict__["_u"])  # not evaluated yet
     copied = pickle.loads(pickle.dumps(traj))  # pickling evaluates it
-    traj.states[:, 1] += 1.0  # the force is that of the run, whatever is done to the states array afterwards
+    with pytest.raises(ValueError, match="read-only"):  # the force is that of the run: its states cannot change
+        traj.states[:, 1] += 1.0
+    with pytest.raises(ValueError, match="read-only"):
+        traj.t[0] = 1.0
     np.testing.assert_allclose(traj.u, expected, rtol=1e-12, atol=1e-9)
     assert traj.u is traj.u
     np.testing.assert_array_equal(copied.u, traj.u)
@@ -198,3 +201,20 @@ def test_the_default_method_is_auto_with_a_compiler_and_cvodes_without(monkeypat
         assert pendulum.simulate([0.0, 0.3, 0.0, 0.0], 0.5, n_points=6).method == "cvodes"
     with pytest.warns(RuntimeWarning, match="no C compiler"):  # the batch, the same default
         assert pendulum.simulate_batch([0.0, 0.3, 0.0, 0.0], 0.5).method == "cvodes"
+
+
+def test_the_trajectory_constructor_takes_exactly_the_dataclass_fields_with_their_defaults():
+    # Trajectory writes its own __init__ (for speed): it must stay the one the dataclass fields declare.
+    import inspect
+
+    parameters = inspect.signature(pendulum.Trajectory.__init__).parameters
+    declared = {f.name: f for f in dataclasses.fields(pendulum.Trajectory)}
+    assert list(parameters)[1:] == list(declared)
+    for name, f in declared.items():
+        default = parameters[name].default
+        if f.default_factory is not dataclasses.MISSING:
+            assert default is None, name  # None stands for a fresh one
+        elif f.default is dataclasses.MISSING:
+            assert default is inspect.Parameter.empty, name
+        else:
+            assert default == f.default, name

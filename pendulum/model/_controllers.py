@@ -28,6 +28,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass, fields, replace
 from functools import lru_cache
+from operator import attrgetter
 from typing import ClassVar, Protocol, runtime_checkable
 
 import casadi as ca
@@ -52,6 +53,7 @@ __all__ = [
 
 #: Order of the gains vector of law (9), as emitted by derive/.
 GAIN_NAMES: tuple[str, ...] = tuple(EMITTED_CONTROLLERS["unified"]["gains"])
+_GAINS_OF = attrgetter(*GAIN_NAMES)  # the gains in the generated code's order, as one tuple
 
 
 @runtime_checkable
@@ -187,7 +189,7 @@ class Unified:
 
     def vector(self) -> np.ndarray:
         """The gains as the vector ``[k1, k2, k3, k4, c, x_ref]`` the generated code takes."""
-        return np.array([getattr(self, name) for name in GAIN_NAMES], dtype=float)
+        return np.array(_GAINS_OF(self), dtype=float)
 
     def law(self) -> ca.Function:
         """The generated law (9), ``u_unified(state, gains, params) -> u``."""

@@ -5,12 +5,15 @@ from __future__ import annotations
 import math
 import sys
 from dataclasses import dataclass, fields
+from operator import attrgetter
 
 import numpy as np
 
 from pendulum._validate import named_rows, real_number
 from pendulum.errors import InputError, InputTypeError
 from pendulum.model._functions import PARAM_NAMES
+
+_PARAMS_OF = attrgetter(*PARAM_NAMES)  # the fields in the generated code's order, as one tuple
 
 __all__ = ["NORMAL_MIN", "PARAM_NAMES", "Params", "check_params", "plant_rows"]
 
@@ -142,7 +145,7 @@ class Params:
 
     def vector(self) -> np.ndarray:
         """The parameters as the vector ``[M, m, l, g, beta, J]`` the generated code takes."""
-        return np.array([getattr(self, name) for name in PARAM_NAMES], dtype=float)
+        return np.array(_PARAMS_OF(self), dtype=float)
 
 
 def check_params(value: object, name: str = "params") -> Params:

@@ -65,6 +65,8 @@ import ctypes
 import math
 import os
 import re
+import struct
+import threading
 from dataclasses import dataclass
 from functools import lru_cache
 from importlib import resources
@@ -98,6 +100,16 @@ ADAPTIVE_METHODS = ("dopri5", "dop853", "bdf", "auto")
 #: STATUS_NON_FINITE, ...: generated from this tuple).
 RUN_STATUSES = ("ok", "non-finite", "runaway", "max_steps", "step_too_small", "off-track")
 
+# The arguments of a call of the driver, in the block that pendulum_adaptive_call reads (adaptive.c): the reals,
+# then the integers and addresses, 8 bytes each; their indices in the C (ARG_<NAME>) are generated from these.
+_CALL_REALS = ("runaway", "x_max", "t0", "rtol", "atol", "safety", "min_factor", "max_factor", "beta")
+_CALL_INTS = (
+    "method", "n_runs", "x0", "x0_stride", "gains", "gains_stride", "params", "params_stride", "x_ref",
+    "x_ref_stride", "t_out", "n_out", "max_steps", "threads", "lanes", "chunk", "out", "status", "stats",
+    "t_reached", "final", "trace", "trace_capacity", "trace_samples",
+)  # fmt: skip
+_CALL_SLOTS = len(_CALL_REALS) + len(_CALL_INTS)
+
 #: Compiler options of the adaptive library, after :data:`~pendulum.simulation.CFLAGS` (plus
 #: ``-fopenmp`` where the compiler has OpenMP).  ``-fno-math-errno`` lets the compiler turn the sine
 #: and cosine of one angle into one ``sincos`` call; ``-ffp-contract=off`` keeps every run's
@@ -130,7 +142,7 @@ int pendulum_openmp_probe(void) {
 """
 
 
-@dataclass(frozen=True, eq=False)  # holds arrays: compare fields explicitly
+@dataclass(eq=False, slots=True)  # holds arrays: compare fields explicitly; not frozen: 4 us a run
 class AdaptiveRuns:
     """The outcome of :func:`integrate_adaptive`: outputs, per-run status and statistics.
 
@@ -247,10 +259,13 @@ def _source(loop: ClosedLoop) -> str:
     }
     header = "".join(f"#define {name} {value}\n" for name, value in sizes.items())
     codes = _codes("METHOD", ADAPTIVE_METHODS) + _codes("STATUS", RUN_STATUSES)
+    arguments = _codes("ARG", _CALL_REALS) + _codes("ARG", _CALL_INTS) + f"#define ARG_N_REALS {len(_CALL_REALS)}\n"
     return (
         f"{generator.dump()}\n/* sizes of pendulum_rhs, pendulum_force and pendulum_jac */\n{header}\n"
         "/* the codes of the methods and statuses: their positions in pendulum.simulation._adaptive's\n"
-        f" * ADAPTIVE_METHODS and RUN_STATUSES */\n{codes}\n{_driver()}"
+        f" * ADAPTIVE_METHODS and RUN_STATUSES */\n{codes}\n"
+        "/* the arguments of pendulum_adaptive_call: their positions in _CALL_REALS and _CALL_INTS */\n"
+        f"{arguments}\n{_driver()}"
     )
 
 
@@ -366,16 +381,8 @@ class _Library:
         self.path, self.openmp = path, openmp
         library = ctypes.CDLL(path)
         p, i64, f64, i32 = ctypes.c_void_p, ctypes.c_int64, ctypes.c_double, ctypes.c_int
-        self.run = library.pendulum_adaptive_run
-        self.run.restype = i32
-        self.run.argtypes = [
-            i32, i64, p, i64, p, i64, p, i64, p, i64,  # method, runs, x0, gains, params, x_ref (+ strides)
-            f64, f64, f64, p, i64,  # runaway, x_max, t0, t_out, n_out
-            f64, f64, i64,  # rtol, atol, max_steps
-            f64, f64, f64, f64,  # safety, min_factor, max_factor, beta
-            i32, i32, i64,  # threads, lanes, chunk
-            p, p, p, p, p, p, i64, i32,  # out, status, stats, t_reached, final, trace, trace_capacity, samples
-        ]  # fmt: skip
+        self.call = library.pendulum_adaptive_call
+        self.call.restype, self.call.argtypes = i32, [p]  # one block of arguments (see _run)
         self.step = library.pendulum_adaptive_step
         self.step.restype = i32
         self.step.argtypes = [i32, p, p, p, f64, f64, f64, p, i64, p, p, p]
@@ -407,6 +414,8 @@ def _rows(name: str, value, size: int, names: tuple[str, ...]) -> np.ndarray:
 
 
 def _tolerance(name: str, value, smallest: float) -> float:
+    if type(value) is float and smallest <= value < math.inf and value > 0:  # the common case
+        return value
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
         raise InputError(f"{name} must be a positive number, got {value!r}")
     value = float(value)
@@ -604,7 +613,7 @@ def _run_one(
     trace_samples: int = 1,
     runaway: float = math.inf,
     x_ref: float = 0.0,
-) -> AdaptiveRuns:
+) -> OneRun:
     """One run for :func:`pendulum.simulate`, which has validated everything but the adaptive tolerances and the
     trace (``out``: where the (n_out, 4) states go, C-contiguous).  ``trace_capacity`` > 0 records up to that many
     rows of the accepted steps, ``trace_samples`` rows per step (see :class:`AdaptiveRuns`, ``trace``); the run
@@ -613,16 +622,109 @@ def _run_one(
     trace_capacity = _count("trace_capacity", trace_capacity, 0)
     trace_samples = _count("trace_samples", trace_samples, 1)
     library = _library(loop, compiler)
-    return _run(library, method, 1, np.ascontiguousarray(state0[None, :]), np.ascontiguousarray(gains[None, :]),
-                np.ascontiguousarray(plant[None, :]), np.array([float(x_ref)]), np.ascontiguousarray(t_out), rtol,
-                atol, max_steps, runaway, library.beta[method], 1, 1, trace_capacity=trace_capacity, x_max=x_max,
-                out=None if out is None else out[None], trace_samples=trace_samples)  # fmt: skip
+    out = np.empty((t_out.size, _NX)) if out is None else out
+    return _call_one(library, method, state0, gains, plant, float(x_ref), t_out, rtol, atol, max_steps, runaway,
+                     library.beta[method], out, trace_capacity, trace_samples, x_max)  # fmt: skip
 
 
 def _count(name: str, value, smallest: int) -> int:
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < smallest:
         raise InputError(f"{name} must be an integer of at least {smallest}, got {value!r}")
     return int(value)
+
+
+class _Scratch(threading.local):
+    """A per-thread block of 8-byte slots at a known address: the arguments of a call of the driver (see
+    pendulum_adaptive_call) and, for a single run, its inputs and small results, written and read with
+    :mod:`struct`.  For a run of ``simulate`` this is ~5 us of Python where ctypes' 33 argument conversions,
+    the addresses of nine arrays and numpy's assignments from Python numbers took ~30."""
+
+    def __init__(self) -> None:
+        self.size = 0
+
+    def at_least(self, size: int) -> _Scratch:
+        if size > self.size:
+            self.block = (ctypes.c_double * size)()
+            self.address, self.size = ctypes.addressof(self.block), size
+        return self
+
+
+_SCRATCH = _Scratch()
+# The block's arguments (native byte order, 8 bytes each, no padding), then a single run's inputs and results.
+_ARGUMENTS = f"={len(_CALL_REALS)}d{len(_CALL_INTS)}q"
+_RESULTS = struct.Struct(f"={1 + _NX}d5q")  # t_reached, final; the status and the four counts
+_INPUTS: dict[int, struct.Struct] = {}  # arguments and inputs, by the number of gains
+
+
+@dataclass(eq=False, slots=True)
+class OneRun:
+    """The outcome of a single run (:func:`_run_one`) in Python numbers: what :class:`AdaptiveRuns` holds for a
+    batch, without the arrays (a run of ``simulate`` reads them in microseconds)."""
+
+    states: np.ndarray  # (n_out, 4)
+    status: str
+    t_reached: float
+    final: tuple[float, ...]
+    accepted: int
+    rejected: int
+    evaluations: int
+    jacobians: int
+    trace: np.ndarray | None = None
+    trace_complete: bool | None = None
+
+
+def _call_one(
+    library: _Library,
+    method: str,
+    state0: np.ndarray,
+    gains: np.ndarray,
+    plant: np.ndarray,
+    x_ref: float,
+    times: np.ndarray,
+    rtol: float,
+    atol: float,
+    max_steps: int,
+    runaway: float,
+    beta: float,
+    out: np.ndarray,
+    trace_capacity: int = 0,
+    trace_samples: int = 1,
+    x_max: float = math.inf,
+) -> OneRun:
+    """One run through the driver (validated inputs; ``out`` a C-contiguous (n_out, 4) array for the states):
+    its arguments, inputs and results in the thread's block of :class:`_Scratch`."""
+    n_gains = gains.size
+    layout = _INPUTS.get(n_gains)
+    if layout is None:
+        layout = _INPUTS[n_gains] = struct.Struct(f"{_ARGUMENTS}{_NX + n_gains + _NP + 1}d")
+    scratch = _SCRATCH.at_least(layout.size // 8 + _RESULTS.size // 8)
+    base = scratch.address
+    o_x0 = base + 8 * _CALL_SLOTS
+    o_gains = o_x0 + 8 * _NX
+    o_plant = o_gains + 8 * n_gains
+    o_ref = o_plant + 8 * _NP
+    o_reached = base + layout.size  # the results after the inputs: t_reached, final, the status, the counts
+    o_status = o_reached + 8 * (1 + _NX)
+    trace = np.zeros((trace_capacity, 2 + _NX)) if trace_capacity else None
+    layout.pack_into(
+        scratch.block, 0, runaway, x_max, 0.0, rtol, atol, _SAFETY, _MIN_FACTOR, _MAX_FACTOR, beta,
+        ADAPTIVE_METHODS.index(method), 1, o_x0, 0, o_gains, 0, o_plant, 0, o_ref, 0, _address(times), times.size,
+        max_steps, 1, 1, _CHUNK, _address(out), o_status, o_status + 8, o_reached, o_reached + 8,
+        0 if trace is None else trace.ctypes.data, trace_capacity, trace_samples,
+        *state0.tolist(), *gains.tolist(), *plant.tolist(), x_ref,
+    )  # fmt: skip
+    error = library.call(base)
+    if error != 0:  # pragma: no cover - the arguments were validated
+        raise RuntimeError(f"pendulum_adaptive_call returned {error}")
+    t_reached, *final, code, accepted, rejected, evaluations, jacobians = _RESULTS.unpack_from(
+        scratch.block, layout.size
+    )
+    complete = None
+    if trace is not None:
+        rows = accepted * trace_samples
+        trace, complete = trace[: min(rows, trace_capacity)], rows <= trace_capacity
+    return OneRun(out, RUN_STATUSES[code], t_reached, tuple(final), accepted, rejected, evaluations, jacobians,
+                  trace, complete)  # fmt: skip
 
 
 def _run(
@@ -650,41 +752,44 @@ def _run(
     (batch, n_out, 4) array to write the states into; the trace, ``trace_capacity`` rows of ``trace_samples``
     per accepted step, is for a batch of one run: see :class:`AdaptiveRuns`)."""
     out = np.empty((batch, times.size, _NX)) if out is None else out
-    status = np.empty(batch, dtype=np.intc)
+    if batch == 1:
+        one = _call_one(
+            library, method, states0.reshape(_NX), gain_rows.reshape(-1), plant_rows.reshape(_NP), float(refs[0]),
+            times, rtol, atol, max_steps, runaway, beta, out[0], trace_capacity, trace_samples, x_max,
+        )  # fmt: skip
+        return AdaptiveRuns(
+            states=out, status=np.array([one.status]), t_reached=np.array([one.t_reached]),
+            final=np.array([one.final]), accepted=np.array([one.accepted]), rejected=np.array([one.rejected]),
+            evaluations=np.array([one.evaluations]), jacobians=np.array([one.jacobians]), trace=one.trace,
+            trace_complete=one.trace_complete,
+        )  # fmt: skip
+    scratch = _SCRATCH.at_least(_CALL_SLOTS)
+    status = np.empty(batch, dtype=np.int64)
     stats = np.empty((batch, 4), dtype=np.int64)
     t_reached = np.empty(batch)
     final = np.empty((batch, _NX))
-    trace = np.zeros((trace_capacity, 2 + _NX)) if trace_capacity and batch == 1 else None
-
-    def stride(rows: np.ndarray) -> int:
-        return 0 if rows.shape[0] == 1 else rows.shape[1] if rows.ndim == 2 else 1
-
-    code = library.run(
-        ADAPTIVE_METHODS.index(method), batch,
-        states0.ctypes.data, stride(states0), gain_rows.ctypes.data, stride(gain_rows),
-        plant_rows.ctypes.data, stride(plant_rows), refs.ctypes.data, stride(refs),
-        runaway, x_max, 0.0, times.ctypes.data, times.size,
-        rtol, atol, max_steps,
-        _SAFETY, _MIN_FACTOR, _MAX_FACTOR, beta,
-        threads, lanes, _CHUNK,
-        out.ctypes.data, status.ctypes.data, stats.ctypes.data, t_reached.ctypes.data, final.ctypes.data,
-        None if trace is None else trace.ctypes.data, 0 if trace is None else trace_capacity, trace_samples,
+    inputs = [v for rows in (states0, gain_rows, plant_rows, refs) for v in (rows.ctypes.data, _stride(rows))]
+    struct.pack_into(
+        _ARGUMENTS, scratch.block, 0, runaway, x_max, 0.0, rtol, atol, _SAFETY, _MIN_FACTOR, _MAX_FACTOR, beta,
+        ADAPTIVE_METHODS.index(method), batch, *inputs, _address(times), times.size, max_steps, threads, lanes,
+        _CHUNK, _address(out), *(a.ctypes.data for a in (status, stats, t_reached, final)), 0, 0, 1,
     )  # fmt: skip
-    if code != 0:  # pragma: no cover - the arguments were validated above
-        raise RuntimeError(f"pendulum_adaptive_run returned {code}")
-    complete = None
-    if trace is not None:
-        rows = int(stats[0, 0]) * trace_samples
-        trace, complete = trace[: min(rows, trace_capacity)], rows <= trace_capacity
+    error = library.call(scratch.address)
+    if error != 0:  # pragma: no cover - the arguments were validated above
+        raise RuntimeError(f"pendulum_adaptive_call returned {error}")
     return AdaptiveRuns(
-        states=out,
-        status=_STATUS_NAMES[status],
-        t_reached=t_reached,
-        final=final,
-        accepted=stats[:, 0].copy(),
-        rejected=stats[:, 1].copy(),
-        evaluations=stats[:, 2].copy(),
-        jacobians=stats[:, 3].copy(),
-        trace=trace,
-        trace_complete=complete,
-    )
+        states=out, status=_STATUS_NAMES[status], t_reached=t_reached, final=final, accepted=stats[:, 0],
+        rejected=stats[:, 1], evaluations=stats[:, 2], jacobians=stats[:, 3],
+    )  # fmt: skip
+
+
+def _address(array: np.ndarray) -> int:
+    """The address of an array's data (``array.ctypes.data``; for a writable array by a way three times faster)."""
+    if array.flags.writeable and array.flags.c_contiguous:
+        return ctypes.addressof(ctypes.c_byte.from_buffer(array))
+    return array.ctypes.data
+
+
+def _stride(rows: np.ndarray) -> int:
+    """The stride of a run's row in ``rows`` (0: one row shared by all runs)."""
+    return 0 if rows.shape[0] == 1 else rows.shape[1] if rows.ndim == 2 else 1

@@ -529,6 +529,7 @@ def simulate_batch(
     chosen, settings, outcome, inaccurate, problems = drive(
         chosen, runs, settings, out, defaulted=method is None, owner="simulate_batch"
     )
+    outcome = outcome.as_arrays()
     status = statuses(outcome.code, outcome.final, refs if refs.size == batch else np.broadcast_to(refs, (batch,)),
                       tolerance)  # fmt: skip
     status[inaccurate & ((status == "converged") | (status == "unsettled"))] = "inaccurate"

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import lru_cache
 from typing import TYPE_CHECKING
 
 import casadi as ca
@@ -34,7 +35,7 @@ from pendulum.simulation._driver import drive
 from pendulum.simulation._limits import check_output_size
 from pendulum.simulation._methods import Method, Runs, default_method, method_named
 from pendulum.simulation._methods._base import positive
-from pendulum.simulation._status import Tolerance, diagnose, status_message, statuses, wrap_angle
+from pendulum.simulation._status import Tolerance, diagnose, status_message, status_of, wrap_angle
 
 if TYPE_CHECKING:
     from pendulum.simulation._metrics import Metrics
@@ -46,25 +47,35 @@ MAX_ANGLE = 1e6
 
 _N = len(STATE_NAMES)
 _ITHETA = STATE_NAMES.index("theta")
+# Output grids of at most this many points are remembered (output_times).
+_CACHED_GRID_POINTS = 100_001
+
+
+_REQUIRED = object()
 
 
 class _ComputedOnce:
-    """A dataclass field given either as an array or as a zero-argument callable that computes it.
+    """A dataclass field given either as its value or as a zero-argument callable that computes it.
 
-    The callable is called on the first access, and its result kept (the
-    force of a run costs about as much to evaluate at 2001 outputs as 10 % of
-    the run: a caller that reads only the states does not pay for it).
+    The callable is called on the first access, and its result (through ``convert``) kept: the force of a run
+    costs about as much to evaluate at 2001 outputs as 10 % of the run, and its message a few microseconds, so a
+    caller that reads only the states pays for neither.
     """
+
+    def __init__(self, convert=np.asarray, default=_REQUIRED) -> None:
+        self._convert, self._default = convert, default
 
     def __set_name__(self, owner: type, name: str) -> None:
         self._slot = "_" + name
 
     def __get__(self, instance, owner=None):
-        if instance is None:  # class access: no default, the field is required
-            raise AttributeError(self._slot[1:])
+        if instance is None:  # class access: the dataclass's default, if the field has one
+            if self._default is _REQUIRED:
+                raise AttributeError(self._slot[1:])
+            return self._default
         value = instance.__dict__[self._slot]
         if callable(value):
-            value = np.asarray(value())
+            value = self._convert(value())
             instance.__dict__[self._slot] = value
         return value
 
@@ -72,7 +83,7 @@ class _ComputedOnce:
         instance.__dict__[self._slot] = value
 
 
-@dataclass(frozen=True, eq=False, kw_only=True)  # holds arrays: compare fields explicitly
+@dataclass(frozen=True, eq=False, kw_only=True, init=False)  # holds arrays: compare fields explicitly
 class Trajectory:
     """One simulated run of the closed loop.
 
@@ -84,6 +95,9 @@ class Trajectory:
     states : numpy.ndarray, shape (N, 4)
         Columns ``[x, theta, xdot, thetadot]`` in m, rad, m/s, rad/s.
         ``theta`` is continuous (not wrapped): a full turn adds 2 pi.
+        From :func:`simulate`, ``t`` and ``states`` are read-only (the force
+        and the message are computed from them when first read); copy them
+        to change them.
     u : numpy.ndarray, shape (N,)
         Control force of the controller at each output time, N (evaluated
         on first access; the constructor takes the array or a zero-argument
@@ -104,7 +118,9 @@ class Trajectory:
         stopped before ``t_final`` (diverged, non-finite, off-track, failed)
         ends there: its output times before the stop, then the stop itself.
     message : str
-        One sentence on how the run ended, with the remedy that fits.
+        One sentence on how the run ended, with the remedy that fits (formed
+        when first read; the constructor takes the string or a zero-argument
+        callable that returns it).
     tolerance : Tolerance
         The thresholds that classified the end of the run.
     x_max : float or None
@@ -135,15 +151,29 @@ class Trajectory:
     u_max: float | None = None
     status: str = "converged"
     x_max: float | None = None
-    message: str = ""
+    message: str = _ComputedOnce(convert=str, default="")
     tolerance: Tolerance = Tolerance()
     # The run's accepted steps and dense-output samples (t, states), or a zero-argument callable that integrates
     # them (None: the method has none; the metrics then come from the output grid).
     samples: tuple | None = field(default=None, repr=False, compare=False)
 
+    def __init__(
+        self, *, t: np.ndarray, states: np.ndarray, u, params: Params, controller: Controller, method: str,
+        info: dict | None = None, u_max: float | None = None, status: str = "converged", x_max: float | None = None,
+        message="", tolerance: Tolerance = Tolerance(), samples=None,
+    ) -> None:  # fmt: skip
+        # The fields above, set at once: the dataclass's own __init__ of a frozen class sets them one by one
+        # through object.__setattr__ (6 us, a tenth of the Python of a run).  u and message go to their slots.
+        self.__dict__.update(
+            t=t, states=states, _u=u, params=params, controller=controller, method=method,
+            info={} if info is None else info, u_max=u_max, status=status, x_max=x_max, _message=message,
+            tolerance=tolerance, samples=samples,
+        )  # fmt: skip
+
     def __getstate__(self) -> dict:
         state = dict(self.__dict__)
         state["_u"] = self.u  # pickle the force, not the callable that computes it
+        state["_message"] = self.message  # and the message
         state["samples"] = self._samples()  # and the samples, not the run that integrates them
         return state
 
@@ -268,11 +298,40 @@ def check_angles(states: np.ndarray, name: str = "x0") -> None:
 
 
 def _x0(x0) -> np.ndarray:
-    array = finite_array("x0", x0, f"of shape ({_N},)")
+    try:
+        state = np.array(x0, dtype=float)  # a contiguous copy, safe to hand to CasADi buffers
+    except (TypeError, ValueError):
+        state = None
+    if state is not None and state.shape == (_N,):  # the common case, checked in floats
+        values = state.tolist()
+        if all(map(math.isfinite, values)) and abs(values[_ITHETA]) <= MAX_ANGLE:
+            return state
+    array = finite_array("x0", x0, f"of shape ({_N},)")  # the checks again, for their messages
     if array.shape != (_N,):
         raise InputError(f"x0 must have shape ({_N},) ordered [{', '.join(STATE_NAMES)}], got shape {array.shape}")
     check_angles(array)
-    return np.array(array, dtype=float, order="C")  # a contiguous copy, safe to hand to CasADi buffers
+    raise AssertionError("unreachable: x0 passed every check after failing one")  # pragma: no cover
+
+
+def output_times(t_final: float, n_points: int) -> np.ndarray:
+    """``n_points`` evenly spaced times over [0, t_final] (``np.linspace`` to the bit), read-only; remembered for
+    the grids of up to 100,001 points last used (a 2001-point grid costs ~5 us, a tenth of a run's Python)."""
+    if n_points <= _CACHED_GRID_POINTS:
+        return _cached_times(t_final, n_points)
+    return _times(t_final, n_points)
+
+
+@lru_cache(maxsize=16)  # bounded: 16 grids of at most 0.8 MB
+def _cached_times(t_final: float, n_points: int) -> np.ndarray:
+    return _times(t_final, n_points)
+
+
+def _times(t_final: float, n_points: int) -> np.ndarray:
+    t = np.arange(n_points, dtype=float)  # np.linspace(0, t_final, n_points) to the bit, without its overhead
+    t *= t_final / (n_points - 1)
+    t[-1] = t_final
+    t.flags.writeable = False
+    return t
 
 
 def _n_points(n_points) -> int:
@@ -319,6 +378,7 @@ def _until_event(t: np.ndarray, states: np.ndarray, t_event: float, state_event:
     """The output times and states before ``t_event``, then the event itself as the last sample if its state is
     finite (else the outputs before it, at least the first)."""
     keep = int(np.searchsorted(t, t_event, side="left"))
+    state_event = np.asarray(state_event, dtype=float)
     if not np.isfinite(state_event).all():
         keep = max(keep, 1)
         return t[:keep], states[:keep]
@@ -480,9 +540,7 @@ def simulate(
     settings = chosen.settings("simulate", rtol=rtol, atol=atol, max_steps=max_steps, dt=dt)
     loop = closed_loop_of(controller, u_max=u_max)
     gains, plant = np.asarray(controller.vector(), dtype=float), params.vector()
-    t = np.arange(n_points, dtype=float)  # np.linspace(0, t_final, n_points) to the bit, without its overhead
-    t *= t_final / (n_points - 1)
-    t[-1] = t_final
+    t = output_times(t_final, n_points)
     states = np.empty((n_points, _N))
     states[0] = state0
     x_ref = float(controller.x_ref)
@@ -494,10 +552,10 @@ def simulate(
         chosen, runs, settings, states[1:][None], defaulted=method is None, owner="simulate"
     )
     code, t_reached, final = str(outcome.code[0]), float(outcome.t_reached[0]), outcome.final[0]
-    status = str(statuses(outcome.code, outcome.final, runs.x_ref, tolerance)[0])
+    status = status_of(code, final, x_ref, tolerance)
     if inaccurate[0] and status in ("converged", "unsettled"):
         status = "inaccurate"
-    info = {key: value[0].item() for key, value in outcome.stats.items()}
+    info = {key: int(value[0]) for key, value in outcome.stats.items()}
     if chosen.adaptive and not chosen.implicit:
         info.pop("njevals", None)  # (always 0)
     if not chosen.adaptive:
@@ -507,6 +565,7 @@ def simulate(
         info["warnings"] = problems
     if code != "ok":  # stopped early: the outputs before the stop, then the stop
         t, states = _until_event(t, states, t_reached, final)
+        t.flags.writeable = False
     info["stop"], info["t_final"] = code, t_final
     if settings.max_steps is not None:
         info["max_steps"] = settings.max_steps
@@ -515,17 +574,16 @@ def simulate(
     diagnosis = _diagnosis(chosen, code, outcome, runs, final, t_reached)
     if diagnosis is not None:
         info["diagnosis"] = diagnosis
-    message = status_message(
+    detail = None if outcome.detail is None else outcome.detail[0]
+    message = lambda: status_message(  # noqa: E731  (when read)
         status, code, t_reached=t_reached, t_final=t_final, final=final, x_ref=x_ref, tolerance=tolerance,
-        method=chosen.name, max_steps=settings.max_steps, x_max=x_max, diagnosis=diagnosis,
-        detail=None if outcome.detail is None else outcome.detail[0],
+        method=chosen.name, max_steps=settings.max_steps, x_max=x_max, diagnosis=diagnosis, detail=detail,
     )  # fmt: skip
-    if chosen.needs_compiler and states.shape[0] <= _FORCE_ROWS:  # by the compiled library, when read
+    # The force is evaluated when read, from the states: they are read-only, so that it cannot disagree with them.
+    states.flags.writeable = False
+    if chosen.needs_compiler:  # by the compiled library
         compiler = _adaptive._compiler_for(chosen.name)
-        frozen = states.copy()  # (a copy is 4 times the force: only for short runs)
-        u = lambda: _adaptive._force(loop, compiler, frozen, gains, plant)  # noqa: E731
-    elif chosen.needs_compiler:
-        u = _adaptive._force(loop, _adaptive._compiler_for(chosen.name), states, gains, plant)
+        u = lambda: _adaptive._force(loop, compiler, states, gains, plant)  # noqa: E731
     else:
         u = lambda: force_along(loop.force, states[None], gains[None], plant[None])[0]  # noqa: E731
     samples = (lambda: chosen.samples(runs, settings, 0)) if chosen.grid_free_metrics else None
@@ -540,6 +598,7 @@ def _diagnosis(method: Method, code: str, outcome, runs: Runs, final: np.ndarray
     Jacobian where it stopped; None for any other stop."""
     if code != "max_steps":
         return None
+    final = np.asarray(final, dtype=float)
     with np.errstate(all="ignore"):
         (jacobian,) = evaluate_function(runs.loop.jacobian, final[None], runs.row("gains", i), runs.row("plants", i))
     steps = float(outcome.stats["nsteps"][i]) if "nsteps" in outcome.stats else math.nan

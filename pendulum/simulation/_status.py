@@ -19,7 +19,7 @@ from pendulum._validate import real_number
 from pendulum.errors import InputError
 from pendulum.model import STATE_NAMES
 
-__all__ = ["STATUSES", "Tolerance", "status_message", "statuses", "wrap_angle"]
+__all__ = ["STATUSES", "Tolerance", "status_message", "status_of", "statuses", "wrap_angle"]
 
 #: Every status a run can have, single or in a batch.
 #:
@@ -48,6 +48,7 @@ _STOPPED = {
 _NAMES = np.array(STATUSES)
 _INDEX = {name: i for i, name in enumerate(STATUSES)}
 _IX, _ITHETA, _IXDOT, _ITHETADOT = (STATE_NAMES.index(name) for name in ("x", "theta", "xdot", "thetadot"))
+_TAU = 2 * math.pi
 
 
 def wrap_angle(theta):
@@ -120,6 +121,16 @@ class Tolerance:
             object.__setattr__(self, name, value)
 
 
+def _near_and_runaway(x, theta, xdot, thetadot, x_ref, tolerance: Tolerance):
+    """Whether a finite final state is within ``tolerance`` of upright at ``x_ref``, and whether it is beyond the
+    runaway bound: the one rule, for floats (a single run) and for arrays (a batch) alike."""
+    ex = abs(x - x_ref)
+    phi = (theta + math.pi) % _TAU - math.pi  # wrap_angle; Python's % on floats is numpy's mod on arrays
+    near = (ex <= tolerance.x) & (abs(phi) <= tolerance.theta) & (abs(xdot) <= tolerance.xdot)
+    near = near & (abs(thetadot) <= tolerance.thetadot)
+    return near, (ex > tolerance.runaway) | (abs(xdot) > tolerance.runaway)
+
+
 def statuses(codes: np.ndarray, final: np.ndarray, x_ref: np.ndarray, tolerance: Tolerance) -> np.ndarray:
     """The status (B,) of every run, from its stop code (B,) and final state (B, 4).
 
@@ -129,15 +140,9 @@ def statuses(codes: np.ndarray, final: np.ndarray, x_ref: np.ndarray, tolerance:
     """
     finite = np.isfinite(final).all(axis=1)
     safe = np.where(finite[:, None], final, 0.0)  # (a non-finite row is classified below; no warnings from it)
-    size = np.abs(safe)
-    ex = np.abs(safe[:, _IX] - x_ref)
-    near = (
-        (ex <= tolerance.x)
-        & (np.abs(wrap_angle(safe[:, _ITHETA])) <= tolerance.theta)
-        & (size[:, _IXDOT] <= tolerance.xdot)
-        & (size[:, _ITHETADOT] <= tolerance.thetadot)
+    near, runaway = _near_and_runaway(
+        safe[:, _IX], safe[:, _ITHETA], safe[:, _IXDOT], safe[:, _ITHETADOT], x_ref, tolerance
     )
-    runaway = (ex > tolerance.runaway) | (size[:, _IXDOT] > tolerance.runaway)
     index = np.where(near, 0, 1)  # indices into STATUSES: converged, else unsettled
     index[runaway] = 2
     index[~finite] = 3
@@ -146,6 +151,26 @@ def statuses(codes: np.ndarray, final: np.ndarray, x_ref: np.ndarray, tolerance:
         for code, name in _STOPPED.items():
             index[codes == code] = _INDEX[name]
     return _NAMES[index]
+
+
+def status_of(code: str, final: tuple[float, ...], x_ref: float, tolerance: Tolerance) -> str:
+    """The status of one run (:func:`statuses` for a batch of one, in floats: a run of ``simulate`` pays
+    microseconds, not the tens that numpy takes on arrays of one row).
+
+    Examples
+    --------
+    >>> status_of("ok", (0.3, 0.0, 0.0, 0.0), 0.0, Tolerance())
+    'converged'
+    >>> status_of("off-track", (0.5, 0.0, 0.0, 0.0), 0.0, Tolerance())
+    'off-track'
+    """
+    if code != "ok":
+        return _STOPPED[code]
+    x, theta, xdot, thetadot = final[_IX], final[_ITHETA], final[_IXDOT], final[_ITHETADOT]
+    if not (math.isfinite(x) and math.isfinite(theta) and math.isfinite(xdot) and math.isfinite(thetadot)):
+        return "non-finite"
+    near, runaway = _near_and_runaway(x, theta, xdot, thetadot, x_ref, tolerance)
+    return "diverged" if runaway else "converged" if near else "unsettled"
 
 
 def status_message(

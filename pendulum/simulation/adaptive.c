@@ -16,7 +16,8 @@
  *   3. this file, with each of its lines `#include "adaptive_<part>.c"` below replaced by that file (under a
  *      #line directive, so that the compiler names the part it reports on),
  *
- * compiles it into one shared library and calls it through ctypes.
+ * compiles it into one shared library and calls it through ctypes, at one entry point: pendulum_adaptive_call,
+ * which takes every argument in one block of 8-byte slots (their indices ARG_<name>, generated too).
  *
  * Design (diffrax's and solve_ivp's): an explicit method is a Butcher tableau held as data, its stepping loop
  * is written once and the step-size controller is separate; BDF has its own step; every method ends an
@@ -104,13 +105,13 @@ EXPORT double pendulum_adaptive_beta(int method) {
  * stats (n_runs, 4: accepted steps, rejected steps, evaluations of f, evaluations of the Jacobian), t_reached
  * (n_runs) and final (n_runs, NX: the state at t_reached).  trace (trace_capacity, NX + 2) or NULL receives,
  * for a single run, trace_samples rows (t, y, order) for each accepted step (trace_step, adaptive_dense.c).
- * Returns 0, -1 for an unknown method, -2 for a bad argument. */
-EXPORT int pendulum_adaptive_run(int method, int64_t n_runs, const double *x0, int64_t x0_stride, const double *gains,
+ * Returns 0, -1 for an unknown method, -2 for a bad argument.  Called through pendulum_adaptive_call. */
+static int pendulum_adaptive_run(int method, int64_t n_runs, const double *x0, int64_t x0_stride, const double *gains,
                                  int64_t gains_stride, const double *params, int64_t params_stride,
                                  const double *x_ref, int64_t x_ref_stride, double runaway, double x_max, double t0,
                                  const double *t_out, int64_t n_out, double rtol, double atol, int64_t max_steps,
                                  double safety, double min_factor, double max_factor, double beta, int threads,
-                                 int lanes, int64_t chunk, double *out, int *status, int64_t *stats,
+                                 int lanes, int64_t chunk, double *out, int64_t *status, int64_t *stats,
                                  double *t_reached, double *final, double *trace, int64_t trace_capacity,
                                  int trace_samples) {
     if (method != METHOD_DOPRI5 && method != METHOD_DOP853 && method != METHOD_BDF && method != METHOD_AUTO)
@@ -143,6 +144,26 @@ EXPORT int pendulum_adaptive_run(int method, int64_t n_runs, const double *x0, i
             runs_in_turn(&P, &B, DOP853.error_order, integrate_auto, &counter, chunk);
     }
     return 0;
+}
+
+/* pendulum_adaptive_run with its arguments in one block of 8-byte slots: first the ARG_N_REALS doubles at the
+ * indices ARG_<name> of the tuple _CALL_REALS, then the integers and addresses (int64) at the indices of
+ * _CALL_INTS (pendulum/simulation/_adaptive.py, which generates both sets of indices).  The one entry point the
+ * Python side calls: ctypes converts each argument of a call for about 0.2 us, and a single run would otherwise
+ * pay for 33 of them.  Returns what pendulum_adaptive_run returns. */
+EXPORT int pendulum_adaptive_call(const void *block) {
+    const double *r = (const double *)block;
+    const int64_t *k = (const int64_t *)block + ARG_N_REALS;
+#define ADDRESS(type, name) ((type)(intptr_t)k[ARG_##name])
+    return pendulum_adaptive_run(
+        (int)k[ARG_METHOD], k[ARG_N_RUNS], ADDRESS(const double *, X0), k[ARG_X0_STRIDE],
+        ADDRESS(const double *, GAINS), k[ARG_GAINS_STRIDE], ADDRESS(const double *, PARAMS), k[ARG_PARAMS_STRIDE],
+        ADDRESS(const double *, X_REF), k[ARG_X_REF_STRIDE], r[ARG_RUNAWAY], r[ARG_X_MAX], r[ARG_T0],
+        ADDRESS(const double *, T_OUT), k[ARG_N_OUT], r[ARG_RTOL], r[ARG_ATOL], k[ARG_MAX_STEPS], r[ARG_SAFETY],
+        r[ARG_MIN_FACTOR], r[ARG_MAX_FACTOR], r[ARG_BETA], (int)k[ARG_THREADS], (int)k[ARG_LANES], k[ARG_CHUNK],
+        ADDRESS(double *, OUT), ADDRESS(int64_t *, STATUS), ADDRESS(int64_t *, STATS), ADDRESS(double *, T_REACHED),
+        ADDRESS(double *, FINAL), ADDRESS(double *, TRACE), k[ARG_TRACE_CAPACITY], (int)k[ARG_TRACE_SAMPLES]);
+#undef ADDRESS
 }
 
 /* The control force at n states (n, NX) into u (n), for the outputs of a run.  Returns 0. */

@@ -121,7 +121,7 @@ typedef struct {
     const double *x0, *gains, *params, *x_ref;
     int64_t x0_stride, gains_stride, params_stride, x_ref_stride;
     double *out, *t_reached, *final, *trace;
-    int *status;
+    int64_t *status;
     int64_t *stats;
     int64_t trace_capacity;
     int trace_samples;

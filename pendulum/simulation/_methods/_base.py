@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import lru_cache
 from typing import ClassVar
 
 import numpy as np
@@ -37,9 +38,9 @@ DEFAULT_MAX_STEPS = 100_000
 DEFAULT_DT = 1e-3
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(eq=False, slots=True)  # not frozen: that costs 4 us per run of simulate, a tenth of its Python
 class Runs:
-    """``batch`` runs of one closed loop, validated: what a method integrates.
+    """``batch`` runs of one closed loop, validated: what a method integrates (read, never changed).
 
     Rows of ``x0``, ``gains``, ``plants`` and ``x_ref`` are per run, or one row shared by all runs.
     The outputs are at ``t_out`` (after t = 0); ``runaway`` and ``x_max`` are ``math.inf`` for none.
@@ -67,7 +68,7 @@ class Runs:
         return rows[0 if rows.shape[0] == 1 else i]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class Settings:
     """A method's options, validated and with its defaults filled in (None: the method has no such option)."""
 
@@ -77,7 +78,7 @@ class Settings:
     dt: float | None = None
 
 
-@dataclass(eq=False)
+@dataclass(eq=False, slots=True)
 class Outcome:
     """How each run of a :class:`Runs` ended (the states are in the caller's ``out``).
 
@@ -85,6 +86,10 @@ class Outcome:
     stopped; ``final`` its state there; ``stats`` the solver's counts per run (``nsteps``, ``nfevals``,
     ``netfails``, and ``njevals`` where Jacobians are used); ``h`` the fixed step (RK4) or NaN;
     ``detail`` per-run solver messages (CVODES) or None.
+
+    Each is a sequence over the runs: arrays for a batch; for the single run of :func:`pendulum.simulate`
+    (``Runs.single``) a method may give tuples of one Python value each (``final``: a tuple of one tuple of
+    floats), which that run reads in microseconds where arrays cost tens; :meth:`as_arrays` makes arrays of them.
     """
 
     code: np.ndarray
@@ -93,6 +98,19 @@ class Outcome:
     stats: dict[str, np.ndarray] = field(default_factory=dict)
     h: float = math.nan
     detail: list[str | None] | None = None
+
+    def as_arrays(self) -> Outcome:
+        """The outcome with ``code``, ``t_reached``, ``final`` and ``stats`` as arrays (B,) and (B, 4)."""
+        return Outcome(
+            code=np.asarray(self.code), t_reached=np.asarray(self.t_reached, dtype=float),
+            final=np.asarray(self.final, dtype=float), stats={k: np.asarray(v) for k, v in self.stats.items()},
+            h=self.h, detail=self.detail,
+        )  # fmt: skip
+
+
+@lru_cache(maxsize=64, typed=True)  # (typed: 1 and 1.0 and True are different inputs)
+def _validated(method: Method, owner: str, rtol, atol, max_steps, dt) -> Settings:
+    return method._settings(owner, rtol=rtol, atol=atol, max_steps=max_steps, dt=dt)
 
 
 def positive(owner: str, name: str, value) -> float:
@@ -151,21 +169,27 @@ class Method:
 
     def settings(self, owner: str, *, rtol=None, atol=None, max_steps=None, dt=None) -> Settings:
         """The validated options, defaults filled in; an option the method would ignore is an InputError."""
-        given = {"rtol": rtol, "atol": atol, "max_steps": max_steps, "dt": dt}
-        ignored = [n for n, v in given.items() if v is not None and n not in self.option_names()]
-        if ignored:
-            which = "fixed-step method='rk4' only" if "dt" in ignored else "the adaptive methods only"
-            raise InputError(
-                f"{', '.join(ignored)} {'applies' if len(ignored) == 1 else 'apply'} to {which}; "
-                f"method='{self.name}' would ignore {'it' if len(ignored) == 1 else 'them'}"
-            )
-        if self.adaptive:
+        try:  # the settings last validated, by the exact values and types given (an error is not remembered)
+            return _validated(self, owner, rtol, atol, max_steps, dt)
+        except TypeError:  # an unhashable value: validate it (and say what is wrong with it)
+            return self._settings(owner, rtol=rtol, atol=atol, max_steps=max_steps, dt=dt)
+
+    def _settings(self, owner: str, *, rtol=None, atol=None, max_steps=None, dt=None) -> Settings:
+        if self.adaptive and dt is None:
             return Settings(
                 rtol=DEFAULT_RTOL if rtol is None else positive(owner, "rtol", rtol),
                 atol=DEFAULT_ATOL if atol is None else positive(owner, "atol", atol),
                 max_steps=DEFAULT_MAX_STEPS if max_steps is None else check_max_steps(max_steps, owner),
             )
-        return Settings(dt=DEFAULT_DT if dt is None else positive(owner, "dt", dt))
+        if not self.adaptive and rtol is None and atol is None and max_steps is None:
+            return Settings(dt=DEFAULT_DT if dt is None else positive(owner, "dt", dt))
+        given = {"rtol": rtol, "atol": atol, "max_steps": max_steps, "dt": dt}
+        ignored = [n for n, v in given.items() if v is not None and n not in self.option_names()]
+        which = "fixed-step method='rk4' only" if "dt" in ignored else "the adaptive methods only"
+        raise InputError(
+            f"{', '.join(ignored)} {'applies' if len(ignored) == 1 else 'apply'} to {which}; "
+            f"method='{self.name}' would ignore {'it' if len(ignored) == 1 else 'them'}"
+        )
 
     def option_names(self) -> tuple[str, ...]:
         return ("rtol", "atol", "max_steps") if self.adaptive else ("dt",)

@@ -37,17 +37,23 @@ class Adaptive(Method):
     def prepare(self, loop: ClosedLoop) -> None:
         _adaptive._library(loop, _adaptive._compiler_for(self.name))
 
-    def settings(self, owner: str, **options) -> Settings:
-        settings = super().settings(owner, **options)
+    def _settings(self, owner: str, **options) -> Settings:
+        settings = super()._settings(owner, **options)
         _adaptive._tolerance("rtol", settings.rtol, _adaptive._MIN_RTOL)  # SciPy's floor of rtol
         return settings
 
     def integrate(self, runs: Runs, settings: Settings, out: np.ndarray) -> Outcome:
         compiler = _adaptive._compiler_for(self.name)
-        if runs.batch == 1:  # one run: straight into the driver, no batch bookkeeping
-            result = self._one(runs, settings, compiler, 0, out)
-        else:
-            result = self._batch(runs, settings, out, compiler)
+        if runs.batch == 1:  # one run: straight into the driver, its outcome in Python numbers
+            one = self._one(runs, settings, compiler, 0, out)
+            stats = {
+                "nsteps": (one.accepted,),
+                "nfevals": (one.evaluations,),
+                "netfails": (one.rejected,),
+                "njevals": (one.jacobians,),
+            }
+            return Outcome(code=(one.status,), t_reached=(one.t_reached,), final=(one.final,), stats=stats)
+        result = self._batch(runs, settings, out, compiler)
         stats = {
             "nsteps": result.accepted,
             "nfevals": result.evaluations,
@@ -57,7 +63,8 @@ class Adaptive(Method):
         return Outcome(code=np.asarray(result.status), t_reached=result.t_reached, final=result.final, stats=stats)
 
     def _one(self, runs: Runs, settings: Settings, compiler: str, i: int, out: np.ndarray, **trace):
-        """Run ``i`` alone, into ``out`` (1, n_out, 4); ``trace``: the driver's trace options."""
+        """Run ``i`` alone, into ``out`` (1, n_out, 4), as an :class:`~pendulum.simulation._adaptive.OneRun`;
+        ``trace``: the driver's trace options."""
         return _adaptive._run_one(
             runs.loop, compiler, self.name, runs.row("x0", i), runs.row("gains", i), runs.row("plants", i),
             runs.t_out, settings.rtol, settings.atol, settings.max_steps, runs.x_max, out=out[0], **trace,
@@ -101,9 +108,9 @@ class Adaptive(Method):
         trace = result.trace
         t = np.concatenate([[0.0], trace[:, 0]])
         states = np.concatenate([runs.row("x0", i)[None, :], trace[:, 1 : 1 + _adaptive._NX]])
-        if result.status[0] not in ("ok",) and math.isfinite(result.t_reached[0]):
-            keep = t <= result.t_reached[0]  # an early stop: samples up to the event, then the event
-            t, states = np.append(t[keep], result.t_reached[0]), np.concatenate([states[keep], result.final[:1]])
+        if result.status != "ok" and math.isfinite(result.t_reached):
+            keep = t <= result.t_reached  # an early stop: samples up to the event, then the event
+            t, states = np.append(t[keep], result.t_reached), np.concatenate([states[keep], [result.final]])
         return t, states
 
 
