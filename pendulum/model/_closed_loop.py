@@ -96,7 +96,20 @@ def closed_loop_of(controller: Controller, u_max: float | None = None) -> Closed
     (['state', 'gains', 'params'], 6)
     """
     controller = check_controller(controller)
-    return _compose(controller.law(), controller.emitted, None if u_max is None else float(u_max))
+    law, emitted, limit = controller.law(), controller.emitted, None if u_max is None else float(u_max)
+    key = (id(law), emitted, limit)  # by identity first: hashing a casadi.Function costs a microsecond or two
+    known = _RECENT.get(key)
+    if known is not None and known[0] is law:
+        return known[1]
+    loop = _compose(law, emitted, limit)
+    if len(_RECENT) >= 128:  # bounded, as _compose's cache is
+        _RECENT.clear()
+    _RECENT[key] = (law, loop)  # (the law kept alive, so that its id is not reused)
+    return loop
+
+
+# The loops last composed, by the identity of the law, its emitted name and the limit (see closed_loop_of).
+_RECENT: dict[tuple, tuple[ca.Function, ClosedLoop]] = {}
 
 
 @lru_cache(maxsize=128)  # bounded: one entry per law and limit

@@ -313,12 +313,15 @@ def _x0(x0) -> np.ndarray:
     raise AssertionError("unreachable: x0 passed every check after failing one")  # pragma: no cover
 
 
-def output_times(t_final: float, n_points: int) -> np.ndarray:
-    """``n_points`` evenly spaced times over [0, t_final] (``np.linspace`` to the bit), read-only; remembered for
-    the grids of up to 100,001 points last used (a 2001-point grid costs ~5 us, a tenth of a run's Python)."""
-    if n_points <= _CACHED_GRID_POINTS:
-        return _cached_times(t_final, n_points)
-    return _times(t_final, n_points)
+def output_times(t_final: float, n_points: int) -> tuple[np.ndarray, np.ndarray]:
+    """``n_points`` evenly spaced times over [0, t_final] (``np.linspace`` to the bit), read-only, and the output
+    times after 0 as the methods get them (``Runs.t_out``: the same memory, which no method writes; writable, so
+    that the driver reads its address three times faster).  Remembered for the grids of up to 100,001 points last
+    used (a 2001-point grid costs ~5 us, a tenth of a run's Python)."""
+    times = _cached_times(t_final, n_points) if n_points <= _CACHED_GRID_POINTS else _times(t_final, n_points)
+    t = times.view()
+    t.flags.writeable = False
+    return t, times[1:]
 
 
 @lru_cache(maxsize=16)  # bounded: 16 grids of at most 0.8 MB
@@ -330,7 +333,6 @@ def _times(t_final: float, n_points: int) -> np.ndarray:
     t = np.arange(n_points, dtype=float)  # np.linspace(0, t_final, n_points) to the bit, without its overhead
     t *= t_final / (n_points - 1)
     t[-1] = t_final
-    t.flags.writeable = False
     return t
 
 
@@ -540,12 +542,12 @@ def simulate(
     settings = chosen.settings("simulate", rtol=rtol, atol=atol, max_steps=max_steps, dt=dt)
     loop = closed_loop_of(controller, u_max=u_max)
     gains, plant = np.asarray(controller.vector(), dtype=float), params.vector()
-    t = output_times(t_final, n_points)
+    t, t_out = output_times(t_final, n_points)
     states = np.empty((n_points, _N))
     states[0] = state0
     x_ref = float(controller.x_ref)
     runs = Runs(
-        loop=loop, x0=state0[None], gains=gains[None], plants=plant[None], x_ref=np.array([x_ref]), t_out=t[1:],
+        loop=loop, x0=state0[None], gains=gains[None], plants=plant[None], x_ref=np.array([x_ref]), t_out=t_out,
         batch=1, runaway=tolerance.runaway, x_max=math.inf if x_max is None else x_max, single=True,
     )  # fmt: skip
     chosen, settings, outcome, inaccurate, problems = drive(

@@ -197,7 +197,7 @@ class Method:
     def accuracy_problems(self, runs: Runs, settings: Settings) -> tuple[np.ndarray, list[str]]:
         """The runs (B,) made at settings that cannot give a meaningful result, and the messages."""
         problems = tolerance_problems(settings.rtol, settings.atol) if self.adaptive else []
-        return np.full(runs.batch, bool(problems)), problems
+        return (np.ones if problems else np.zeros)(runs.batch, dtype=bool), problems  # (np.full costs 2 us)
 
     def prepare(self, loop: ClosedLoop) -> None:
         """Build (compile, load) what :meth:`integrate` needs; a CompilerError if it cannot."""
