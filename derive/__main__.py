@@ -17,12 +17,29 @@ def main() -> int:
     default_out = Path(__file__).resolve().parent.parent / "generated"
     parser.add_argument("--out", type=Path, default=default_out, help="output folder (default: generated/)")
     parser.add_argument(
+        "--spec",
+        type=Path,
+        default=None,
+        help="a plant specification file of your own (a module that defines SPEC, a derive.plants.PlantSpec): "
+        "emit its module <name>.py into --out (default: the current folder), for pendulum.load_plant",
+    )
+    parser.add_argument(
         "--skip-proofs",
         action="store_true",
         help="emit without re-proving the identities (the staleness test, which only compares "
         "bytes; tests/test_derive_proofs.py proves them)",
     )
     args = parser.parse_args()
+    if args.spec is not None:
+        from derive.plants._emit import write_spec
+
+        try:
+            path = write_spec(args.spec, Path.cwd() if args.out == default_out else args.out)
+        except (OSError, ValueError, TypeError, AttributeError, SyntaxError) as error:
+            print(f"derive: --spec {args.spec}: {error}", file=sys.stderr)
+            return 2
+        print(f"wrote {path}")
+        return 0
     from derive import emit, proofs
 
     start = time.perf_counter()

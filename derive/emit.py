@@ -23,6 +23,7 @@ What is emitted:
 from __future__ import annotations
 
 import hashlib
+import os
 import pprint
 from dataclasses import dataclass
 from pathlib import Path
@@ -354,15 +355,21 @@ def init_source() -> str:
 
 def write_all(out_dir: Path) -> list[Path]:
     """Write every generated file into ``out_dir``; return the paths written."""
+    from derive.plants import _emit as plant_emit  # (it imports this module)
+
     out_dir.mkdir(parents=True, exist_ok=True)
     files = {
         "__init__.py": init_source(),
         "functions.py": functions_source(),
         "conditions.py": conditions_source(),
+        **plant_emit.sources(),
     }
     written = []
-    for name, text in files.items():
+    for name, text in files.items():  # all formed before any is written: a failure leaves generated/ as it was
         path = out_dir / name
-        path.write_text(text)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        partial = path.with_name(f".{path.name}.partial")
+        partial.write_text(text)
+        os.replace(partial, path)  # atomic: an interrupted run leaves each file whole, old or new
         written.append(path)
     return written

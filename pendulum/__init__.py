@@ -10,6 +10,9 @@ Importing it never imports SymPy.  The subpackages follow the pipeline:
 - :mod:`pendulum.stability`: linearisation, Descartes, Routh-Hurwitz, admissible
   gains, gain search, region figures;
 - :mod:`pendulum.paper`: the paper's cases and figures.
+
+Every plant derive/ emits from its specification (the cart-pole, the Furuta pendulum, the double
+pendulum on a cart) is ``pendulum.plant(name)``; ``pendulum.plants()`` lists them.
 """
 
 from pendulum.errors import PendulumError, SimulationError
@@ -22,6 +25,7 @@ from pendulum.model import (
     EnergyLQR,
     LinearFeedback,
     Params,
+    Plant,
     Unified,
     casadi_function,
     closed_loop,
@@ -30,7 +34,10 @@ from pendulum.model import (
     dynamics,
     energy,
     energy_rate,
+    load_plant,
     open_loop_linearization,
+    plant,
+    plants,
     statespace,
 )
 from pendulum.paper import CASES, Case, paper_case
@@ -76,6 +83,7 @@ __all__ = [
     "Metrics",
     "Params",
     "PendulumError",
+    "Plant",
     "SimulationError",
     "Tolerance",
     "Trajectory",
@@ -94,8 +102,11 @@ __all__ = [
     "hurwitz",
     "is_admissible",
     "linearize",
+    "load_plant",
     "open_loop_linearization",
     "paper_case",
+    "plant",
+    "plants",
     "search_gains",
     "simulate",
     "simulate_batch",

@@ -33,7 +33,13 @@ ROOT = DOCS.parent
 
 #: The public modules, in the order a re-exported name is looked up for its canonical page.
 #: pendulum.studies and pendulum.envs (the Gymnasium extra) are listed when they exist.
-BASE_MODULES = ("pendulum", "pendulum.model", "pendulum.simulation", "pendulum.stability", "pendulum.paper")
+BASE_MODULES = (
+    "pendulum",
+    "pendulum.model",
+    "pendulum.simulation",
+    "pendulum.stability",
+    "pendulum.paper",
+)
 OPTIONAL_MODULES = ("pendulum.studies", "pendulum.envs")
 
 #: The MathJax bundle: SVG output needs no web fonts.

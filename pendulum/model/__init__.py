@@ -46,9 +46,11 @@ from pendulum.model._functions import (  # noqa: F401
     numpy_expressions,
 )
 from pendulum.model._params import Params, check_params, plant_rows  # noqa: F401
+from pendulum.model._plant import Parameter, Plant
+from pendulum.model._plants import load_plant, plant, plant_of, plants  # noqa: F401
 
 # Imported above but not in __all__ (checks and helpers the other subpackages share, not the public API):
-# check_controller, x_refs, NUMPY_OPS, function_key, check_params, plant_rows.
+# check_controller, x_refs, NUMPY_OPS, function_key, check_params, plant_rows, plant_of.
 __all__ = [
     "EMITTED_CONTROLLERS",
     "ENERGY_LQR_GAIN_NAMES",
@@ -65,7 +67,9 @@ __all__ = [
     "Controller",
     "EnergyLQR",
     "LinearFeedback",
+    "Parameter",
     "Params",
+    "Plant",
     "Unified",
     "casadi_function",
     "closed_loop",
@@ -78,7 +82,10 @@ __all__ = [
     "evaluate",
     "evaluate_function",
     "gain_rows",
+    "load_plant",
     "numpy_expressions",
     "open_loop_linearization",
+    "plant",
+    "plants",
     "statespace",
 ]

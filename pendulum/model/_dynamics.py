@@ -80,7 +80,18 @@ def dynamics(state, u, *, params: Params = Params()) -> np.ndarray:
     --------
     >>> dynamics([0.0, 0.0, 0.0, 0.0], 0.0)
     array([0., 0., 0., 0.])
+
+    Another plant's parameters give that plant's dynamics:
+
+    >>> import pendulum
+    >>> furuta = pendulum.plant("furuta")
+    >>> dynamics(furuta.equilibria["down"], 0.01, params=furuta.Params())[:2].tolist()
+    [0.0, 0.0]
     """
+    if not isinstance(params, Params) and getattr(type(params), "plant", None) is not None:
+        from pendulum.model._plants import plant_dynamics  # (it imports this module's package)
+
+        return plant_dynamics(state, u, params=params)
     params = check_params(params)
     state = _state(state)
     return evaluate("f", state, _force(u, state), params.vector())[0]
