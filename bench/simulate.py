@@ -32,6 +32,9 @@ from pendulum.simulation import compiled_library
 #: Floors of the speedups below (``python -m bench`` exits non-zero under them); the floors of the
 #: equal-accuracy comparisons against the compiled peers are in ``bench/floors.py``.
 FLOOR_VS_NUMPY_RK4 = 2.5
+#: Interleaved rounds of the batch comparison, best of each: this 2-core machine's speed drifts by up to 1.7x
+#: over tens of seconds (a busy host), and a contender measured in a slow stretch only is not measured.
+ROUNDS = 4
 
 M, m, l, g, beta = 1.0, 1.0, 0.3, 9.81, 1e-4
 J = m * l**2 / 3
@@ -76,7 +79,7 @@ def batch_runs(n_runs: int = 10_000) -> dict:
     steps = 10_000
     pendulum.simulate_batch(x0[:10], 10.0, method="rk4", dt=1e-3)  # make sure the library is compiled and loaded
     ours, baseline = math.inf, math.inf
-    for _ in range(2):  # interleaved, best of each
+    for _ in range(ROUNDS):  # interleaved, best of each
         seconds, result = best_of(lambda: pendulum.simulate_batch(x0, 10.0, method="rk4", dt=1e-3), 1)
         ours = min(ours, seconds)
         seconds, final = best_of(lambda: numpy_rk4(x0.T.copy(), 1e-3, steps), 1)
