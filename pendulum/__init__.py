@@ -18,6 +18,7 @@ pendulum on a cart) is ``pendulum.plant(name)``; ``pendulum.plants()`` lists the
 from pendulum.errors import PendulumError, SimulationError
 from pendulum.model import (
     GAIN_NAMES,
+    LQR,
     PARAM_NAMES,
     STATE_NAMES,
     CasadiController,
@@ -68,6 +69,7 @@ from pendulum.stability import (
 __all__ = [
     "CASES",
     "GAIN_NAMES",
+    "LQR",
     "PARAM_NAMES",
     "STATE_NAMES",
     "STATUSES",

@@ -229,3 +229,27 @@ def test_a_users_own_plant_is_derived_from_its_file_and_loaded(tmp_path):
         capture_output=True, text=True, timeout=300,
     )  # fmt: skip
     assert bad.returncode == 2 and "no such file" in bad.stderr
+
+
+@pytest.mark.parametrize("name", ["cartpole", "furuta", "double_cartpole"])
+def test_lqr_of_every_plant_solves_the_riccati_equation_and_stabilises_its_linearisation(name):
+    from scipy.linalg import solve_continuous_are
+
+    plant = pendulum.plant(name)
+    n = plant.n_states
+    Q = np.diag(np.linspace(1.0, 10.0, n))
+    lqr = pendulum.LQR(params=plant.Params(), Q=Q, R=0.5)
+    A, B = plant.linearize("up")
+    P = solve_continuous_are(A, B, Q, np.array([[0.5]]))  # a second solver
+    np.testing.assert_allclose(lqr.P, P, rtol=1e-7, atol=1e-9 * np.abs(P).max())
+    np.testing.assert_allclose(lqr.K, B.T @ P / 0.5, rtol=1e-7, atol=1e-9 * np.abs(lqr.K).max())
+    eig = np.linalg.eigvals(A - B @ lqr.K)
+    assert eig.real.max() < 0
+    np.testing.assert_allclose(np.sort_complex(lqr.closed_loop_eigenvalues), np.sort_complex(eig), rtol=1e-8)
+    # the forms control.lqr takes: a (1, 1) R and a diagonal given as a vector
+    same = pendulum.LQR(params=plant.Params(), Q=np.diag(Q), R=[[0.5]])
+    np.testing.assert_allclose(same.K, lqr.K, rtol=1e-12)
+    with pytest.raises(InputError, match=r"LQR\.R must be positive"):
+        pendulum.LQR(params=plant.Params(), R=0.0)
+    with pytest.raises(InputError, match=rf"Q must be a \({n}, {n}\) matrix"):
+        pendulum.LQR(params=plant.Params(), Q=np.eye(n + 1))

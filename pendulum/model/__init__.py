@@ -45,6 +45,7 @@ from pendulum.model._functions import (  # noqa: F401
     function_key,
     numpy_expressions,
 )
+from pendulum.model._lqr import LQR
 from pendulum.model._params import Params, check_params, plant_rows  # noqa: F401
 from pendulum.model._plant import Parameter, Plant
 from pendulum.model._plants import load_plant, plant, plant_of, plants  # noqa: F401
@@ -56,6 +57,7 @@ __all__ = [
     "ENERGY_LQR_GAIN_NAMES",
     "FUNCTION_NAMES",
     "GAIN_NAMES",
+    "LQR",
     "LQR_Q",
     "LQR_R",
     "OPEN_LOOP_EQUILIBRIA",

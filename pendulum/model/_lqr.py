@@ -1,0 +1,108 @@
+"""LQR for any plant at any of its equilibria: ``control.lqr`` on the plant's open-loop linearisation."""
+
+from __future__ import annotations
+
+import control
+import numpy as np
+
+from pendulum._validate import finite_array, real_number
+from pendulum.errors import InputError
+from pendulum.model._plants import plant_of
+
+__all__ = ["LQR"]
+
+
+class LQR:
+    """The linear-quadratic regulator of a plant at an equilibrium: ``u = -K (state - equilibrium state)``.
+
+    ``K`` and ``P`` are ``control.lqr``'s for the open-loop linearisation ``(A, B)`` of the plant at the
+    equilibrium (u = 0), with the weights ``Q`` (state) and ``R`` (input).
+
+    Parameters
+    ----------
+    params : Params
+        The plant's parameters (any plant's: ``pendulum.plant(name).Params()``; they say which plant).
+    Q : array_like, shape (n, n) or (n,), optional
+        State weight, symmetric positive semidefinite; a vector is its diagonal (default: the identity).
+    R : float or array_like, shape (1, 1), optional
+        Input weight, positive (default 1); the forms ``control.lqr`` takes.
+    equilibrium : str
+        A name of the plant's equilibria (default ``"up"``).
+
+    Attributes
+    ----------
+    plant : Plant
+    K : numpy.ndarray, shape (1, n)
+    P : numpy.ndarray, shape (n, n)
+        The solution of the Riccati equation.
+    closed_loop_eigenvalues : numpy.ndarray, shape (n,)
+        Of ``A - B K``.
+
+    Raises
+    ------
+    InputError
+        For weights of the wrong shape, a Q that is not symmetric positive semidefinite, R not positive, or an
+        unknown equilibrium; TypeError for params that are no plant's.
+
+    Examples
+    --------
+    Balancing the double pendulum on a cart upright:
+
+    >>> import pendulum
+    >>> double = pendulum.plant("double_cartpole")
+    >>> lqr = pendulum.LQR(params=double.Params(), Q=[1, 10, 10, 1, 1, 1], R=0.1)
+    >>> lqr.K.shape, bool(lqr.closed_loop_eigenvalues.real.max() < 0)
+    ((1, 6), True)
+    >>> abs(lqr.force(double.equilibria["up"]))
+    0.0
+    """
+
+    def __init__(self, *, params, Q=None, R=None, equilibrium: str = "up") -> None:
+        self.plant = plant_of(params)
+        self.params, self.equilibrium = params, equilibrium
+        n = self.plant.n_states
+        self.Q, self.R = _state_weight(Q, n, self.plant.state_names), _input_weight(R)
+        A, B = self.plant.linearize(equilibrium, params)
+        K, P, eigenvalues = control.lqr(A, B, self.Q, self.R)
+        self.A, self.B = A, B
+        self.K, self.P = np.asarray(K, dtype=float), np.asarray(P, dtype=float)
+        self.closed_loop_eigenvalues = np.asarray(eigenvalues)
+        self.state = self.plant.equilibrium(equilibrium)
+
+    def force(self, state) -> float:
+        """``-K (state - equilibrium state)``, the input at ``state``."""
+        state = self.plant.check_state(state)
+        return float(-(self.K @ (state - self.state))[0])
+
+    def __repr__(self) -> str:
+        return f"LQR(plant={self.plant.name!r}, equilibrium={self.equilibrium!r}, K={np.round(self.K, 4).tolist()})"
+
+
+def _state_weight(Q, n: int, names: tuple[str, ...]) -> np.ndarray:
+    if Q is None:
+        return np.eye(n)
+    array = finite_array("Q", Q, f"of shape ({n}, {n}) or ({n},)")
+    if array.shape == (n,):
+        array = np.diag(array)
+    if array.shape != (n, n):
+        raise InputError(f"Q must be a ({n}, {n}) matrix or its ({n},) diagonal, ordered [{', '.join(names)}], "
+                         f"got shape {array.shape}")  # fmt: skip
+    if not np.allclose(array, array.T, rtol=1e-12, atol=0.0):
+        raise InputError("Q must be symmetric")
+    if np.linalg.eigvalsh(array).min() < -1e-12 * max(1.0, np.abs(array).max()):
+        raise InputError("Q must be positive semidefinite")
+    return array
+
+
+def _input_weight(R) -> float:
+    if R is None:
+        return 1.0
+    if np.ndim(R) > 0:  # control.lqr's (1, 1) matrix form, or a (1,) vector
+        array = finite_array("R", R, "of shape (1, 1)")
+        if array.size != 1 or array.ndim > 2:
+            raise InputError(f"LQR.R weighs the one input: a number or a (1, 1) matrix, got shape {array.shape}")
+        R = float(array.reshape(()))
+    value = real_number("LQR", "R", R)
+    if not value > 0:
+        raise InputError(f"LQR.R must be positive (the weight on the input), got {value!r}")
+    return value
