@@ -21,8 +21,8 @@ def _random_params(plant, rng):
 
 
 def test_the_plants_are_listed_and_an_unknown_name_lists_them():
-    assert list(pendulum.plants()) == ["cartpole", "furuta", "double_cartpole"]
-    names = "'cartpole', 'furuta', 'double_cartpole'"
+    assert list(pendulum.plants()) == ["cartpole", "double_cartpole", "furuta"]
+    names = "'cartpole', 'double_cartpole', 'furuta'"
     with pytest.raises(InputError, match=f"unknown plant 'acrobot'; the plants are {names}"):
         pendulum.plant("acrobot")
     furuta, double = pendulum.plant("furuta"), pendulum.plant("double_cartpole")

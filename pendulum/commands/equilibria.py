@@ -20,7 +20,7 @@ def register(subparsers) -> None:
     parser.add_argument(
         "--plant",
         default=None,
-        help="a plant of pendulum.plants() (cartpole, furuta, double_cartpole): print its open-loop eigenvalues "
+        help="a plant of pendulum.plants() (cartpole, double_cartpole, furuta): print its open-loop eigenvalues "
         "at every equilibrium instead (--params then takes that plant's parameters)",
     )
     parser.add_argument("--params", default="", help="plant, e.g. M=1,m=1,l=0.3 (default: the paper's)")

@@ -12,7 +12,7 @@ Examples
 >>> furuta.state_names, furuta.input_name, list(furuta.equilibria)
 (('phi', 'theta', 'phidot', 'thetadot'), 'tau', ['up', 'down'])
 >>> [name for name in pendulum.plants()]
-['cartpole', 'furuta', 'double_cartpole']
+['cartpole', 'double_cartpole', 'furuta']
 """
 
 from __future__ import annotations
@@ -122,7 +122,7 @@ def plants() -> dict[str, Plant]:
     --------
     >>> import pendulum
     >>> {name: plant.n_states for name, plant in pendulum.plants().items()}
-    {'cartpole': 4, 'furuta': 4, 'double_cartpole': 6}
+    {'cartpole': 4, 'double_cartpole': 6, 'furuta': 4}
     """
     return {name: plant(name) for name in _NAMES}
 
