@@ -158,6 +158,7 @@ PUBLIC = {
         "slice_grid",
         "stable_columns",
     ),
+    "pendulum.optimal": ("OBJECTIVES", "TRANSCRIPTIONS", "OptimalTrajectory", "swing_up"),
     "pendulum.paper": (
         "CASES",
         "Case",

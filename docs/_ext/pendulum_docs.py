@@ -40,7 +40,7 @@ BASE_MODULES = (
     "pendulum.stability",
     "pendulum.paper",
 )
-OPTIONAL_MODULES = ("pendulum.studies", "pendulum.envs")
+OPTIONAL_MODULES = ("pendulum.studies", "pendulum.envs", "pendulum.optimal")
 
 #: The MathJax bundle: SVG output needs no web fonts.
 MATHJAX_FILE = "tex-svg.js"

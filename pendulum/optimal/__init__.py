@@ -1,0 +1,12 @@
+"""What is achievable under real limits: optimal swing-up by direct transcription (``casadi.Opti``, IPOPT).
+
+:func:`swing_up` solves the least-time, least-force or least-effort manoeuvre of any plant between two
+states at rest, under an input limit and a bound on one coordinate, by orthogonal collocation or multiple
+shooting (:data:`TRANSCRIPTIONS`), and returns an :class:`OptimalTrajectory` whose :meth:`~OptimalTrajectory.verify`
+re-integrates it with CVODES.
+"""
+
+from pendulum.optimal._swing_up import OBJECTIVES, OptimalTrajectory, swing_up
+from pendulum.optimal._transcriptions import TRANSCRIPTIONS
+
+__all__ = ["OBJECTIVES", "TRANSCRIPTIONS", "OptimalTrajectory", "swing_up"]
