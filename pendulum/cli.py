@@ -33,6 +33,7 @@ COMMAND_MODULES = (
     "pendulum.commands.compare",
     "pendulum.commands.animate",
     "pendulum.commands.study",
+    "pendulum.commands.optimize",
 )
 
 

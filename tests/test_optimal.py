@@ -113,3 +113,18 @@ def test_bad_requests_name_what_is_wrong():
         swing_up(start=[1.0, math.pi, 0.0, 0.0], x_max=0.5)
     with pytest.raises(TypeError):
         swing_up(pendulum.Params())  # params is keyword-only
+
+
+def test_the_command_line_solves_the_least_time_swing_up_and_draws_it(tmp_path, capsys):
+    import json
+
+    from pendulum.cli import main
+
+    figure = tmp_path / "best.png"
+    argv = ["optimize", "swingup", "--u-max", "20", "--x-max", "0.5", "--intervals", "40", "--plot", str(figure)]
+    assert main([*argv, "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["ipopt"]["success"] and report["peak_u"] <= 20.0 + 1e-6 and figure.stat().st_size > 0
+    assert 0.9 < report["t_final"] < 1.2 and report["verify"]["max_input_violation"] <= 1e-6
+    assert main(["optimize", "swingup", "--objective", "force"]) == 2
+    assert "needs a fixed t_final" in capsys.readouterr().err
