@@ -22,6 +22,7 @@ from pendulum.errors import InputError
 from pendulum.model._dynamics import OPEN_LOOP_EQUILIBRIA, open_loop_linearization
 from pendulum.model._functions import EMITTED_CONTROLLERS, STATE_NAMES, casadi_function
 from pendulum.model._params import Params, check_params
+from pendulum.model._weights import input_weight, state_weight
 
 if TYPE_CHECKING:
     import control
@@ -97,22 +98,12 @@ def statespace(*, params: Params = Params(), equilibrium: str = "up") -> control
 
 
 def _weights(Q, R) -> tuple[np.ndarray, float]:
-    n = len(STATE_NAMES)
-    Q = LQR_Q.copy() if Q is None else finite_array("Q", Q, f"of shape ({n}, {n})")
-    if Q.shape != (n, n):
-        raise InputError(f"Q must be a ({n}, {n}) matrix ordered [{', '.join(STATE_NAMES)}], got shape {Q.shape}")
-    if not np.allclose(Q, Q.T, rtol=1e-12, atol=0.0):
-        raise InputError("Q must be symmetric")
-    if np.linalg.eigvalsh(Q).min() < -1e-12 * max(1.0, np.abs(Q).max()):
-        raise InputError("Q must be positive semidefinite")
-    if R is not None and np.ndim(R) > 0:  # control.lqr's (1, 1) matrix form, or a (1,) vector
-        array = finite_array("R", R, "of shape (1, 1)")
-        if array.size != 1 or array.ndim > 2:
-            raise InputError(f"EnergyLQR.R weighs the one force: a number or a (1, 1) matrix, got shape {array.shape}")
-        R = float(array.reshape(()))
-    R = LQR_R if R is None else real_number("EnergyLQR", "R", R)
-    if R <= 0:
-        raise InputError(f"EnergyLQR.R must be positive (the weight on the force, 1/N^2), got {R!r}")
+    Q = LQR_Q.copy() if Q is None else state_weight(Q, STATE_NAMES, diagonal=False)
+    R = (
+        LQR_R
+        if R is None
+        else input_weight(R, owner="EnergyLQR", what="force", meaning="the weight on the force, 1/N^2")
+    )
     return Q, R
 
 

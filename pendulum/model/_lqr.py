@@ -5,9 +5,8 @@ from __future__ import annotations
 import control
 import numpy as np
 
-from pendulum._validate import finite_array, real_number
-from pendulum.errors import InputError
 from pendulum.model._plants import plant_of
+from pendulum.model._weights import input_weight, state_weight
 
 __all__ = ["LQR"]
 
@@ -61,7 +60,8 @@ class LQR:
         self.plant = plant_of(params)
         self.params, self.equilibrium = params, equilibrium
         n = self.plant.n_states
-        self.Q, self.R = _state_weight(Q, n, self.plant.state_names), _input_weight(R)
+        self.Q = np.eye(n) if Q is None else state_weight(Q, self.plant.state_names, diagonal=True)
+        self.R = 1.0 if R is None else input_weight(R, owner="LQR", what="input", meaning="the weight on the input")
         A, B = self.plant.linearize(equilibrium, params)
         K, P, eigenvalues = control.lqr(A, B, self.Q, self.R)
         self.A, self.B = A, B
@@ -76,33 +76,3 @@ class LQR:
 
     def __repr__(self) -> str:
         return f"LQR(plant={self.plant.name!r}, equilibrium={self.equilibrium!r}, K={np.round(self.K, 4).tolist()})"
-
-
-def _state_weight(Q, n: int, names: tuple[str, ...]) -> np.ndarray:
-    if Q is None:
-        return np.eye(n)
-    array = finite_array("Q", Q, f"of shape ({n}, {n}) or ({n},)")
-    if array.shape == (n,):
-        array = np.diag(array)
-    if array.shape != (n, n):
-        raise InputError(f"Q must be a ({n}, {n}) matrix or its ({n},) diagonal, ordered [{', '.join(names)}], "
-                         f"got shape {array.shape}")  # fmt: skip
-    if not np.allclose(array, array.T, rtol=1e-12, atol=0.0):
-        raise InputError("Q must be symmetric")
-    if np.linalg.eigvalsh(array).min() < -1e-12 * max(1.0, np.abs(array).max()):
-        raise InputError("Q must be positive semidefinite")
-    return array
-
-
-def _input_weight(R) -> float:
-    if R is None:
-        return 1.0
-    if np.ndim(R) > 0:  # control.lqr's (1, 1) matrix form, or a (1,) vector
-        array = finite_array("R", R, "of shape (1, 1)")
-        if array.size != 1 or array.ndim > 2:
-            raise InputError(f"LQR.R weighs the one input: a number or a (1, 1) matrix, got shape {array.shape}")
-        R = float(array.reshape(()))
-    value = real_number("LQR", "R", R)
-    if not value > 0:
-        raise InputError(f"LQR.R must be positive (the weight on the input), got {value!r}")
-    return value

@@ -86,6 +86,8 @@ class Plant:
         self.equilibria = {name: np.array(point, dtype=float) for name, point in module.EQUILIBRIA.items()}
         for point in self.equilibria.values():
             point.flags.writeable = False
+        if params_class is not None and not _fields_match(params_class, self.parameters):
+            raise RuntimeError(f"{params_class.__name__} does not hold the {self.name!r} plant's parameters")  # a bug
         self.Params = params_class if params_class is not None else _params_class(self)
         self.Params.plant = self
 
@@ -226,18 +228,13 @@ def _class_name(name: str) -> str:
 def load_generated_plant(name: str, params_class: type | None = None) -> Plant:
     """The Plant of ``generated/plants/<name>.py`` (with ``params_class`` as its Params, if it has exactly the
     plant's parameters in order, with its defaults: the cart-pole's pendulum.Params)."""
-    plant = Plant(importlib.import_module(f"pendulum.generated.plants.{name}"))
-    if params_class is None:
-        return plant
-    if not _fields_match(params_class, plant):
-        raise RuntimeError(f"{params_class.__name__} does not hold the {name!r} plant's parameters")  # a bug
-    return Plant(plant._module, params_class)
+    return Plant(importlib.import_module(f"pendulum.generated.plants.{name}"), params_class)
 
 
-def _fields_match(params_class: type, plant: Plant) -> bool:
-    """Whether an existing Params class has exactly the plant's parameters, in order, with its defaults."""
+def _fields_match(params_class: type, parameters: tuple[Parameter, ...]) -> bool:
+    """Whether an existing Params class has exactly these parameters, in order, with their defaults."""
     declared = [(f.name, f.default) for f in fields(params_class)]
-    expected = [(p.name, p.default) for p in plant.parameters]
+    expected = [(p.name, p.default) for p in parameters]
     return [n for n, _ in declared] == [n for n, _ in expected] and all(
         d is None or math.isclose(float(d), e, rel_tol=1e-12) for (_, d), (_, e) in zip(declared, expected, strict=True)
     )

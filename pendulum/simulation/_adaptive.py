@@ -707,7 +707,7 @@ def _call_one(
     o_status = o_reached + 8 * (1 + _NX)
     trace = np.zeros((trace_capacity, 2 + _NX)) if trace_capacity else None
     layout.pack_into(
-        scratch.block, 0, runaway, x_max, 0.0, rtol, atol, _SAFETY, _MIN_FACTOR, _MAX_FACTOR, beta,
+        scratch.block, 0, *_call_reals(runaway, x_max, rtol, atol, beta),
         ADAPTIVE_METHODS.index(method), 1, o_x0, 0, o_gains, 0, o_plant, 0, o_ref, 0, _address(times), times.size,
         max_steps, 1, 1, _CHUNK, _address(out), o_status, o_status + 8, o_reached, o_reached + 8,
         0 if trace is None else trace.ctypes.data, trace_capacity, trace_samples,
@@ -770,7 +770,7 @@ def _run(
     final = np.empty((batch, _NX))
     inputs = [v for rows in (states0, gain_rows, plant_rows, refs) for v in (rows.ctypes.data, _stride(rows))]
     struct.pack_into(
-        _ARGUMENTS, scratch.block, 0, runaway, x_max, 0.0, rtol, atol, _SAFETY, _MIN_FACTOR, _MAX_FACTOR, beta,
+        _ARGUMENTS, scratch.block, 0, *_call_reals(runaway, x_max, rtol, atol, beta),
         ADAPTIVE_METHODS.index(method), batch, *inputs, _address(times), times.size, max_steps, threads, lanes,
         _CHUNK, _address(out), *(a.ctypes.data for a in (status, stats, t_reached, final)), 0, 0, 1,
     )  # fmt: skip
@@ -781,6 +781,11 @@ def _run(
         states=out, status=_STATUS_NAMES[status], t_reached=t_reached, final=final, accepted=stats[:, 0],
         rejected=stats[:, 1], evaluations=stats[:, 2], jacobians=stats[:, 3],
     )  # fmt: skip
+
+
+def _call_reals(runaway: float, x_max: float, rtol: float, atol: float, beta: float) -> tuple[float, ...]:
+    """The reals of a call, in the order of _CALL_REALS (t0 = 0; SciPy's step-size controller)."""
+    return (runaway, x_max, 0.0, rtol, atol, _SAFETY, _MIN_FACTOR, _MAX_FACTOR, beta)
 
 
 def _address(array: np.ndarray) -> int:
