@@ -219,6 +219,17 @@ def test_a_users_own_plant_is_derived_from_its_file_and_loaded(tmp_path):
     # hanging, the cart oscillates on its spring: a mode near sqrt(k / (M + m)) rad/s (light damping)
     eig = spring.open_loop_eigenvalues("down", params)
     assert eig.real.max() < 0 and np.abs(eig.imag).max() > 0
+    # through simulate under its LQR, against SciPy on the cart-pole's dynamics with the spring's force added
+    lqr = pendulum.LQR(params=params, Q=[1, 10, 1, 1], R=0.1)
+    run = pendulum.simulate([0.1, 0.2, 0, 0], 4.0, params=params, controller=lqr, n_points=41, rtol=1e-11, atol=1e-11)
+    K = lqr.K.ravel()
+
+    def rhs(_t, state):
+        return pendulum.dynamics(state, float(-K @ state) - 35.0 * state[0], params=cartpole_params)
+
+    scipy_run = solve_ivp(rhs, (0, 4), [0.1, 0.2, 0, 0], method="DOP853", t_eval=run.t, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(run.states, scipy_run.y.T, rtol=0, atol=1e-7)
+    assert run.status == "converged" and run.plant is spring
     with pytest.raises(InputError, match="exists already"):
         other = tmp_path / "again"
         other.mkdir()

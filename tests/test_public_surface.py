@@ -76,6 +76,7 @@ PUBLIC = {
         "Parameter",
         "Params",
         "Plant",
+        "Roles",
         "SIGNATURES",
         "STATE_NAMES",
         "Unified",

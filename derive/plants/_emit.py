@@ -89,6 +89,7 @@ import casadi as ca
     text += f"INPUT_MEANING = {spec.input_meaning!r}\n"
     text += f"ANGLES = {tuple(a.name for a in spec.angles)!r}\n"
     text += f"UPRIGHT = {spec.upright!r}\n"
+    text += f"TRACK = {spec.track.name!r}\n"
     text += f"SOURCE = {spec.source!r}\n"
     text += "PARAMETERS = " + pprint.pformat(table, width=110) + "\n"
     text += "EQUILIBRIA = " + pprint.pformat(_equilibria(spec), width=110, sort_dicts=False) + "\n"

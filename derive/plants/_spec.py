@@ -56,6 +56,9 @@ class PlantSpec:
         The generalised force of the input on each coordinate.
     equilibria : dict
         Name -> the coordinates q at rest (velocities zero, u = 0) of each named equilibrium.
+    track : sympy.Symbol, optional
+        The coordinate a limit can bound (a cart's track, an arm's travel) and runs are measured along: the
+        cart position where there is a cart; default the first coordinate.
     upright : str
         The equilibrium the plant is stabilised at.
     source : str
@@ -78,6 +81,7 @@ class PlantSpec:
     equilibria: dict[str, tuple[sp.Expr, ...]] = field(default_factory=dict)
     upright: str = "up"
     source: str = ""
+    track: sp.Symbol | None = None
 
     def __post_init__(self) -> None:
         n = len(self.coordinates)
@@ -85,6 +89,10 @@ class PlantSpec:
             raise ValueError(f"plant {self.name}: coordinates, velocities and input_force differ in length")
         if not set(self.angles) <= set(self.coordinates):
             raise ValueError(f"plant {self.name}: every angle must be a coordinate")
+        if self.track is None:
+            object.__setattr__(self, "track", self.coordinates[0])
+        if self.track not in self.coordinates:
+            raise ValueError(f"plant {self.name}: the track {self.track} is not a coordinate")
         if self.upright not in self.equilibria:
             raise ValueError(f"plant {self.name}: the upright equilibrium {self.upright!r} is not among its equilibria")
         for which, point in self.equilibria.items():

@@ -45,6 +45,18 @@ def parse_assignments(text: str, allowed: Iterable[str], option: str) -> dict[st
     return values
 
 
+def plant_params(name: str, text: str, option: str = "--params"):
+    """The plant named by ``--plant`` and its parameters from ``--params name=value,...`` (defaults for the rest);
+    an unknown plant or parameter is an error that lists the valid ones."""
+    from pendulum.model import plant
+
+    try:
+        chosen = plant(name)
+    except InputError as error:
+        raise InputError(f"--plant: {error}") from None
+    return chosen, chosen.Params(**parse_assignments(text, tuple(p.name for p in chosen.parameters), option))
+
+
 #: Largest --dpi accepted: a 12 x 7 inch figure at 1200 dpi is about 120 megapixels.
 MAX_DPI = 1200
 

@@ -64,11 +64,10 @@ def run(args: argparse.Namespace) -> int:
 
 def _open_loop(args: argparse.Namespace) -> int:
     """The open-loop eigenvalues of ``--plant`` at each of its equilibria (u = 0)."""
-    from pendulum.model import plant
+    from pendulum.commands._options import plant_params
 
-    chosen = plant(args.plant)
+    chosen, params = plant_params(args.plant, args.params)
     names = tuple(p.name for p in chosen.parameters)
-    params = chosen.Params(**parse_assignments(args.params, names, "--params"))
     report = {}
     for which, point in chosen.equilibria.items():
         eig = chosen.open_loop_eigenvalues(which, params)

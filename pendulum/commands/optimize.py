@@ -40,12 +40,10 @@ def register(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from pendulum.commands._options import figure_path, parse_assignments
-    from pendulum.model import plant
+    from pendulum.commands._options import figure_path, plant_params
     from pendulum.optimal import swing_up
 
-    chosen = plant(args.plant)
-    params = chosen.Params(**parse_assignments(args.params, tuple(p.name for p in chosen.parameters), "--params"))
+    chosen, params = plant_params(args.plant, args.params)
     if args.plot:
         figure_path(args.plot, "--plot")  # before the solve, not after it
     best = swing_up(
@@ -76,18 +74,9 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _save(best, path: str) -> None:
-    from matplotlib.figure import Figure
-
+    from pendulum._figure import state_figure
     from pendulum._files import save_figure
 
-    names = best.plant.state_names
-    fig = Figure(figsize=(8, 2.2 * (len(names) + 1)), layout="constrained")
-    axes = fig.subplots(len(names) + 1, 1, sharex=True)
-    for ax, name, column in zip(axes, names, best.states.T, strict=False):
-        ax.plot(best.times, column)
-        ax.set_ylabel(name)
-    axes[-1].step(best.times[:-1], best.inputs, where="post")
-    axes[-1].set_ylabel(f"{best.plant.input_name} ({best.plant.input_unit})")
-    axes[-1].set_xlabel("t (s)")
-    fig.suptitle(f"least {best.objective}: {best.value:.4g} ({best.transcription}, {best.inputs.size} intervals)")
+    title = f"least {best.objective}: {best.value:.4g} ({best.transcription}, {best.inputs.size} intervals)"
+    fig = state_figure(best.times, best.states, best.plant, best.inputs, input_times=best.times[:-1], title=title)
     save_figure(fig, path, dpi=110, option="--plot")

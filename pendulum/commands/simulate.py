@@ -3,6 +3,8 @@
 ``pendulum simulate --case 1 --plot fig2.png`` reproduces Fig. 2 (``--case 2``:
 Fig. 3); any run is possible with ``--x0``, ``--t-final``, the gain options
 and ``--params``.  Options given explicitly override those of ``--case``.
+``--plant NAME --controller lqr`` runs another plant (its state in ``--x0``, its
+parameters in ``--params``) under the LQR at its upright equilibrium.
 """
 
 from __future__ import annotations
@@ -53,6 +55,18 @@ def register(subparsers) -> None:
         "--case 1/2 are the paper's cases (Figs. 2 and 3); other options override the case's values.",
     )
     parser.add_argument("--case", type=int, choices=(1, 2), help="the paper's case 1 (x_ref = 0) or 2 (x_ref = 3 m)")
+    parser.add_argument(
+        "--plant", default="cartpole",
+        help="a plant of pendulum.plants() (default cartpole; double_cartpole, furuta): --x0 and --params are then "
+        "its state and parameters",
+    )  # fmt: skip
+    parser.add_argument(
+        "--controller", choices=("unified", "lqr"), default=None,
+        help="unified: the paper's law (9) (the cart-pole's default); lqr: the LQR at the plant's upright "
+        "equilibrium, weights --q and --r (the default of another plant)",
+    )  # fmt: skip
+    parser.add_argument("--q", help="LQR state weights, the diagonal of Q, comma-separated (default: all 1)")
+    parser.add_argument("--r", type=float, help="LQR input weight R (default 1)")
     parser.add_argument(
         "--x0",
         help="initial state x,theta,xdot,thetadot (m, rad, m/s, rad/s), default "
@@ -106,6 +120,14 @@ def register(subparsers) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from dataclasses import replace
+
+    controller_name = args.controller or ("unified" if args.plant == "cartpole" else "lqr")
+    if controller_name == "unified" and args.plant != "cartpole":
+        raise InputError(f"--controller unified is the cart-pole's law (9); for --plant {args.plant} use lqr")
+    if controller_name != "unified" or args.plant != "cartpole":
+        return _run_plant(args)
+    if args.q is not None or args.r is not None:
+        raise InputError("--q and --r are the LQR's weights: give --controller lqr")
 
     from pendulum.model import STATE_NAMES, Params
     from pendulum.paper import paper_case
@@ -237,6 +259,95 @@ def run(args: argparse.Namespace) -> int:
     if args.plot:
         print(f"figure written to {args.plot}")
     if traj.status in _FAILED:  # the run could not be computed to its end: say so where errors go, exit 1
+        print(f"error: {message}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def _check_run_options(args: argparse.Namespace) -> dict:
+    """The integrator options of the run (the adaptive tolerances, or RK4's step), as the command names them."""
+    from pendulum.simulation import DEFAULT_ATOL, DEFAULT_RTOL
+
+    if args.method not in ("rk4", "rk4-numpy"):
+        if args.dt is not None:
+            raise InputError(
+                "--dt applies to --method rk4 only (the adaptive methods choose their own steps; set --rtol/--atol)"
+            )
+        return {
+            "rtol": DEFAULT_RTOL if args.rtol is None else args.rtol,
+            "atol": DEFAULT_ATOL if args.atol is None else args.atol,
+            "max_steps": args.max_steps,
+        }
+    given = [name for name in ("rtol", "atol", "max_steps") if getattr(args, name) is not None]
+    if given:
+        option = "--" + given[0].replace("_", "-")
+        raise InputError(f"{option} applies to the adaptive methods only (rk4 takes fixed steps; set --dt)")
+    return {"dt": args.dt}
+
+
+def _run_plant(args: argparse.Namespace) -> int:
+    """A run of any plant under its LQR at the upright equilibrium (``--controller lqr``)."""
+    from pendulum.commands._options import plant_params
+    from pendulum.model import LQR
+    from pendulum.simulation import check_output_size, simulate
+
+    chosen, params = plant_params(args.plant, args.params)
+    if args.case is not None:
+        raise InputError("--case is one of the paper's cart-pole runs under law (9); it takes no --plant or lqr")
+    given = [name for name in GAIN_NAMES if getattr(args, name) is not None and name != "x_ref"]
+    if given:
+        raise InputError(f"--{given[0]} is a gain of law (9); the LQR's gains follow from --q and --r")
+    if args.plot is not None:
+        figure_path(args.plot, "--plot")
+    names = chosen.state_names
+    if args.x0 is None:
+        raise InputError(f"--x0: give the {chosen.name} plant's initial state {','.join(names)}")
+    x0 = parse_vector(args.x0, names, "--x0")
+    weights = None if args.q is None else parse_vector(args.q, names, "--q")
+    t_final = 10.0 if args.t_final is None else args.t_final
+    if not (math.isfinite(t_final) and t_final > 0):
+        raise InputError(f"--t-final must be a positive number of seconds, got {t_final!r}")
+    n_points = args.n_points if args.n_points is not None else max(2, math.ceil(200 * t_final) + 1)
+    if isinstance(n_points, bool) or n_points < 2:
+        raise InputError(f"--n-points must be an integer >= 2, got {n_points}")
+    check_output_size(1, n_points, what="--n-points")
+    controller = LQR(params=params, Q=weights, R=args.r, x_ref=0.0 if args.x_ref is None else args.x_ref)
+    traj = simulate(
+        x0, t_final, params=params, controller=controller, method=args.method, n_points=n_points,
+        u_max=check_force_limit(args.u_max), x_max=check_track_limit(args.x_max), **_check_run_options(args),
+    )  # fmt: skip
+    message, metrics, final = traj.describe(option="--"), traj.metrics(), traj.states[-1]
+    if args.plot:
+        from pendulum._figure import state_figure
+        from pendulum._files import save_figure
+
+        title = f"{chosen.name} under LQR at {controller.equilibrium!r}: {traj.status}"
+        figure = state_figure(traj.t, traj.states, chosen, traj.u, title=title)
+        save_figure(figure, args.plot, dpi=110, option="--plot")
+    if args.json:
+        report = {
+            "plant": chosen.name, "controller": "lqr", "x0": x0, "t_final": t_final, "method": traj.method,
+            "u_max": traj.u_max, "x_max": traj.x_max, "status": traj.status, "message": message,
+            "params": {p.name: getattr(params, p.name) for p in chosen.parameters},
+            "K": controller.K.ravel().tolist(), "closed_loop_eigenvalues":
+                [[float(e.real), float(e.imag)] for e in controller.closed_loop_eigenvalues],
+            "final_state": dict(zip(names, map(float, final), strict=True)),
+            "metrics": {
+                k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in metrics.as_dict().items()
+            },
+            "plot": args.plot,
+        }  # fmt: skip
+        print(json.dumps(report, indent=2))
+        return 0 if traj.status not in _FAILED else 1
+    print(f"{chosen.name} ({chosen.summary}): x0 = {x0}, t_final = {t_final:g} s, {traj.method}")
+    print("parameters: " + ", ".join(f"{p.name} = {getattr(params, p.name):g} {p.unit}" for p in chosen.parameters))
+    print(f"controller: {controller!r}")
+    print(f"status: {message}")
+    print("final state: " + ", ".join(f"{n} = {v:.6g}" for n, v in zip(names, final, strict=True)))
+    print(f"peak |{chosen.input_name}| = {metrics.peak_u:.4g} {chosen.input_unit}")
+    if args.plot:
+        print(f"figure written to {args.plot}")
+    if traj.status in _FAILED:
         print(f"error: {message}", file=sys.stderr)
         return 1
     return 0

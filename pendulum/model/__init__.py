@@ -18,6 +18,8 @@ from pendulum.model._controllers import (  # noqa: F401
     LinearFeedback,
     Unified,
     check_controller,
+    check_plants_match,
+    controller_plant,
     gain_rows,
     x_refs,
 )
@@ -47,7 +49,7 @@ from pendulum.model._functions import (  # noqa: F401
 )
 from pendulum.model._lqr import LQR
 from pendulum.model._params import Params, check_params, plant_rows  # noqa: F401
-from pendulum.model._plant import Parameter, Plant
+from pendulum.model._plant import Parameter, Plant, Roles
 from pendulum.model._plants import load_plant, plant, plant_of, plants  # noqa: F401
 
 # Imported above but not in __all__ (checks and helpers the other subpackages share, not the public API):
@@ -72,6 +74,7 @@ __all__ = [
     "Parameter",
     "Params",
     "Plant",
+    "Roles",
     "Unified",
     "casadi_function",
     "closed_loop",

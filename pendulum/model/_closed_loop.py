@@ -16,14 +16,9 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
-from pendulum.model._controllers import Controller, check_controller
-from pendulum.model._functions import (
-    PARAM_NAMES,
-    STATE_NAMES,
-    casadi_function,
-    function_key,
-    numpy_expressions,
-)
+from pendulum.model._controllers import Controller, check_controller, controller_plant
+from pendulum.model._functions import casadi_function, function_key, numpy_expressions
+from pendulum.model._plant import Plant
 
 __all__ = ["ClosedLoop", "closed_loop_of"]
 
@@ -49,6 +44,8 @@ class ClosedLoop:
     numpy_rhs : callable or None
         ``numpy_rhs(state_rows, gain_rows, param_rows)`` on (size, B) rows,
         where the law's numpy expressions were emitted; else None.
+    plant : Plant
+        The plant the loop closes (the controller's: :func:`pendulum.model.controller_plant`).
 
     Examples
     --------
@@ -64,6 +61,15 @@ class ClosedLoop:
     jacobian: ca.Function
     n_gains: int
     numpy_rhs: Callable | None
+    plant: Plant
+
+    @property
+    def n_states(self) -> int:
+        return self.plant.n_states
+
+    @property
+    def n_params(self) -> int:
+        return len(self.plant.parameters)
 
 
 def closed_loop_of(controller: Controller, u_max: float | None = None) -> ClosedLoop:
@@ -72,7 +78,8 @@ def closed_loop_of(controller: Controller, u_max: float | None = None) -> Closed
     Parameters
     ----------
     controller : Controller
-        Any controller (its ``law()`` is composed with the generated plant ``f``).
+        Any controller (its ``law()`` is composed with the dynamics of its plant: the generated ``f`` of the
+        cart-pole, the generated ``D(q) qddot = forcing`` of another).
     u_max : float, optional
         Force limit, N: the law's force is clipped to ``[-u_max, u_max]``.
         A non-finite force (NaN or +-inf) is not clipped: it stays what it
@@ -97,11 +104,13 @@ def closed_loop_of(controller: Controller, u_max: float | None = None) -> Closed
     """
     controller = check_controller(controller)
     law, emitted, limit = controller.law(), controller.emitted, None if u_max is None else float(u_max)
-    key = (id(law), emitted, limit)  # by identity first: hashing a casadi.Function costs a microsecond or two
+    owner = controller_plant(controller)
+    # by identity first: hashing a casadi.Function costs a microsecond or two
+    key = (id(law), emitted, limit, id(owner))
     known = _RECENT.get(key)
     if known is not None and known[0] is law:
         return known[1]
-    loop = _compose(law, emitted, limit)
+    loop = _compose(law, emitted, limit, owner)
     if len(_RECENT) >= 128:  # bounded, as _compose's cache is
         _RECENT.clear()
     _RECENT[key] = (law, loop)  # (the law kept alive, so that its id is not reused)
@@ -113,12 +122,14 @@ _RECENT: dict[tuple, tuple[ca.Function, ClosedLoop]] = {}
 
 
 @lru_cache(maxsize=128)  # bounded: one entry per law and limit
-def _compose(law: ca.Function, emitted: str | None, u_max: float | None) -> ClosedLoop:
-    f = casadi_function("f")
+def _compose(law: ca.Function, emitted: str | None, u_max: float | None, owner: Plant) -> ClosedLoop:
+    cartpole = owner.name == "cartpole" and owner is _cartpole()
+    # the cart-pole's f is the paper pipeline's emitted one (the same numbers as ever); another plant's solves D
+    f = casadi_function("f") if cartpole else owner.dynamics_function
     n_gains = law.nnz_in(1)
-    state = ca.SX.sym("state", len(STATE_NAMES))
+    state = ca.SX.sym("state", owner.n_states)
     gains = ca.SX.sym("gains", n_gains)
-    params = ca.SX.sym("params", len(PARAM_NAMES))
+    params = ca.SX.sym("params", len(owner.parameters))
     u = law(state, gains, params)
     if u_max is not None:
         # The limit never hides a failed law: fmin/fmax (C's and CasADi's) turn NaN into a bound, and a
@@ -130,13 +141,23 @@ def _compose(law: ca.Function, emitted: str | None, u_max: float | None) -> Clos
     names = (["state", "gains", "params"],)
     # a C identifier fragment: it names compiled code
     key = function_key(law) + ("" if u_max is None else "s" + hashlib.sha256(repr(u_max).encode()).hexdigest()[:8])
+    if not cartpole:  # the plant's dynamics are part of the compiled code
+        key += "p" + function_key(f)
     rhs = ca.Function(f"closed_loop_{law.name()}", [state, gains, params], [state_dot], *names, ["state_dot"])
     force = ca.Function(f"force_{law.name()}", [state, gains, params], [u], *names, ["u"])
     jacobian = ca.Function(
         f"jacobian_{law.name()}", [state, gains, params], [ca.jacobian(state_dot, state)], *names, ["A"]
     )
-    numpy_rhs = _numpy_rhs(emitted, u_max) if emitted is not None else None
-    return ClosedLoop(key=key, rhs=rhs, force=force, jacobian=jacobian, n_gains=n_gains, numpy_rhs=numpy_rhs)
+    numpy_rhs = _numpy_rhs(emitted, u_max) if emitted is not None and cartpole else None
+    return ClosedLoop(
+        key=key, rhs=rhs, force=force, jacobian=jacobian, n_gains=n_gains, numpy_rhs=numpy_rhs, plant=owner
+    )  # fmt: skip
+
+
+def _cartpole() -> Plant:
+    from pendulum.model._plants import plant
+
+    return plant("cartpole")
 
 
 def _numpy_rhs(emitted: str, u_max: float | None) -> Callable:

@@ -21,6 +21,11 @@ A controller is anything with these members (checked by :func:`check_controller`
     The name under which derive/ emitted this law's closed-loop linearisation
     (``A_<emitted>_up``, ``charpoly_<emitted>_up``, ...); None for a law with
     none, to which the closed-form stability analysis does not apply.
+``plant`` : Plant, optional
+    The plant the law is written for (:func:`pendulum.plant`); a controller
+    without the member is the cart-pole's.  Its ``law()`` then takes that
+    plant's state and parameters, and ``x_ref`` is the commanded value of the
+    plant's track coordinate (:attr:`pendulum.model.Plant.track`).
 """
 
 from __future__ import annotations
@@ -36,8 +41,11 @@ import numpy as np
 
 from pendulum._validate import finite_array, real_number
 from pendulum.errors import InputError, InputTypeError
-from pendulum.model._functions import EMITTED_CONTROLLERS, PARAM_NAMES, STATE_NAMES, casadi_function
+from pendulum.model._functions import EMITTED_CONTROLLERS, STATE_NAMES, casadi_function
 from pendulum.model._params import Params
+from pendulum.model._plant import Plant
+from pendulum.model._plants import plant as _plant_named
+from pendulum.model._plants import plant_of
 
 __all__ = [
     "GAIN_NAMES",
@@ -47,6 +55,8 @@ __all__ = [
     "LinearFeedback",
     "Unified",
     "check_controller",
+    "check_plants_match",
+    "controller_plant",
     "gain_rows",
     "x_refs",
 ]
@@ -131,6 +141,47 @@ pendulum.CasadiController, ...), got Params
 
 
 _CONFORMING: set[type] = set()
+
+
+def controller_plant(controller: Controller) -> Plant:
+    """The plant a controller is written for: its ``plant`` member, else the cart-pole's.
+
+    Examples
+    --------
+    >>> controller_plant(Unified()).name
+    'cartpole'
+    """
+    owner = getattr(controller, "plant", None)
+    if owner is None:
+        return _cartpole()
+    if not isinstance(owner, Plant):
+        raise InputTypeError(f"controller.plant must be a pendulum Plant, got {type(owner).__name__}")
+    return owner
+
+
+def _cartpole() -> Plant:
+    """The cart-pole's Plant (looked up once)."""
+    global _CARTPOLE_PLANT
+    if _CARTPOLE_PLANT is None:
+        _CARTPOLE_PLANT = _plant_named("cartpole")
+    return _CARTPOLE_PLANT
+
+
+_CARTPOLE_PLANT: Plant | None = None
+
+
+def check_plants_match(controller: Controller, params) -> Plant:
+    """The plant of ``params`` if ``controller`` is written for it; else a TypeError that names both plants."""
+    if type(params) is Params and getattr(controller, "plant", None) is None:  # the cart-pole's, at once
+        return _cartpole()
+    owner, wanted = plant_of(params), controller_plant(controller)
+    if owner is not wanted:
+        raise InputTypeError(
+            f"controller {controller.name!r} is written for the {wanted.name!r} plant, but params are the "
+            f"{owner.name!r} plant's; build the controller for {owner.name!r} (e.g. pendulum.LQR(params=...)) or "
+            f"pass pendulum.plant({wanted.name!r}).Params()"
+        )
+    return owner
 
 
 @dataclass(frozen=True)
@@ -225,6 +276,10 @@ class CasadiController:
         Commanded cart position, m, when no gain is named ``"x_ref"`` (default 0).
     name : str, optional
         Identifier of the law (default: the Function's name).
+    plant : Plant or str, optional
+        The plant the law is written for (default the cart-pole): ``state`` and ``params`` are then that
+        plant's (:attr:`pendulum.model.Plant.state_names`, :attr:`~pendulum.model.Plant.parameters`), the
+        output its input (a force or a torque), and ``x_ref`` the commanded value of its track coordinate.
 
     Raises
     ------
@@ -256,7 +311,9 @@ class CasadiController:
         gain_names: Sequence[str] | None = None,
         x_ref: float | None = None,
         name: str | None = None,
+        plant: Plant | str | None = None,
     ) -> None:
+        owner = _plant_named("cartpole" if plant is None else plant) if not isinstance(plant, Plant) else plant
         if not isinstance(function, ca.Function):
             raise InputTypeError(f"function must be a casadi.Function, got {type(function).__name__}")
         if function.n_in() != 3 or function.n_out() < 1:
@@ -264,12 +321,12 @@ class CasadiController:
                 f"function must map (state, gains, params) to u; {function.name()} has "
                 f"{function.n_in()} inputs and {function.n_out()} outputs"
             )
-        state_size, param_size = len(STATE_NAMES), len(PARAM_NAMES)
+        state_size, param_size = owner.n_states, len(owner.parameters)
         sizes = [function.size_in(i) for i in range(3)]
         if sizes[0] != (state_size, 1) or sizes[2] != (param_size, 1) or sizes[1][1] != 1:
             raise InputError(
                 f"function inputs must be column vectors of sizes {state_size}, k and {param_size} "
-                f"(state, gains, params); {function.name()} has {sizes}"
+                f"(state, gains, params of the {owner.name!r} plant); {function.name()} has {sizes}"
             )
         if function.size_out(0) != (1, 1):
             raise InputError(f"function output must be the scalar force u, got shape {function.size_out(0)}")
@@ -285,6 +342,7 @@ class CasadiController:
             raise InputError("x_ref is one of the gains; give it there, not as x_ref=")
         self._function = function
         self._gains = values
+        self.plant = owner
         self.gain_names = names
         self.name = name or function.name()
         if not self.name.isidentifier():
@@ -309,7 +367,9 @@ class CasadiController:
     def with_gains(self, gains) -> CasadiController:
         """The same law with the gain vector ``gains``."""
         x_ref = None if "x_ref" in self.gain_names else self._x_ref
-        return CasadiController(self._function, gains, gain_names=self.gain_names, x_ref=x_ref, name=self.name)
+        return CasadiController(
+            self._function, gains, gain_names=self.gain_names, x_ref=x_ref, name=self.name, plant=self.plant
+        )
 
     def __repr__(self) -> str:
         values = ", ".join(f"{n}={v:g}" for n, v in zip(self.gain_names, self._gains, strict=True))

@@ -17,7 +17,7 @@ import numpy as np
 from pendulum._validate import real_number
 from pendulum.errors import InputError, InputTypeError
 
-__all__ = ["Parameter", "Plant", "load_generated_plant"]
+__all__ = ["Parameter", "Plant", "Roles", "load_generated_plant"]
 
 
 @dataclass(frozen=True)
@@ -37,6 +37,29 @@ class Parameter:
     default: float
     rule: str
     meaning: str
+
+
+@dataclass(frozen=True)
+class Roles:
+    """Where a run's measures are read in a plant's state: the track coordinate and the pendulum angles.
+
+    A run's status and metrics are the cart-pole's, read through these indices: ``x`` is the track coordinate
+    (the cart, or the Furuta arm), ``theta`` the pendulum angles (every angle but the track, measured from the
+    upright configuration and wrapped), ``xdot`` and ``thetadot`` their rates.
+
+    Examples
+    --------
+    >>> import pendulum
+    >>> pendulum.plant("double_cartpole").roles
+    Roles(n=6, track=0, track_rate=3, angles=(1, 2), rates=(4, 5), upright=(0.0, 0.0))
+    """
+
+    n: int
+    track: int
+    track_rate: int
+    angles: tuple[int, ...]
+    rates: tuple[int, ...]
+    upright: tuple[float, ...]
 
 
 class Plant:
@@ -60,6 +83,11 @@ class Plant:
         The coordinates that are angles.
     upright : str
         The equilibrium the plant is balanced at.
+    track : str
+        The coordinate a limit bounds and runs are measured along (``x_max``, ``x_ref``): the cart's position,
+        the Furuta arm's angle.
+    roles : Roles
+        The indices of the track coordinate and the pendulum angles in the state.
 
     Examples
     --------
@@ -81,6 +109,7 @@ class Plant:
         self.input_unit: str = module.INPUT_UNIT
         self.angles: tuple[str, ...] = tuple(module.ANGLES)
         self.upright: str = module.UPRIGHT
+        self.track: str = getattr(module, "TRACK", self.state_names[0])
         self.source: str = module.SOURCE
         self.parameters = tuple(Parameter(*row) for row in module.PARAMETERS)
         self.equilibria = {name: np.array(point, dtype=float) for name, point in module.EQUILIBRIA.items()}
@@ -97,6 +126,17 @@ class Plant:
     @property
     def n_states(self) -> int:
         return len(self.state_names)
+
+    @cached_property
+    def roles(self) -> Roles:
+        n = self.n_states // 2
+        track = self.state_names.index(self.track)
+        angles = tuple(i for i, name in enumerate(self.state_names[:n]) if name in self.angles and i != track)
+        upright = self.equilibria[self.upright]
+        return Roles(
+            n=self.n_states, track=track, track_rate=track + n, angles=angles, rates=tuple(i + n for i in angles),
+            upright=tuple(float(upright[i]) for i in angles),
+        )  # fmt: skip
 
     @cached_property
     def dynamics_function(self) -> ca.Function:
@@ -155,6 +195,19 @@ class Plant:
             )
         if not np.isfinite(array).all():
             raise InputError(f"{name} contains NaN or infinite values")
+        return array
+
+    def param_rows(self, value, name: str = "plants") -> np.ndarray:
+        """Per-run parameters of this plant as a (B, p) array ordered as :attr:`parameters`, each checked by its
+        rule (the row and the parameter named)."""
+        from pendulum._validate import named_rows
+
+        array = named_rows(name, value, tuple(p.name for p in self.parameters))
+        for k, parameter in enumerate(self.parameters):
+            bad = array[:, k] <= 0 if parameter.rule == "positive" else array[:, k] < 0
+            if bad.any():
+                row, kind = int(np.argmax(bad)), "positive" if parameter.rule == "positive" else "non-negative"
+                raise InputError(f"{name}[{row}] {parameter.name} must be {kind}, got {float(array[row, k])!r}")
         return array
 
     def equilibrium(self, which: str) -> np.ndarray:

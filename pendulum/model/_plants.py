@@ -135,7 +135,8 @@ def plant_of(params) -> Plant:
     if isinstance(params, _CartPoleParams):
         return plant("cartpole")
     raise InputTypeError(
-        f"params must be a plant's parameters, e.g. pendulum.plant('furuta').Params(), got {type(params).__name__}"
+        f"params must be a pendulum.Params or another plant's (pendulum.plant(name).Params()), "
+        f"got {type(params).__name__}"
     )
 
 

@@ -76,7 +76,7 @@ import numpy as np
 
 from pendulum._validate import limit
 from pendulum.errors import InputError, InputTypeError
-from pendulum.model import PARAM_NAMES, STATE_NAMES, ClosedLoop
+from pendulum.model import ClosedLoop
 from pendulum.simulation._cache import CompilerError, compiled_library, find_compiler
 from pendulum.simulation._limits import check_max_steps
 
@@ -125,7 +125,6 @@ _LANES, _CHUNK = 4, 16
 # SciPy's smallest relative tolerance (100 machine epsilons).
 _MIN_RTOL = 100 * np.finfo(float).eps
 
-_NX, _NP = len(STATE_NAMES), len(PARAM_NAMES)
 # A line of adaptive.c that stands for one of its parts, pendulum/simulation/adaptive_<part>.c.
 _PART = re.compile(r'^#include "(adaptive_\w+\.c)"$', re.MULTILINE)
 _STATUS_NAMES = np.array(RUN_STATUSES)
@@ -238,8 +237,8 @@ def _codes(prefix: str, names: tuple[str, ...]) -> str:
 
 @lru_cache(maxsize=128)  # bounded: one entry per law
 def _source(loop: ClosedLoop) -> str:
-    state, gains = ca.SX.sym("state", _NX), ca.SX.sym("gains", loop.n_gains)
-    params = ca.SX.sym("params", _NP)
+    state, gains = ca.SX.sym("state", loop.n_states), ca.SX.sym("gains", loop.n_gains)
+    params = ca.SX.sym("params", loop.n_params)
     rhs = ca.Function("pendulum_rhs", [state, gains, params], [loop.rhs(state, gains, params)])
     force = ca.Function("pendulum_force", [state, gains, params], [loop.force(state, gains, params)])
     # the Jacobian of the closed loop, dense and column-major, for the BDF stretches of method "auto"
@@ -254,8 +253,8 @@ def _source(loop: ClosedLoop) -> str:
         "PENDULUM_SZ_RES": max(f.sz_res() for f in functions),
         "PENDULUM_SZ_IW": max(f.sz_iw() for f in functions),
         "PENDULUM_SZ_W": max(f.sz_w() for f in functions),
-        "PENDULUM_IX": STATE_NAMES.index("x"),
-        "PENDULUM_IXDOT": STATE_NAMES.index("xdot"),
+        "PENDULUM_IX": loop.plant.roles.track,  # the track coordinate (x_max, x_ref and the runaway bound)
+        "PENDULUM_IXDOT": loop.plant.roles.track_rate,
     }
     header = "".join(f"#define {name} {value}\n" for name, value in sizes.items())
     codes = _codes("METHOD", ADAPTIVE_METHODS) + _codes("STATUS", RUN_STATUSES)
@@ -377,8 +376,11 @@ def openmp_available(compiler: str) -> bool:
 class _Library:
     """The loaded driver of one closed loop, with the ctypes signatures of its entry points."""
 
-    def __init__(self, path: str, openmp: bool) -> None:
+    def __init__(self, path: str, openmp: bool, n_states: int, n_params: int) -> None:
         self.path, self.openmp = path, openmp
+        self.n_states, self.n_params = n_states, n_params
+        self.results = struct.Struct(f"={1 + n_states}d5q")  # t_reached, final; the status and the four counts
+        self.layouts: dict[int, struct.Struct] = {}  # a single run's arguments and inputs, by the number of gains
         library = ctypes.CDLL(path)
         p, i64, f64, i32 = ctypes.c_void_p, ctypes.c_int64, ctypes.c_double, ctypes.c_int
         self.call = library.pendulum_adaptive_call
@@ -399,7 +401,7 @@ def _library(loop: ClosedLoop, compiler: str) -> _Library:
     flags = ADAPTIVE_FLAGS + _openmp_flags(compiler)
     name = "pendulum_adaptive_" + re.sub(r"\W", "_", loop.key)
     path = compiled_library(name, _source(loop), compiler, flags)
-    return _Library(str(path), "-fopenmp" in flags)
+    return _Library(str(path), "-fopenmp" in flags, loop.n_states, loop.n_params)
 
 
 def _rows(name: str, value, size: int, names: tuple[str, ...]) -> np.ndarray:
@@ -568,9 +570,9 @@ def integrate_adaptive(
         raise InputError(f"t_out must be a non-empty 1-D array of finite times, got shape {times.shape}")
     if times[0] <= 0 or np.any(np.diff(times) <= 0):
         raise InputError("t_out must increase strictly, from a first time after 0")
-    states0 = _rows("x0", x0, _NX, STATE_NAMES)
+    states0 = _rows("x0", x0, loop.n_states, loop.plant.state_names)
     gain_rows = _rows("gains", gains, loop.n_gains, tuple(f"gains[{j}]" for j in range(loop.n_gains)))
-    plant_rows = _rows("plants", plants, _NP, PARAM_NAMES)
+    plant_rows = _rows("plants", plants, loop.n_params, tuple(p.name for p in loop.plant.parameters))
     refs = np.ascontiguousarray(np.atleast_1d(np.asarray(x_ref, dtype=float)))
     if refs.ndim != 1:
         raise InputError(f"x_ref must be a number or a 1-D array, got shape {refs.shape}")
@@ -622,7 +624,7 @@ def _run_one(
     trace_capacity = _count("trace_capacity", trace_capacity, 0)
     trace_samples = _count("trace_samples", trace_samples, 1)
     library = _library(loop, compiler)
-    out = np.empty((t_out.size, _NX)) if out is None else out
+    out = np.empty((t_out.size, loop.n_states)) if out is None else out
     return _call_one(library, method, state0, gains, plant, float(x_ref), t_out, rtol, atol, max_steps, runaway,
                      library.beta[method], out, trace_capacity, trace_samples, x_max)  # fmt: skip
 
@@ -652,8 +654,6 @@ class _Scratch(threading.local):
 _SCRATCH = _Scratch()
 # The block's arguments (native byte order, 8 bytes each, no padding), then a single run's inputs and results.
 _ARGUMENTS = f"={len(_CALL_REALS)}d{len(_CALL_INTS)}q"
-_RESULTS = struct.Struct(f"={1 + _NX}d5q")  # t_reached, final; the status and the four counts
-_INPUTS: dict[int, struct.Struct] = {}  # arguments and inputs, by the number of gains
 
 
 @dataclass(eq=False, slots=True)
@@ -693,19 +693,19 @@ def _call_one(
 ) -> OneRun:
     """One run through the driver (validated inputs; ``out`` a C-contiguous (n_out, 4) array for the states):
     its arguments, inputs and results in the thread's block of :class:`_Scratch`."""
-    n_gains = gains.size
-    layout = _INPUTS.get(n_gains)
+    n_states, n_gains, n_params, results = library.n_states, gains.size, library.n_params, library.results
+    layout = library.layouts.get(n_gains)
     if layout is None:
-        layout = _INPUTS[n_gains] = struct.Struct(f"{_ARGUMENTS}{_NX + n_gains + _NP + 1}d")
-    scratch = _SCRATCH.at_least(layout.size // 8 + _RESULTS.size // 8)
+        layout = library.layouts[n_gains] = struct.Struct(f"{_ARGUMENTS}{n_states + n_gains + n_params + 1}d")
+    scratch = _SCRATCH.at_least(layout.size // 8 + results.size // 8)
     base = scratch.address
     o_x0 = base + 8 * _CALL_SLOTS
-    o_gains = o_x0 + 8 * _NX
+    o_gains = o_x0 + 8 * n_states
     o_plant = o_gains + 8 * n_gains
-    o_ref = o_plant + 8 * _NP
+    o_ref = o_plant + 8 * n_params
     o_reached = base + layout.size  # the results after the inputs: t_reached, final, the status, the counts
-    o_status = o_reached + 8 * (1 + _NX)
-    trace = np.zeros((trace_capacity, 2 + _NX)) if trace_capacity else None
+    o_status = o_reached + 8 * (1 + n_states)
+    trace = np.zeros((trace_capacity, 2 + n_states)) if trace_capacity else None
     layout.pack_into(
         scratch.block, 0, *_call_reals(runaway, x_max, rtol, atol, beta),
         ADAPTIVE_METHODS.index(method), 1, o_x0, 0, o_gains, 0, o_plant, 0, o_ref, 0, _address(times), times.size,
@@ -716,7 +716,7 @@ def _call_one(
     error = library.call(base)
     if error != 0:  # pragma: no cover - the arguments were validated
         raise RuntimeError(f"pendulum_adaptive_call returned {error}")
-    t_reached, *final, code, accepted, rejected, evaluations, jacobians = _RESULTS.unpack_from(
+    t_reached, *final, code, accepted, rejected, evaluations, jacobians = results.unpack_from(
         scratch.block, layout.size
     )
     complete = None
@@ -751,10 +751,10 @@ def _run(
     """The call into the driver (validated inputs; ``beta`` and ``lanes`` are for tests; ``out``, a C-contiguous
     (batch, n_out, 4) array to write the states into; the trace, ``trace_capacity`` rows of ``trace_samples``
     per accepted step, is for a batch of one run: see :class:`AdaptiveRuns`)."""
-    out = np.empty((batch, times.size, _NX)) if out is None else out
+    out = np.empty((batch, times.size, library.n_states)) if out is None else out
     if batch == 1:
         one = _call_one(
-            library, method, states0.reshape(_NX), gain_rows.reshape(-1), plant_rows.reshape(_NP), float(refs[0]),
+            library, method, states0.reshape(-1), gain_rows.reshape(-1), plant_rows.reshape(-1), float(refs[0]),
             times, rtol, atol, max_steps, runaway, beta, out[0], trace_capacity, trace_samples, x_max,
         )  # fmt: skip
         return AdaptiveRuns(
@@ -767,7 +767,7 @@ def _run(
     status = np.empty(batch, dtype=np.int64)
     stats = np.empty((batch, 4), dtype=np.int64)
     t_reached = np.empty(batch)
-    final = np.empty((batch, _NX))
+    final = np.empty((batch, library.n_states))
     inputs = [v for rows in (states0, gain_rows, plant_rows, refs) for v in (rows.ctypes.data, _stride(rows))]
     struct.pack_into(
         _ARGUMENTS, scratch.block, 0, *_call_reals(runaway, x_max, rtol, atol, beta),

@@ -19,14 +19,14 @@ import numpy as np
 from pendulum._validate import named_rows
 from pendulum.errors import InputError, InputTypeError
 from pendulum.model import (
-    PARAM_NAMES,
-    STATE_NAMES,
     Controller,
     Params,
+    Plant,
     Unified,
     check_controller,
-    check_params,
+    check_plants_match,
     closed_loop_of,
+    controller_plant,
     evaluate_function,
     gain_rows,
     plant_rows,
@@ -41,6 +41,8 @@ from pendulum.simulation._metrics import METRIC_NAMES, Metrics, metric_arrays, m
 from pendulum.simulation._single import (
     Trajectory,
     _message,
+    _roles,
+    _terms,
     _until_event,
     check_angles,
     check_force_limit,
@@ -51,8 +53,6 @@ from pendulum.simulation._single import (
 from pendulum.simulation._status import STATUSES, Tolerance, statuses
 
 __all__ = ["STATUSES", "BatchResult", "Tolerance", "simulate_batch"]
-
-_N = len(STATE_NAMES)
 
 
 @dataclass(frozen=True, eq=False)  # holds arrays: compare fields explicitly
@@ -126,6 +126,11 @@ class BatchResult:
     u_max: float | None = None
     x_max: float | None = None
     tolerance: Tolerance = Tolerance()
+
+    @property
+    def plant(self) -> Plant:
+        """The plant of the runs (the controller's)."""
+        return controller_plant(self.controller)
 
     def __len__(self) -> int:
         return self.final.shape[0]
@@ -215,7 +220,7 @@ class BatchResult:
             return {name: np.array([getattr(m, name) for m in per_run]) for name in METRIC_NAMES}
         states = self._require_states()
         with np.errstate(invalid="ignore", over="ignore"):
-            return metric_arrays(self.t, states, self.u, self.x_ref, threshold=threshold)
+            return metric_arrays(self.t, states, self.u, self.x_ref, threshold=threshold, roles=_roles(self.plant))
 
     def metrics_of(self, i: int, threshold: float = np.pi / 180) -> Metrics:
         """The :class:`~pendulum.simulation.Metrics` of run ``i``, from its steps where the method has them
@@ -255,7 +260,7 @@ class BatchResult:
         x_max = self.x_max
         return _message(
             method, str(self.status[i]), code, outcome, runs, settings, self.tolerance, x_max, self.final[i],
-            float(self.info["t_reached"][i]), i,
+            float(self.info["t_reached"][i]), i, **_terms(self.plant),
         )  # fmt: skip
 
     def _runs(self) -> Runs:
@@ -298,7 +303,8 @@ class BatchResult:
             t, states = _until_event(self.t, states, float(self.info["t_reached"][i]), final)
             appended = np.isfinite(final).all()  # the stop itself is the last sample, with its force
             u = np.append(u[: t.size - 1], self._force_at(final[None], i)) if appended else u[: t.size]
-        params = Params(**dict(zip(PARAM_NAMES, self.params[i].tolist(), strict=True)))
+        names = [p.name for p in self.plant.parameters]
+        params = self.plant.Params(**dict(zip(names, self.params[i].tolist(), strict=True)))
         method = method_named(self.method)
         info = {"t_reached": float(self.info["t_reached"][i])}
         if method.adaptive:
@@ -490,11 +496,12 @@ def simulate_batch(
     (['off-track', 'converged'], [0.2574, nan])
     """
     chosen = default_method() if method is None else method_named(method)
-    params, controller = check_params(params), check_controller(controller)
+    controller = check_controller(controller)
+    owner = check_plants_match(controller, params)
     if not isinstance(tolerance, Tolerance):
         raise InputTypeError(f"tolerance must be a pendulum.Tolerance, got {type(tolerance).__name__}")
-    states0 = named_rows("x0", x0, STATE_NAMES)
-    check_angles(states0)
+    states0 = named_rows("x0", x0, owner.state_names)
+    check_angles(states0, plant=None if owner.name == "cartpole" else owner)
     t_final = positive("simulate_batch", "t_final", t_final)
     if n_points is not None and (
         isinstance(n_points, bool) or not isinstance(n_points, (int, np.integer)) or n_points < 2
@@ -504,10 +511,11 @@ def simulate_batch(
     if max_steps is not None:
         max_steps = check_max_steps(max_steps, "simulate_batch")
     settings = chosen.settings("simulate_batch", rtol=rtol, atol=atol, max_steps=max_steps, dt=dt)
-    if plants is not None and params != Params():
+    if plants is not None and params != owner.Params():
         raise InputError("give the plant either as params= (shared) or as plants= (per run), not both")
     rows, _ = gain_rows(controller, gains)
-    param_rows = params.vector()[None, :] if plants is None else plant_rows(plants)
+    per_run = plant_rows if owner.name == "cartpole" else owner.param_rows
+    param_rows = params.vector()[None, :] if plants is None else per_run(plants)
     batch = _batch_size(x0=states0, gains=rows, plants=param_rows)
     n_out = 1 if n_points is None else int(n_points) - 1
     check_output_size(batch, n_out + 1)
@@ -522,16 +530,17 @@ def simulate_batch(
         runaway=tolerance.runaway, x_max=math.inf if x_max is None else x_max, threads=threads or available_threads(),
     )  # fmt: skip
     # The trajectories go straight into the result, states[:, 1:] (row 0 is x0): no second copy.
-    states = None if n_points is None else np.empty((batch, n_out + 1, _N))
+    n = owner.n_states
+    states = None if n_points is None else np.empty((batch, n_out + 1, n))
     if states is not None:
         states[:, 0] = states0
-    out = np.empty((batch, 1, _N)) if states is None else states[:, 1:]
+    out = np.empty((batch, 1, n)) if states is None else states[:, 1:]
     chosen, settings, outcome, inaccurate, problems = drive(
         chosen, runs, settings, out, defaulted=method is None, owner="simulate_batch"
     )
     outcome = outcome.as_arrays()
     status = statuses(outcome.code, outcome.final, refs if refs.size == batch else np.broadcast_to(refs, (batch,)),
-                      tolerance)  # fmt: skip
+                      tolerance, _roles(owner))  # fmt: skip
     status[inaccurate & ((status == "converged") | (status == "unsettled"))] = "inaccurate"
     info: dict = {key: value for key, value in outcome.stats.items() if chosen.adaptive}
     if chosen.adaptive:
@@ -549,7 +558,7 @@ def simulate_batch(
     return BatchResult(
         final=outcome.final,
         status=status,
-        x0=np.broadcast_to(states0, (batch, _N)).copy(),
+        x0=np.broadcast_to(states0, (batch, n)).copy(),
         gains=np.broadcast_to(rows, (batch, rows.shape[1])).copy(),
         params=np.broadcast_to(param_rows, (batch, param_rows.shape[1])).copy(),
         controller=controller,

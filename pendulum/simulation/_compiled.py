@@ -34,7 +34,7 @@ import casadi as ca
 import numpy as np
 
 from pendulum.errors import InputError
-from pendulum.model import PARAM_NAMES, STATE_NAMES, ClosedLoop, evaluate_function
+from pendulum.model import ClosedLoop, evaluate_function
 from pendulum.simulation._cache import load_function
 from pendulum.simulation._events import first_crossing
 
@@ -43,10 +43,13 @@ __all__ = ["MAX_FOLD", "rk4_compiled", "rk4_graph", "rk4_numpy", "rk4_source", "
 #: Longest loop of steps in one CasADi fold; longer intervals nest folds (memory ~ its square root).
 MAX_FOLD = 4096
 
-_NX, _NP = len(STATE_NAMES), len(PARAM_NAMES)
-_IX = STATE_NAMES.index("x")
-# The event record of a tracked run: [off (0 or 1), steps taken on the track, the state before the crossing step].
-_NE = 2 + _NX
+
+def _sizes(loop: ClosedLoop) -> tuple[int, int, int, int]:
+    """The sizes of the state and the params of a loop's plant, the index of its track coordinate, and the size of
+    the event record of a tracked run: [off (0 or 1), steps taken on the track, the state before the crossing step].
+    """
+    nx = loop.n_states
+    return nx, loop.n_params, loop.plant.roles.track, 2 + nx
 
 
 def _rk4_update(f, x, gains, params, h):
@@ -66,12 +69,12 @@ def _step(loop: ClosedLoop, plant: tuple[float, ...] | None) -> ca.Function:
     (z = [x, gains, h]): CasADi then folds every parameter-only subexpression
     of the closed loop at generation time.  Used when all runs of a batch share one plant.
     """
-    k = loop.n_gains
-    z = ca.SX.sym("z", _NX + k + (0 if plant is not None else _NP) + 1)
-    x, gains, h = z[:_NX], z[_NX : _NX + k], z[-1]
-    params = ca.DM(plant) if plant is not None else z[_NX + k : _NX + k + _NP]
+    k, (nx, n_params, _, _) = loop.n_gains, _sizes(loop)
+    z = ca.SX.sym("z", nx + k + (0 if plant is not None else n_params) + 1)
+    x, gains, h = z[:nx], z[nx : nx + k], z[-1]
+    params = ca.DM(plant) if plant is not None else z[nx + k : nx + k + n_params]
     # gains, params and h ride along unchanged, so the loops need no broadcast copies.
-    return ca.Function("rk4_step", [z], [ca.vertcat(_rk4_update(loop.rhs, x, gains, params, h), z[_NX:])])
+    return ca.Function("rk4_step", [z], [ca.vertcat(_rk4_update(loop.rhs, x, gains, params, h), z[nx:])])
 
 
 @lru_cache(maxsize=128)  # bounded, as _step
@@ -82,13 +85,14 @@ def _tracked_step(loop: ClosedLoop, plant: tuple[float, ...] | None) -> ca.Funct
     state after its crossing step and, in ``x_prev``, the state before it; ``steps`` counts the steps taken
     before it.  From then on its state is frozen.
     """
-    k, n_p = loop.n_gains, 0 if plant is not None else _NP
-    z = ca.SX.sym("z", _NX + k + n_p + 2 + _NE)
-    x, gains, h = z[:_NX], z[_NX : _NX + k], z[_NX + k + n_p]
-    params = ca.DM(plant) if plant is not None else z[_NX + k : _NX + k + _NP]
-    x_max, off, steps, x_prev = z[_NX + k + n_p + 1], z[-_NE], z[-_NE + 1], z[-_NX:]
+    nx, n_params, ix, ne = _sizes(loop)
+    k, n_p = loop.n_gains, 0 if plant is not None else n_params
+    z = ca.SX.sym("z", nx + k + n_p + 2 + ne)
+    x, gains, h = z[:nx], z[nx : nx + k], z[nx + k + n_p]
+    params = ca.DM(plant) if plant is not None else z[nx + k : nx + k + n_params]
+    x_max, off, steps, x_prev = z[nx + k + n_p + 1], z[-ne], z[-ne + 1], z[-nx:]
     x_new = _rk4_update(loop.rhs, x, gains, params, h)
-    leave = ca.logic_and(off == 0, ca.fabs(x_new[_IX]) > x_max)
+    leave = ca.logic_and(off == 0, ca.fabs(x_new[ix]) > x_max)
     now_off = ca.logic_or(off, leave)
     return ca.Function(
         "rk4_tracked_step",
@@ -96,7 +100,7 @@ def _tracked_step(loop: ClosedLoop, plant: tuple[float, ...] | None) -> ca.Funct
         [
             ca.vertcat(
                 ca.if_else(off, x, x_new),
-                z[_NX : _NX + k + n_p + 2],
+                z[nx : nx + k + n_p + 2],
                 now_off,
                 steps + (1 - now_off),
                 ca.if_else(leave, x, x_prev),
@@ -124,12 +128,13 @@ def _name(loop: ClosedLoop, steps_per_output: int, n_outputs: int, plant, track:
     return f"pendulum_{kind}_{loop.key}_{steps_per_output}x{n_outputs}" + ("" if plant is None else "_plant")
 
 
-def _plant(plant) -> tuple[float, ...] | None:
+def _plant(loop: ClosedLoop, plant) -> tuple[float, ...] | None:
     if plant is None:
         return None
     values = tuple(float(v) for v in np.asarray(plant, dtype=float).ravel())
-    if len(values) != _NP:
-        raise InputError(f"plant must hold the {_NP} parameters [{', '.join(PARAM_NAMES)}], got {len(values)}")
+    names = [p.name for p in loop.plant.parameters]
+    if len(values) != len(names):
+        raise InputError(f"plant must hold the {len(names)} parameters [{', '.join(names)}], got {len(values)}")
     return values
 
 
@@ -189,33 +194,34 @@ def rk4_graph(
     """
     if steps_per_output < 1 or n_outputs < 1:
         raise InputError(f"steps_per_output and n_outputs must be >= 1, got {steps_per_output}, {n_outputs}")
-    return _graph(loop, int(steps_per_output), int(n_outputs), _plant(plant), bool(track))
+    return _graph(loop, int(steps_per_output), int(n_outputs), _plant(loop, plant), bool(track))
 
 
 @lru_cache(maxsize=128)  # bounded: sweeps over plants or horizons must not grow memory without end
 def _graph(
     loop: ClosedLoop, steps_per_output: int, n_outputs: int, plant: tuple[float, ...] | None, track: bool = False
 ) -> ca.Function:
+    nx, n_params, _, ne = _sizes(loop)
     step = _tracked_step(loop, plant) if track else _step(loop, plant)
     interval = _repeat(step, steps_per_output)
     outputs = interval.mapaccum("outputs", n_outputs)
-    x0, gains = ca.MX.sym("x0", _NX), ca.MX.sym("gains", loop.n_gains)
-    params, h, x_max = ca.MX.sym("params", _NP), ca.MX.sym("h"), ca.MX.sym("x_max")
+    x0, gains = ca.MX.sym("x0", nx), ca.MX.sym("gains", loop.n_gains)
+    params, h, x_max = ca.MX.sym("params", n_params), ca.MX.sym("h"), ca.MX.sym("x_max")
     start = [x0, gains] + ([] if plant is not None else [params]) + [h]
     if not track:
         Z = outputs(ca.vertcat(*start))
         return ca.Function(
             _name(loop, steps_per_output, n_outputs, plant),
             [x0, gains, params, h],
-            [Z[:_NX, :]],
+            [Z[:nx, :]],
             ["x0", "gains", "params", "h"],
             ["X"],
         )
-    Z = outputs(ca.vertcat(*start, x_max, ca.DM.zeros(_NE)))
+    Z = outputs(ca.vertcat(*start, x_max, ca.DM.zeros(ne)))
     return ca.Function(
         _name(loop, steps_per_output, n_outputs, plant, track=True),
         [x0, gains, params, h, x_max],
-        [Z[:_NX, :], Z[-_NE:, -1]],
+        [Z[:nx, :], Z[-ne:, -1]],
         ["x0", "gains", "params", "h", "x_max"],
         ["X", "E"],
     )
@@ -254,7 +260,7 @@ def rk4_source(
     >>> print(next(line for line in source.splitlines() if line.startswith(f"/* {name}:")))  # doctest: +ELLIPSIS
     /* pendulum_rk4_..._10x2:(x0[4],gains[6],params[6],h)->(X[4x2]) */
     """
-    plant, track = _plant(plant), bool(track)
+    plant, track = _plant(loop, plant), bool(track)
     rk4_graph(loop, steps_per_output, n_outputs, plant, track=track)  # validates the sizes
     return (
         _name(loop, steps_per_output, n_outputs, plant, track),
@@ -307,11 +313,11 @@ def _numpy_rhs(loop: ClosedLoop, gains: np.ndarray, plants: np.ndarray, batch: i
 
         def rhs(state: np.ndarray) -> np.ndarray:
             rows = loop.numpy_rhs(state, g, p)
-            return np.stack(np.broadcast_arrays(*rows, np.empty(batch))[:_NX])
+            return np.stack(np.broadcast_arrays(*rows, np.empty(batch))[: loop.n_states])
 
         return rhs
     mapped = loop.rhs.map(batch)
-    g, p = np.broadcast_to(gains, (gains.shape[0], batch)), np.broadcast_to(plants, (_NP, batch))
+    g, p = np.broadcast_to(gains, (gains.shape[0], batch)), np.broadcast_to(plants, (loop.n_params, batch))
 
     def rhs(state: np.ndarray) -> np.ndarray:
         return np.asarray(mapped(state, g, p))
@@ -319,12 +325,12 @@ def _numpy_rhs(loop: ClosedLoop, gains: np.ndarray, plants: np.ndarray, batch: i
     return rhs
 
 
-def _output_view(out: np.ndarray | None, n_outputs: int, batch: int) -> np.ndarray:
-    """A (4, n_outputs, B) array for the states: a new one, or the transposed view of a (B, n_outputs, 4) ``out``."""
+def _output_view(out: np.ndarray | None, n_outputs: int, batch: int, nx: int) -> np.ndarray:
+    """A (n, n_outputs, B) array for the states: a new one, or the transposed view of a (B, n_outputs, n) ``out``."""
     if out is None:
-        return np.empty((_NX, n_outputs, batch))
-    if out.shape != (batch, n_outputs, _NX):
-        raise InputError(f"out must have shape {(batch, n_outputs, _NX)}, got {out.shape}")
+        return np.empty((nx, n_outputs, batch))
+    if out.shape != (batch, n_outputs, nx):
+        raise InputError(f"out must have shape {(batch, n_outputs, nx)}, got {out.shape}")
     return out.transpose(2, 1, 0)
 
 
@@ -342,9 +348,10 @@ def _rk4_numpy_tracked(
     """:func:`rk4_numpy` on a track, as the tracked :func:`rk4_graph`: (4, n_outputs, B) and the (B, 6) events."""
     rhs = _numpy_rhs(loop, gains, plants, x0.shape[1])
     batch = x0.shape[1]
-    out = _output_view(out, n_outputs, batch)
+    out = _output_view(out, n_outputs, batch, loop.n_states)
     state = np.array(x0, dtype=float)
-    off, steps, before = np.zeros(batch, dtype=bool), np.zeros(batch), np.zeros((_NX, batch))
+    nx, _, ix, _ = _sizes(loop)
+    off, steps, before = np.zeros(batch, dtype=bool), np.zeros(batch), np.zeros((nx, batch))
     with np.errstate(all="ignore"):
         for j in range(n_outputs):
             for _ in range(steps_per_output):
@@ -353,7 +360,7 @@ def _rk4_numpy_tracked(
                 k3 = rhs(state + h / 2 * k2)
                 k4 = rhs(state + h * k3)
                 new = state + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-                leave = ~off & (np.abs(new[_IX]) > x_max)
+                leave = ~off & (np.abs(new[ix]) > x_max)
                 before[:, leave] = state[:, leave]
                 state = np.where(off, state, new)
                 off |= leave
@@ -413,7 +420,7 @@ def rk4_numpy(
     """
     rhs = _numpy_rhs(loop, gains, plants, x0.shape[1])
     batch = x0.shape[1]
-    out = _output_view(out, n_outputs, batch)
+    out = _output_view(out, n_outputs, batch, loop.n_states)
     state = np.array(x0, dtype=float)
     with np.errstate(all="ignore"):  # divergent runs overflow to inf/NaN; they are flagged by the caller
         for j in range(n_outputs):
@@ -485,14 +492,15 @@ def track_events(
     (0.25736, 0.5)
     """
     events, after = np.asarray(events, dtype=float), np.asarray(after, dtype=float)
-    t_off, state = np.full(events.shape[0], np.nan), np.full((events.shape[0], _NX), np.nan)
+    nx, _, ix, _ = _sizes(loop)
+    t_off, state = np.full(events.shape[0], np.nan), np.full((events.shape[0], nx), np.nan)
     off = np.flatnonzero(events[:, 0] == 1)
     if off.size == 0:
         return t_off, state
     before, end = events[off, 2:], after[off]
     rows = [np.broadcast_to(r, (events.shape[0], r.shape[1]))[off] for r in (gains, plants)]
     (slopes,) = evaluate_function(loop.rhs, np.concatenate([before, end]), *(np.concatenate([r, r]) for r in rows))
-    slopes = slopes.reshape(2 * off.size, _NX) * h  # derivatives in the step's unit time theta
+    slopes = slopes.reshape(2 * off.size, nx) * h  # derivatives in the step's unit time theta
 
     d0, d1 = slopes[: off.size], slopes[off.size :]
 
@@ -504,11 +512,11 @@ def track_events(
         return h00 * column(before) + h10 * column(d0) + h01 * column(end) + h11 * column(d1)
 
     for j, run in enumerate(off):  # the one locator of the methods outside the compiled driver, on the interpolant
-        if abs(before[j, _IX]) > x_max:  # the run started off the track: the event is at t = 0
+        if abs(before[j, ix]) > x_max:  # the run started off the track: the event is at t = 0
             t_off[run], state[run] = events[run, 1] * h, before[j]
             continue
         found = first_crossing(lambda theta, j=j: hermite(np.array([[theta]]), slice(None))[j], before[j], end[j],
-                               x_max, _IX)  # fmt: skip
+                               x_max, ix)  # fmt: skip
         theta, at = found if found is not None else (1.0, end[j])  # (the crossing step ends off the track)
         t_off[run], state[run] = (events[run, 1] + theta) * h, at
     return t_off, state

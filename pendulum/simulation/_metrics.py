@@ -45,6 +45,13 @@ Definitions (T is the final time, ``e_x = x - x_ref``):
     units, max norm) from the upright equilibrium at ``x_ref``.
 ``turns``
     Net number of full turns of the pendulum, ``round((theta(T) - phi(T)) / (2 pi))``.
+
+Another plant's run (``roles``: :attr:`pendulum.model.Plant.roles`) is measured the same way, with ``x`` its
+track coordinate (the cart, the Furuta arm) and ``theta`` each pendulum angle from its upright value.  With
+several pendulum angles (the double pendulum), each is measured as the one angle of a cart-pole and the
+metrics are combined: ``swing_up_time`` is the latest (every link is then in the upper half-plane for good),
+the cart metrics after swing-up (``overshoot``, ``peak_deviation``) are taken from that time, and every angle
+metric is the largest over the angles (``final_theta_error`` and ``turns``: the largest in magnitude).
 """
 
 from __future__ import annotations
@@ -55,7 +62,8 @@ from dataclasses import dataclass, fields, replace
 import numpy as np
 
 from pendulum.errors import InputError
-from pendulum.model import STATE_NAMES
+from pendulum.model import STATE_NAMES, Roles
+from pendulum.simulation._status import CARTPOLE_ROLES
 
 __all__ = ["METRIC_NAMES", "Metrics", "compute_metrics", "energy_used", "metric_arrays", "metrics_at"]
 
@@ -155,7 +163,9 @@ def _refined_peak(t: np.ndarray, v: np.ndarray) -> np.ndarray:
     return peak
 
 
-def metric_arrays(t, states, u, x_ref, *, threshold: float = _DEG, refine: bool = False) -> dict[str, np.ndarray]:
+def metric_arrays(
+    t, states, u, x_ref, *, threshold: float = _DEG, refine: bool = False, roles: Roles | None = None
+) -> dict[str, np.ndarray]:
     """The metrics of a batch of runs on a common output grid, as arrays.
 
     Parameters
@@ -174,6 +184,8 @@ def metric_arrays(t, states, u, x_ref, *, threshold: float = _DEG, refine: bool 
         The samples are dense (an integrator's steps and dense output): refine the peaks to the vertex
         of the parabola through the largest sample and its neighbours, and the swing-up and settling
         times to the linear interpolant's crossing between the samples around them.
+    roles : Roles, optional
+        The plant's roles, for another plant's states (B, N, n) (see the module's docstring).
 
     Returns
     -------
@@ -192,6 +204,8 @@ def metric_arrays(t, states, u, x_ref, *, threshold: float = _DEG, refine: bool 
     t = np.asarray(t, dtype=float)
     states = np.asarray(states, dtype=float)
     u = np.asarray(u, dtype=float)
+    if roles is not None and roles != CARTPOLE_ROLES:
+        return _plant_metric_arrays(t, states, u, x_ref, threshold, refine, roles)
     batch, n, _ = states.shape
     x_ref = np.broadcast_to(np.asarray(x_ref, dtype=float), (batch,))
     x, theta, xdot, thetadot = (states[:, :, k] for k in range(len(STATE_NAMES)))
@@ -238,6 +252,31 @@ def metric_arrays(t, states, u, x_ref, *, threshold: float = _DEG, refine: bool 
         "turns": np.rint((theta[:, -1] - phi[:, -1]) / (2 * np.pi)).astype(int),
     }
     assert tuple(result) == METRIC_NAMES
+    return result
+
+
+def _plant_metric_arrays(t, states, u, x_ref, threshold, refine, roles: Roles) -> dict[str, np.ndarray]:
+    """The metrics of another plant's runs: each pendulum angle measured as a cart-pole's, then combined."""
+    per_angle = []
+    for angle, rate, upright in zip(roles.angles, roles.rates, roles.upright, strict=True):
+        channels = states[..., [roles.track, angle, roles.track_rate, rate]]
+        channels[..., 1] -= upright
+        per_angle.append(metric_arrays(t, channels, u, x_ref, threshold=threshold, refine=refine))
+    if not per_angle:  # no pendulum: the track alone
+        channels = np.zeros((*states.shape[:-1], 4))
+        channels[..., 0], channels[..., 2] = states[..., roles.track], states[..., roles.track_rate]
+        return metric_arrays(t, channels, u, x_ref, threshold=threshold, refine=refine)
+    stacked = {name: np.stack([arrays[name] for arrays in per_angle]) for name in METRIC_NAMES}  # (angles, B)
+    swing = np.where(np.isnan(stacked["swing_up_time"]), np.inf, stacked["swing_up_time"])
+    latest = np.argmax(swing, axis=0)  # the angle that swings up last
+    result = {name: np.take_along_axis(values, latest[None], axis=0)[0] for name, values in stacked.items()}
+    for name in ("oscillations", "swing_reversals", "settling_time_theta", "peak_thetadot", "final_error"):
+        values = stacked[name]
+        result[name] = np.where(np.isnan(values).any(axis=0), np.nan, values.max(axis=0)) if values.dtype.kind == "f" \
+            else values.max(axis=0)  # fmt: skip
+    for name in ("final_theta_error", "turns"):
+        values = stacked[name]
+        result[name] = np.take_along_axis(values, np.argmax(np.abs(values), axis=0)[None], axis=0)[0]
     return result
 
 
@@ -328,7 +367,9 @@ def energy_used(t, states, u) -> float | np.ndarray:
     return float(work) if work.ndim == 0 else work
 
 
-def compute_metrics(t, states, u, *, x_ref: float = 0.0, threshold: float = _DEG, basis: str = "grid") -> Metrics:
+def compute_metrics(
+    t, states, u, *, x_ref: float = 0.0, threshold: float = _DEG, basis: str = "grid", roles: Roles | None = None
+) -> Metrics:
     """The :class:`Metrics` of one run (definitions in :mod:`pendulum.simulation._metrics`).
 
     Parameters
@@ -347,6 +388,8 @@ def compute_metrics(t, states, u, *, x_ref: float = 0.0, threshold: float = _DEG
         What the samples are: an output grid, or an integrator's steps and dense output (then the peaks
         and crossing times are refined between samples, see :func:`metric_arrays`); kept as
         ``Metrics.basis``.
+    roles : Roles, optional
+        The plant's roles, for another plant's states (N, n) (see the module's docstring).
 
     Returns
     -------
@@ -369,13 +412,14 @@ def compute_metrics(t, states, u, *, x_ref: float = 0.0, threshold: float = _DEG
     t = np.asarray(t, dtype=float)
     states = np.asarray(states, dtype=float)
     u = np.asarray(u, dtype=float)
-    if t.ndim != 1 or t.size < 2 or states.shape != (t.size, len(STATE_NAMES)) or u.shape != t.shape:
+    size = len(STATE_NAMES) if roles is None else roles.n
+    if t.ndim != 1 or t.size < 2 or states.shape != (t.size, size) or u.shape != t.shape:
         raise InputError(
-            f"expected t (N,), states (N, 4), u (N,) with N >= 2; got {t.shape}, {states.shape}, {u.shape}"
+            f"expected t (N,), states (N, {size}), u (N,) with N >= 2; got {t.shape}, {states.shape}, {u.shape}"
         )
     if basis not in ("grid", "steps"):
         raise InputError(f"basis must be 'grid' or 'steps', got {basis!r}")
-    arrays = metric_arrays(t, states[None], u[None], x_ref, threshold=threshold, refine=basis == "steps")
+    arrays = metric_arrays(t, states[None], u[None], x_ref, threshold=threshold, refine=basis == "steps", roles=roles)
     return replace(metrics_at(arrays, 0), basis=basis)
 
 

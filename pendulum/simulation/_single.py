@@ -24,11 +24,14 @@ from pendulum.model import (
     ClosedLoop,
     Controller,
     Params,
+    Plant,
+    Roles,
     Unified,
     check_controller,
-    check_params,
+    check_plants_match,
     closed_loop_of,
     evaluate_function,
+    plant_of,
 )
 from pendulum.simulation import _adaptive
 from pendulum.simulation._driver import drive
@@ -95,6 +98,8 @@ class Trajectory:
     states : numpy.ndarray, shape (N, 4)
         Columns ``[x, theta, xdot, thetadot]`` in m, rad, m/s, rad/s.
         ``theta`` is continuous (not wrapped): a full turn adds 2 pi.
+        Another plant's run has that plant's state (:attr:`plant`,
+        ``plant.state_names``; :meth:`coordinate` reads one by name).
         From :func:`simulate`, ``t`` and ``states`` are read-only (the force
         and the message are computed from them when first read); copy them
         to change them.
@@ -103,7 +108,7 @@ class Trajectory:
         on first access; the constructor takes the array or a zero-argument
         callable that returns it).
     params : Params
-        The plant.
+        The plant's parameters (any plant's: they say which, :attr:`plant`).
     controller : Controller
         The law and its gains.
     method : str
@@ -198,6 +203,7 @@ class Trajectory:
             t_final=info.get("t_final", float(self.t[-1])), final=self.states[-1], x_ref=float(self.controller.x_ref),
             tolerance=self.tolerance, method=self.method, max_steps=info.get("max_steps"), x_max=self.x_max,
             diagnosis=info.get("diagnosis"), detail=info.get("detail"), option=option,
+            **_terms(plant_of(self.params)),
         )  # fmt: skip
 
     def _samples(self) -> tuple[np.ndarray, np.ndarray] | None:
@@ -219,6 +225,28 @@ class Trajectory:
     def warnings(self) -> tuple[str, ...]:
         """The messages of the run's :class:`~pendulum.simulation.AccuracyWarning` (empty if none)."""
         return tuple(self.info.get("warnings", ()))
+
+    @property
+    def plant(self) -> Plant:
+        """The plant of the run (its params')."""
+        return plant_of(self.params)
+
+    def coordinate(self, name: str) -> np.ndarray:
+        """The column of the state named ``name`` (one of ``plant.state_names``).
+
+        Examples
+        --------
+        >>> import pendulum
+        >>> double = pendulum.plant("double_cartpole")
+        >>> lqr = pendulum.LQR(params=double.Params(), Q=[1, 10, 10, 1, 1, 1], R=0.1)
+        >>> run = simulate([0, 0.1, -0.1, 0, 0, 0], 10.0, params=double.Params(), controller=lqr)
+        >>> run.status, abs(float(run.coordinate("theta2")[-1])) < 1e-3
+        ('converged', True)
+        """
+        names = self.plant.state_names
+        if name not in names:
+            raise InputError(f"the {self.plant.name!r} plant has no state {name!r}; it has {', '.join(names)}")
+        return self.states[:, names.index(name)]
 
     @property
     def x(self) -> np.ndarray:
@@ -267,10 +295,33 @@ class Trajectory:
         if samples is None:
             if self.t.size < 2:
                 return undefined_metrics("grid")
-            return compute_metrics(self.t, self.states, self.u, x_ref=self.controller.x_ref, **options)
+            roles = _terms(plant_of(self.params)).get("roles")
+            return compute_metrics(self.t, self.states, self.u, x_ref=self.controller.x_ref, roles=roles, **options)
         loop = closed_loop_of(self.controller, u_max=self.u_max)
         gains = np.asarray(self.controller.vector(), dtype=float)
         return step_metrics(loop, *samples, gains, self.params.vector(), self.controller.x_ref, **options)
+
+
+def _terms(plant: Plant) -> dict:
+    """The keywords that read another plant's state as the cart-pole's (its roles, its track's name and unit) in
+    the statuses, messages and metrics; none for the cart-pole (whose state is read as it is)."""
+    known = _TERMS.get(plant)
+    if known is not None:
+        return known
+    if plant.name == "cartpole" and plant.n_states == 4:
+        terms = {}
+    else:
+        unit = "rad" if plant.track in plant.angles else "m"
+        terms = {"roles": plant.roles, "track": (plant.track, unit)}
+    _TERMS[plant] = terms
+    return terms
+
+
+_TERMS: dict[Plant, dict] = {}  # (a plant is hashed by identity)
+
+
+def _roles(plant: Plant) -> Roles | None:
+    return _terms(plant).get("roles")
 
 
 def step_metrics(loop: ClosedLoop, t, states, gains, plant, x_ref: float, **options) -> Metrics:
@@ -282,19 +333,30 @@ def step_metrics(loop: ClosedLoop, t, states, gains, plant, x_ref: float, **opti
         return undefined_metrics("steps")
     with np.errstate(all="ignore"):
         u = force_along(loop.force, states[None], np.asarray(gains)[None], np.asarray(plant)[None])[0]
-    return compute_metrics(t, states, u, x_ref=float(x_ref), basis="steps", **options)
+    return compute_metrics(t, states, u, x_ref=float(x_ref), basis="steps", roles=_roles(loop.plant), **options)
 
 
-def check_angles(states: np.ndarray, name: str = "x0") -> None:
-    """ValueError naming ``name`` if an initial angle of the (4,) or (B, 4) states is beyond :data:`MAX_ANGLE`
-    (the one check of simulate and simulate_batch)."""
-    theta = np.abs(states[..., _ITHETA])
-    if theta.size and theta.max() > MAX_ANGLE:
-        worst = float(np.atleast_2d(states)[int(np.argmax(theta)), STATE_NAMES.index("theta")])
-        raise InputError(
-            f"{name}: theta = {worst:.6g} rad is beyond {MAX_ANGLE:g} rad, where float64 no longer "
-            "resolves the angle; wrap it into [-pi, pi) first (pendulum.wrap_angle)"
-        )
+def check_angles(states: np.ndarray, name: str = "x0", plant: Plant | None = None) -> None:
+    """ValueError naming ``name`` if an initial angle of the (n,) or (B, n) states is beyond :data:`MAX_ANGLE`
+    (the one check of simulate and simulate_batch; ``plant``: whose angles, default the cart-pole's theta)."""
+    names = STATE_NAMES if plant is None else plant.state_names
+    angles = ("theta",) if plant is None else plant.angles
+    rows = np.atleast_2d(states)
+    for angle in angles:
+        column = np.abs(rows[:, names.index(angle)])
+        if column.size and column.max() > MAX_ANGLE:
+            worst = float(rows[int(np.argmax(column)), names.index(angle)])
+            raise InputError(
+                f"{name}: {angle} = {worst:.6g} rad is beyond {MAX_ANGLE:g} rad, where float64 no longer "
+                "resolves the angle; wrap it into [-pi, pi) first (pendulum.wrap_angle)"
+            )
+
+
+def _plant_x0(x0, plant: Plant) -> np.ndarray:
+    """Another plant's initial state: ``plant.state_names`` in order, finite, its angles within MAX_ANGLE."""
+    state = plant.check_state(x0, "x0")
+    check_angles(state, "x0", plant)
+    return state
 
 
 def _x0(x0) -> np.ndarray:
@@ -406,9 +468,8 @@ def force_along(force: ca.Function, states: np.ndarray, gains: np.ndarray, plant
                 (v,) = evaluate_function(force, rows, gains[a], plants[a])
                 u[a, start : start + rows.shape[0]] = v.reshape(-1)
         else:
-            (v,) = evaluate_function(
-                force, states[a:b].reshape(-1, _N), np.repeat(gains[a:b], n, axis=0), np.repeat(plants[a:b], n, axis=0)
-            )
+            rows = states[a:b].reshape(-1, states.shape[-1])
+            (v,) = evaluate_function(force, rows, np.repeat(gains[a:b], n, axis=0), np.repeat(plants[a:b], n, axis=0))
             u[a:b] = v.reshape(b - a, n)
     return u
 
@@ -529,21 +590,25 @@ def simulate(
     ('off-track', 0.2574, 0.5)
     """
     chosen = default_method() if method is None else method_named(method)
-    params, controller = check_params(params), check_controller(controller)
+    controller = check_controller(controller)
+    owner = check_plants_match(controller, params)
+    terms = _terms(owner)
+    roles = terms.get("roles")
     if not isinstance(tolerance, Tolerance):
         raise InputTypeError(f"tolerance must be a pendulum.Tolerance, got {type(tolerance).__name__}")
-    state0 = _x0(x0)
+    state0 = _x0(x0) if roles is None else _plant_x0(x0, owner)
     t_final = positive("simulate", "t_final", t_final)
     n_points = _n_points(n_points)
     u_max = check_force_limit(u_max)
     x_max = check_track_limit(x_max)
-    if x_max is not None and abs(state0[0]) > x_max:
-        raise InputError(f"x0: the cart starts off the track, |x| = {abs(state0[0]):g} m > x_max = {x_max:g} m")
+    if x_max is not None and abs(state0[track := owner.roles.track]) > x_max:
+        what = "the cart starts off the track, |x|" if roles is None else f"|{owner.track}|"
+        raise InputError(f"x0: {what} = {abs(state0[track]):g} > x_max = {x_max:g}")
     settings = chosen.settings("simulate", rtol=rtol, atol=atol, max_steps=max_steps, dt=dt)
     loop = closed_loop_of(controller, u_max=u_max)
     gains, plant = np.asarray(controller.vector(), dtype=float), params.vector()
     t, t_out = output_times(t_final, n_points)
-    states = np.empty((n_points, _N))
+    states = np.empty((n_points, state0.size))
     states[0] = state0
     x_ref = float(controller.x_ref)
     runs = Runs(
@@ -554,7 +619,7 @@ def simulate(
         chosen, runs, settings, states[1:][None], defaulted=method is None, owner="simulate"
     )
     code, t_reached, final = str(outcome.code[0]), float(outcome.t_reached[0]), outcome.final[0]
-    status = status_of(code, final, x_ref, tolerance)
+    status = status_of(code, final, x_ref, tolerance, roles)
     if inaccurate[0] and status in ("converged", "unsettled"):
         status = "inaccurate"
     info = {key: int(value[0]) for key, value in outcome.stats.items()}
@@ -573,13 +638,13 @@ def simulate(
         info["max_steps"] = settings.max_steps
     if outcome.detail is not None and outcome.detail[0] is not None:
         info["detail"] = outcome.detail[0]
-    diagnosis = _diagnosis(chosen, code, outcome, runs, final, t_reached)
+    diagnosis = _diagnosis(chosen, code, outcome, runs, final, t_reached, roles=roles)
     if diagnosis is not None:
         info["diagnosis"] = diagnosis
     detail = None if outcome.detail is None else outcome.detail[0]
     message = lambda: status_message(  # noqa: E731  (when read)
         status, code, t_reached=t_reached, t_final=t_final, final=final, x_ref=x_ref, tolerance=tolerance,
-        method=chosen.name, max_steps=settings.max_steps, x_max=x_max, diagnosis=diagnosis, detail=detail,
+        method=chosen.name, max_steps=settings.max_steps, x_max=x_max, diagnosis=diagnosis, detail=detail, **terms,
     )  # fmt: skip
     # The force is evaluated when read, from the states: they are read-only, so that it cannot disagree with them.
     states.flags.writeable = False
@@ -595,7 +660,10 @@ def simulate(
     )  # fmt: skip
 
 
-def _diagnosis(method: Method, code: str, outcome, runs: Runs, final: np.ndarray, t_reached: float, i: int = 0):
+def _diagnosis(
+    method: Method, code: str, outcome, runs: Runs, final: np.ndarray, t_reached: float, i: int = 0,
+    roles: Roles | None = None,
+):  # fmt: skip
     """Why run ``i`` used up its steps (see :func:`pendulum.simulation._status.diagnose`), from the closed loop's
     Jacobian where it stopped; None for any other stop."""
     if code != "max_steps":
@@ -604,17 +672,20 @@ def _diagnosis(method: Method, code: str, outcome, runs: Runs, final: np.ndarray
     with np.errstate(all="ignore"):
         (jacobian,) = evaluate_function(runs.loop.jacobian, final[None], runs.row("gains", i), runs.row("plants", i))
     steps = float(outcome.stats["nsteps"][i]) if "nsteps" in outcome.stats else math.nan
-    return diagnose(np.asarray(jacobian).reshape(_N, _N), final, t_reached / max(steps, 1.0), not method.implicit)
+    n = final.size
+    explicit = not method.implicit
+    return diagnose(np.asarray(jacobian).reshape(n, n), final, t_reached / max(steps, 1.0), explicit, roles)
 
 
 def _message(
     method: Method, status: str, code: str, outcome, runs: Runs, settings, tolerance: Tolerance,
     x_max: float | None, final: np.ndarray, t_reached: float, i: int = 0, option: str = "",
+    roles: Roles | None = None, track: tuple[str, str] = ("x", "m"),
 ) -> str:  # fmt: skip
     """The message of run ``i`` of a batch (:func:`pendulum.simulation._status.status_message`)."""
     return status_message(
         status, code, t_reached=t_reached, t_final=runs.t_final, final=final, x_ref=float(runs.row("x_ref", i)),
         tolerance=tolerance, method=method.name, max_steps=settings.max_steps, x_max=x_max,
-        diagnosis=_diagnosis(method, code, outcome, runs, final, t_reached, i),
-        detail=None if outcome.detail is None else outcome.detail[i], option=option,
+        diagnosis=_diagnosis(method, code, outcome, runs, final, t_reached, i, roles=roles),
+        detail=None if outcome.detail is None else outcome.detail[i], option=option, roles=roles, track=track,
     )  # fmt: skip

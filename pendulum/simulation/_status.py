@@ -17,7 +17,7 @@ import numpy as np
 
 from pendulum._validate import real_number
 from pendulum.errors import InputError
-from pendulum.model import STATE_NAMES
+from pendulum.model import STATE_NAMES, Roles
 
 __all__ = ["STATUSES", "Tolerance", "status_message", "status_of", "statuses", "wrap_angle"]
 
@@ -49,6 +49,45 @@ _NAMES = np.array(STATUSES)
 _INDEX = {name: i for i, name in enumerate(STATUSES)}
 _IX, _ITHETA, _IXDOT, _ITHETADOT = (STATE_NAMES.index(name) for name in ("x", "theta", "xdot", "thetadot"))
 _TAU = 2 * math.pi
+# The cart-pole's roles: its state is read as it is.
+CARTPOLE_ROLES = Roles(n=4, track=_IX, track_rate=_IXDOT, angles=(_ITHETA,), rates=(_ITHETADOT,), upright=(0.0,))
+
+
+def reduced(final, roles: Roles | None):
+    """A plant's state (n,) or states (B, n) read as the cart-pole's ``[x, theta, xdot, thetadot]`` (the
+    statuses' and messages' terms): the track coordinate, the pendulum angle farthest from upright (wrapped,
+    from its upright value), the track rate and the largest pendulum rate.  The cart-pole's state is itself.
+
+    Examples
+    --------
+    >>> import pendulum
+    >>> roles = pendulum.plant("double_cartpole").roles
+    >>> reduced((0.1, 0.2, -0.3, 0.0, 1.0, -2.0), roles)
+    (0.1, -0.3, 0.0, -2.0)
+    """
+    if roles is None or roles == CARTPOLE_ROLES:
+        return final
+    if isinstance(final, tuple):  # one run, in floats
+        deviations = [_wrapped(final[i] - up) for i, up in zip(roles.angles, roles.upright, strict=True)]
+        theta = max(deviations, key=abs) if deviations else 0.0
+        rates = [final[i] for i in roles.rates]
+        thetadot = max(rates, key=abs) if rates else 0.0
+        if not all(map(math.isfinite, final)):
+            theta = math.nan
+        return (final[roles.track], theta, final[roles.track_rate], thetadot)
+    final = np.asarray(final, dtype=float)
+    rows = np.atleast_2d(final)
+    out = np.zeros((rows.shape[0], 4))
+    out[:, 0], out[:, 2] = rows[:, roles.track], rows[:, roles.track_rate]
+    if roles.angles:
+        with np.errstate(invalid="ignore"):
+            deviation = np.mod(rows[:, list(roles.angles)] - np.array(roles.upright) + np.pi, _TAU) - np.pi
+        worst = np.argmax(np.abs(deviation), axis=1)
+        out[:, 1] = np.take_along_axis(deviation, worst[:, None], axis=1)[:, 0]
+        rates = rows[:, list(roles.rates)]
+        out[:, 3] = np.take_along_axis(rates, np.argmax(np.abs(rates), axis=1)[:, None], axis=1)[:, 0]
+    out[~np.isfinite(rows).all(axis=1)] = np.nan  # a non-finite state stays non-finite
+    return out if final.ndim == 2 else out[0]
 
 
 def wrap_angle(theta):
@@ -131,13 +170,22 @@ def _near_and_runaway(x, theta, xdot, thetadot, x_ref, tolerance: Tolerance):
     return near, (ex > tolerance.runaway) | (abs(xdot) > tolerance.runaway)
 
 
-def statuses(codes: np.ndarray, final: np.ndarray, x_ref: np.ndarray, tolerance: Tolerance) -> np.ndarray:
+def _wrapped(angle: float) -> float:
+    """``angle`` in [-pi, pi): itself when it is there already (no rounding), else wrapped."""
+    return angle if -math.pi <= angle < math.pi else (angle + math.pi) % _TAU - math.pi
+
+
+def statuses(
+    codes: np.ndarray, final: np.ndarray, x_ref: np.ndarray, tolerance: Tolerance, roles: Roles | None = None
+) -> np.ndarray:
     """The status (B,) of every run, from its stop code (B,) and final state (B, 4).
 
     A run that reached ``t_final`` (code ``"ok"``) is classified by its final state: non-finite,
     diverged (beyond ``tolerance.runaway``), converged or unsettled; a run that stopped early has the
-    status of its stop code.  ``"inaccurate"`` is the caller's (it depends on the settings).
+    status of its stop code.  ``"inaccurate"`` is the caller's (it depends on the settings).  ``roles``: the
+    plant's (see :func:`reduced`; default the cart-pole's).
     """
+    final = reduced(final, roles)
     finite = np.isfinite(final).all(axis=1)
     safe = np.where(finite[:, None], final, 0.0)  # (a non-finite row is classified below; no warnings from it)
     near, runaway = _near_and_runaway(
@@ -153,7 +201,9 @@ def statuses(codes: np.ndarray, final: np.ndarray, x_ref: np.ndarray, tolerance:
     return _NAMES[index]
 
 
-def status_of(code: str, final: tuple[float, ...], x_ref: float, tolerance: Tolerance) -> str:
+def status_of(
+    code: str, final: tuple[float, ...], x_ref: float, tolerance: Tolerance, roles: Roles | None = None
+) -> str:
     """The status of one run (:func:`statuses` for a batch of one, in floats: a run of ``simulate`` pays
     microseconds, not the tens that numpy takes on arrays of one row).
 
@@ -166,6 +216,7 @@ def status_of(code: str, final: tuple[float, ...], x_ref: float, tolerance: Tole
     """
     if code != "ok":
         return _STOPPED[code]
+    final = reduced(final, roles)
     x, theta, xdot, thetadot = final[_IX], final[_ITHETA], final[_IXDOT], final[_ITHETADOT]
     if not (math.isfinite(x) and math.isfinite(theta) and math.isfinite(xdot) and math.isfinite(thetadot)):
         return "non-finite"
@@ -188,10 +239,15 @@ def status_message(
     diagnosis: str | None = None,
     detail: str | None = None,
     option: str = "",
+    roles: Roles | None = None,
+    track: tuple[str, str] = ("x", "m"),
 ) -> str:
     """One sentence on how a run ended, with the remedy that fits (``diagnosis``: why ``max_steps`` ran out,
     ``"stiff"``, ``"blow-up"`` or None; ``detail``: the solver's own words, for CVODES; ``option``: ``""`` to name
-    the remedies' settings as the API does, ``"--"`` as the command line does)."""
+    the remedies' settings as the API does, ``"--"`` as the command line does; ``roles`` and ``track``, the
+    plant's roles and the name and unit of its track coordinate, default the cart-pole's)."""
+    final = reduced(final, roles)
+    x, unit = track
 
     def name(setting: str) -> str:
         return f"{option}{setting.replace('_', '-')}" if option else setting
@@ -203,24 +259,28 @@ def status_message(
 
     at = f"at t = {t_reached:.6g} s of {t_final:g} s"
     if status == "converged":
-        return f"converged: upright within the tolerances at x_ref = {x_ref:g} m at t = {t_final:g} s"
+        return f"converged: upright within the tolerances at x_ref = {x_ref:g} {unit} at t = {t_final:g} s"
     if status in ("unsettled", "inaccurate"):
         ex, phi = final[_IX] - x_ref, float(wrap_angle(final[_ITHETA]))
-        where = f"|x - x_ref| = {abs(ex):.3g} m, |theta| = {abs(phi):.3g} rad, |xdot| = {abs(final[_IXDOT]):.3g} m/s"
+        where = (
+            f"|{x} - x_ref| = {abs(ex):.3g} {unit}, |theta| = {abs(phi):.3g} rad, "
+            f"|{x}dot| = {abs(final[_IXDOT]):.3g} {unit}/s"
+        )
         text = f"reached t = {t_final:g} s, not within the tolerances of upright at x_ref ({where})"
         if status == "inaccurate":
             return "inaccurate: made at settings that cannot give a meaningful result (see the warnings); " + text
         return "unsettled: " + text
     if status == "diverged":
         ex, xdot = abs(final[_IX] - x_ref), abs(final[_IXDOT])
-        what = f"|x - x_ref| = {ex:.3g} m" if ex > tolerance.runaway else f"|xdot| = {xdot:.3g} m/s"
+        what = f"|{x} - x_ref| = {ex:.3g} {unit}" if ex > tolerance.runaway else f"|{x}dot| = {xdot:.3g} {unit}/s"
         return (
             f"diverged: {what} beyond the runaway bound {tolerance.runaway:g} {at} (Tolerance.runaway); "
             "the controller does not bring this run back: try other gains or initial state"
         )
     if status == "off-track":
-        limit = "" if x_max is None else f" = {x_max:g} m"
-        return f"off-track: the cart reached the edge of the track, |x| = x_max{limit}, {at}"
+        limit = "" if x_max is None else f" = {x_max:g} {unit}"
+        edge = "the cart reached the edge of the track" if x == "x" else f"{x} reached the edge of its range"
+        return f"off-track: {edge}, |{x}| = x_max{limit}, {at}"
     if status == "non-finite":
         return (
             f"non-finite: the state or its derivative became NaN or inf {at}; "
@@ -252,12 +312,15 @@ def status_message(
     )
 
 
-def diagnose(jacobian: np.ndarray | None, final: np.ndarray, h_mean: float, explicit: bool) -> str | None:
+def diagnose(
+    jacobian: np.ndarray | None, final: np.ndarray, h_mean: float, explicit: bool, roles: Roles | None = None
+) -> str | None:
     """Why a run ran out of steps: ``"blow-up"`` (the state is huge), ``"stiff"`` (an explicit method whose
     mean step sits near its stability limit on the closed loop's fastest decaying mode), or None (neither: it needed
     more steps for accuracy).
 
     ``jacobian`` is the closed loop's (4, 4) Jacobian at the final state (None if unknown)."""
+    final = reduced(final, roles)
     if not np.isfinite(final).all() or abs(final[_ITHETADOT]) > 1e4 or abs(final[_IXDOT]) > 1e4:
         return "blow-up"
     if explicit and jacobian is not None and np.isfinite(jacobian).all() and math.isfinite(h_mean):

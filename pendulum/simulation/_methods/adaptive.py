@@ -101,13 +101,13 @@ class Adaptive(Method):
         # these are the steps the run took.  Every accepted step gives its 8 dense-output samples.
         compiler = _adaptive._compiler_for(self.name)
         capacity = (settings.max_steps + 1) * _SAMPLES_PER_STEP
-        scratch = np.empty((1, runs.t_out.size, _adaptive._NX))
+        scratch = np.empty((1, runs.t_out.size, runs.loop.n_states))
         result = self._one(
             runs, settings, compiler, i, scratch, trace_capacity=capacity, trace_samples=_SAMPLES_PER_STEP
         )
         trace = result.trace
         t = np.concatenate([[0.0], trace[:, 0]])
-        states = np.concatenate([runs.row("x0", i)[None, :], trace[:, 1 : 1 + _adaptive._NX]])
+        states = np.concatenate([runs.row("x0", i)[None, :], trace[:, 1 : 1 + runs.loop.n_states]])
         if result.status != "ok" and math.isfinite(result.t_reached):
             keep = t <= result.t_reached  # an early stop: samples up to the event, then the event
             t, states = np.append(t[keep], result.t_reached), np.concatenate([states[keep], [result.final]])

@@ -15,8 +15,6 @@ from pendulum.simulation._methods._base import Method, Outcome, Runs, Settings
 
 __all__ = ["CVODES"]
 
-_N = 4
-
 
 class _Failed(Exception):
     """A CVODES run that stopped: its stop code, the time reached, CVODES' words, and the outputs written."""
@@ -30,7 +28,7 @@ class _Failed(Exception):
 def _cvodes(loop: ClosedLoop, t_final: float, n_points: int, rtol: float, atol: float, max_steps: int) -> ca.Function:
     """CVODES on the composed closed loop with the output grid baked in; one per configuration."""
     k = loop.n_gains
-    x, p = ca.SX.sym("x", _N), ca.SX.sym("p", k + loop.rhs.nnz_in(2))  # p = [gains (k), params]
+    x, p = ca.SX.sym("x", loop.n_states), ca.SX.sym("p", k + loop.rhs.nnz_in(2))  # p = [gains (k), params]
     grid = np.linspace(0.0, t_final, n_points)[1:]
     return ca.integrator(
         "pendulum_cvodes", "cvodes", {"x": x, "p": p, "ode": loop.rhs(x, p[:k], p[k:])}, 0.0, list(grid),
@@ -56,7 +54,7 @@ def _cvodes_span(loop: ClosedLoop, rtol: float, atol: float, max_steps: int) -> 
     So that the track event of a CVODES run can be located inside an output interval by root finding
     over T, with one integrator (a CasADi integrator has its output times built in)."""
     k = loop.n_gains
-    x, p = ca.SX.sym("x", _N), ca.SX.sym("p", k + loop.rhs.nnz_in(2) + 1)  # p = [gains, params, T]
+    x, p = ca.SX.sym("x", loop.n_states), ca.SX.sym("p", k + loop.rhs.nnz_in(2) + 1)  # p = [gains, params, T]
     ode = p[-1] * loop.rhs(x, p[:k], p[k:-1])
     options = _cvodes_options(rtol, atol, max_steps)
     return ca.integrator("pendulum_cvodes_span", "cvodes", {"x": x, "p": p, "ode": ode}, 0.0, 1.0, options)
@@ -74,7 +72,7 @@ def _cvodes_chunk(loop: ClosedLoop, outputs: int, rtol: float, atol: float, max_
     """CVODES over a span of ``outputs`` equal output intervals of any total length T: the ODE in s = t / T
     on [0, 1], output at s = j / outputs, T the last parameter."""
     k = loop.n_gains
-    x, p = ca.SX.sym("x", _N), ca.SX.sym("p", k + loop.rhs.nnz_in(2) + 1)  # p = [gains, params, T]
+    x, p = ca.SX.sym("x", loop.n_states), ca.SX.sym("p", k + loop.rhs.nnz_in(2) + 1)  # p = [gains, params, T]
     grid = [j / outputs for j in range(1, outputs + 1)]
     ode = p[-1] * loop.rhs(x, p[:k], p[k:-1])
     options = _cvodes_options(rtol, atol, max_steps)
@@ -141,7 +139,8 @@ def _cvodes_track_event(
     :func:`pendulum.simulation._events.first_crossing` (the compiled driver's locator) finds the cart off
     the track holds the event, the state at a fraction of the interval coming from integrating from its
     start for that duration (:func:`_cvodes_span`)."""
-    x, xdot = np.abs(states[:, 0]), np.abs(states[:, 2])
+    roles = loop.plant.roles
+    x, xdot = np.abs(states[:, roles.track]), np.abs(states[:, roles.track_rate])
     h = np.diff(t)
     bound = np.maximum(x[:-1], x[1:]) + 3.0 * 4.0 / 27.0 * h * (xdot[:-1] + xdot[1:])
     suspects = np.flatnonzero((x[1:] > x_max) | (bound >= x_max))
@@ -154,7 +153,7 @@ def _cvodes_track_event(
         def state_at(theta: float, i: int = i) -> np.ndarray:
             return np.asarray(span(x0=states[i], p=np.append(base, theta * h[i]))["xf"]).ravel()
 
-        found = first_crossing(state_at, states[i], states[i + 1], x_max)
+        found = first_crossing(state_at, states[i], states[i + 1], x_max, roles.track)
         if found is not None:
             return float(t[i] + found[0] * h[i]), found[1]
     return None
@@ -176,7 +175,7 @@ class Cvodes(Method):
         batch = runs.batch
         code = np.full(batch, "ok", dtype="<U14")
         t_reached = np.full(batch, runs.t_final)
-        final = np.empty((batch, _N))
+        final = np.empty((batch, runs.loop.n_states))
         stats = {key: np.zeros(batch, dtype=np.int64) for key in ("nsteps", "nfevals", "netfails")}
         detail: list[str | None] = [None] * batch
         t = np.concatenate([[0.0], runs.t_out])

@@ -20,7 +20,6 @@ from pendulum.simulation._methods._base import Method, Outcome, Runs, Settings
 
 __all__ = ["RK4", "RK4_NUMPY", "available_threads", "rk4_grid"]
 
-_N = 4
 
 # Output states (of 4 numbers) per threaded call of the compiled map.
 _MAX_OUTPUTS_PER_CALL = 250_000
@@ -88,23 +87,26 @@ def _rk4_unstable_runs(
     """The runs (B,) whose RK4 step ``h`` is beyond the stability limit of the closed loop near them, and the
     message (None if no run is concerned); see :func:`pendulum.simulation.rk4_unstable`.
 
-    The closed-loop Jacobian is evaluated at every run's initial state and at the upright and hanging
-    states at its x_ref (once per distinct input: a shared plant and gains give two points for the
-    equilibria)."""
+    The closed-loop Jacobian is evaluated at every run's initial state and at the plant's equilibria (the
+    cart-pole's upright and hanging states) at its x_ref (once per distinct input: a shared plant and gains
+    give one point per equilibrium)."""
+    n, track = loop.n_states, loop.plant.roles.track
     n_start = 1 if max(states0.shape[0], rows.shape[0], param_rows.shape[0]) == 1 else batch
     n_eq = 1 if max(rows.shape[0], param_rows.shape[0]) == 1 else batch
-    upright = np.zeros((n_eq, _N))
-    upright[:, 0] = np.broadcast_to(x_ref, (n_eq,))
-    hanging = upright.copy()
-    hanging[:, 1] = math.pi
-    points = np.concatenate([np.broadcast_to(states0, (n_start, _N)), upright, hanging])
-    sizes = (n_start, n_eq, n_eq)
-    per_point = [np.concatenate([np.broadcast_to(r, (n, r.shape[1])) for n in sizes]) for r in (rows, param_rows)]
+    equilibria = []
+    for point in loop.plant.equilibria.values():
+        at = np.broadcast_to(point, (n_eq, n)).copy()
+        at[:, track] += np.broadcast_to(x_ref, (n_eq,))
+        equilibria.append(at)
+    points = np.concatenate([np.broadcast_to(states0, (n_start, n)), *equilibria])
+    sizes = (n_start, *(n_eq for _ in equilibria))
+    per_point = [np.concatenate([np.broadcast_to(r, (m, r.shape[1])) for m in sizes]) for r in (rows, param_rows)]
     with np.errstate(all="ignore"):
         (jacobians,) = evaluate_function(loop.jacobian, points, *per_point)
-        bad, largest, fastest = rk4_unstable(jacobians.reshape(-1, _N, _N), h)
-    start, up, down = np.split(bad, [n_start, n_start + n_eq])
-    bad = np.broadcast_to(start, (batch,)) | np.broadcast_to(up | down, (batch,))
+        bad, largest, fastest = rk4_unstable(jacobians.reshape(-1, n, n), h)
+    start, *at_equilibria = np.split(bad, np.cumsum(sizes)[:-1])
+    near = np.logical_or.reduce(at_equilibria)
+    bad = np.broadcast_to(start, (batch,)) | np.broadcast_to(near, (batch,))
     if not bad.any():
         return bad, None
     return bad, (
@@ -142,13 +144,13 @@ def _run_compiled(
     ]
     steps_h = np.full(batch, h)  # every input of a mapped Function has one column per run
     scalars = [steps_h, np.full(batch, x_max)] if track else [steps_h]
-    events = np.empty((batch, compiled._NE)) if track else None
+    events = np.empty((batch, 2 + loop.n_states)) if track else None
     # CasADi builds the (dense) sparsity of a mapped output explicitly, which costs seconds for
     # tens of millions of entries; so long trajectories are mapped in chunks of runs (a loop over
     # chunks, each chunk one threaded call).
     chunk = batch if batch * n_out <= _MAX_OUTPUTS_PER_CALL else max(1, _MAX_OUTPUTS_PER_CALL // n_out)
     contiguous = out.flags.c_contiguous
-    piece = None if contiguous else np.empty((min(chunk, batch), n_out, _N))  # then copied into `out`
+    piece = None if contiguous else np.empty((min(chunk, batch), n_out, loop.n_states))  # then copied into `out`
     for start in range(0, batch, chunk):
         stop = min(batch, start + chunk)
         buffer, run = _mapped(function, stop - start, threads or available_threads()).buffer()
@@ -268,7 +270,7 @@ class Rk4(Method):
                 RuntimeWarning,
                 stacklevel=4,
             )
-        x0_columns = np.broadcast_to(runs.x0.T, (_N, runs.batch))
+        x0_columns = np.broadcast_to(runs.x0.T, (runs.loop.n_states, runs.batch))
         gains, plants = runs.gains.T, runs.plants.T
         if x_max is None:
             compiled.rk4_numpy(runs.loop, x0_columns, gains, plants, h, steps, n_out, out=out)
