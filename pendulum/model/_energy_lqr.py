@@ -20,8 +20,10 @@ import numpy as np
 from pendulum._validate import finite_array, real_number
 from pendulum.errors import InputError
 from pendulum.model._dynamics import OPEN_LOOP_EQUILIBRIA, open_loop_linearization
+from pendulum.model._energy_plant import check_single_pendulum, energy_gain_names, energy_law, upper_triangle
 from pendulum.model._functions import EMITTED_CONTROLLERS, STATE_NAMES, casadi_function
 from pendulum.model._params import Params, check_params
+from pendulum.model._plants import plant_of
 from pendulum.model._weights import input_weight, state_weight
 
 if TYPE_CHECKING:
@@ -40,7 +42,6 @@ LQR_Q.flags.writeable = False
 #: Default LQR input weight, Bryson's rule for a force of about 3.2 N: 1 / (3.16 N)^2 = 0.1 1/N^2.
 LQR_R: float = 0.1
 
-_P_INDEX = tuple((i, j) for i in range(4) for j in range(i, 4))  # upper triangle, row by row: P11, P12, ..., P44
 
 
 def statespace(*, params: Params = Params(), equilibrium: str = "up") -> control.StateSpace:
@@ -97,8 +98,9 @@ def statespace(*, params: Params = Params(), equilibrium: str = "up") -> control
     )
 
 
-def _weights(Q, R) -> tuple[np.ndarray, float]:
-    Q = LQR_Q.copy() if Q is None else state_weight(Q, STATE_NAMES, diagonal=False)
+def _weights(Q, R, names: tuple[str, ...] = STATE_NAMES) -> tuple[np.ndarray, float]:
+    default = LQR_Q.copy() if len(names) == 4 else np.eye(len(names))
+    Q = default if Q is None else state_weight(Q, names, diagonal=False)
     R = (
         LQR_R
         if R is None
@@ -139,10 +141,17 @@ class EnergyLQR:
     The PFL force uses the plant it is simulated on (the ``params`` the
     simulator passes to the law); ``K`` and ``P`` are designed for ``params``.
 
+    **Another plant with one pendulum angle** (the Furuta pendulum): give its params, and the same law
+    is composed in CasADi from that plant's model (:mod:`pendulum.model._energy_plant`): the track
+    coordinate (the arm) takes the place of ``x``, the pump's sign follows the plant's coupling, and
+    ``Q`` (default ``diag(1, 10, 1, 1)`` for four states, else the identity), ``K``, ``P`` are in its
+    state order (:attr:`gain_names`).  Built for the cart-pole that way, it is the emitted law.
+
     Parameters
     ----------
     params : Params
-        The plant the LQR is designed for (default: the paper's).
+        The plant the LQR is designed for (default: the paper's); another plant's params (one pendulum
+        angle) make the controller that plant's.
     Q : array_like, shape (4, 4), optional
         LQR state weight, symmetric positive semidefinite, in the state order
         (default :data:`LQR_Q`, ``diag(1, 10, 1, 1)``).
@@ -190,6 +199,16 @@ class EnergyLQR:
     array([[ -3.162, -59.867,  -5.996, -10.777]])
     >>> ctrl.name, ctrl.x_ref, len(ctrl.vector())
     ('energy_lqr', 0.0, 19)
+
+    The Furuta pendulum from hanging, under a torque limit of 0.1 N m (its energy scale is ~1e-2 J, so
+    ``k_E`` is ~1e4 times the cart-pole's):
+
+    >>> import numpy as np, pendulum
+    >>> furuta = pendulum.plant("furuta")
+    >>> swing = EnergyLQR(params=furuta.Params(), k_E=3e4, R=50.0)
+    >>> run = pendulum.simulate([0, np.pi - 0.01, 0, 0], 15.0, params=furuta.Params(), controller=swing, u_max=0.1)
+    >>> run.status, bool(run.metrics().swing_up_time < 1.0)
+    ('converged', True)
     """
 
     name: ClassVar[str] = "energy_lqr"
@@ -210,8 +229,14 @@ class EnergyLQR:
     ) -> None:
         import control
 
-        self.params = check_params(params)
-        self.Q, self.R = _weights(Q, R)
+        owner = plant_of(params)
+        self.params, self.plant = params, owner
+        self._angle = check_single_pendulum(owner) if owner.name != "cartpole" else STATE_NAMES.index("theta")
+        if owner.name != "cartpole":
+            self.gain_names = energy_gain_names(owner)
+        else:
+            self.params = check_params(params)
+        self.Q, self.R = _weights(Q, R, owner.state_names)
         self.k_E = _positive("k_E", k_E)
         self.k_x = _positive("k_x", k_x, allow_zero=True)
         self.k_v = _positive("k_v", k_v, allow_zero=True)
@@ -222,7 +247,10 @@ class EnergyLQR:
                 f"EnergyLQR.theta_catch must be below pi/2 (the pendulum is uncontrollable at horizontal), "
                 f"got {self.theta_catch!r}"
             )
-        A, B = open_loop_linearization("up", params=self.params)
+        if owner.name == "cartpole":
+            A, B = open_loop_linearization("up", params=self.params)
+        else:
+            A, B = owner.linearize(owner.upright, self.params)
         try:
             with np.errstate(invalid="ignore", over="ignore", divide="ignore"):  # SciPy's solver on extreme weights
                 K, P, _ = control.lqr(A, B, self.Q, self.R)
@@ -238,17 +266,21 @@ class EnergyLQR:
                 f"EnergyLQR: the LQR gain overflows for Q = {self.Q.tolist()}, R = {self.R!r}; "
                 "use weights within a few orders of magnitude of each other"
             )
-        self.K = np.asarray(K, dtype=float).reshape(1, 4)
+        n = owner.n_states
+        self.K = np.asarray(K, dtype=float).reshape(1, n)
         self.P = np.asarray(P, dtype=float)
-        self.rho = float(self.P[1, 1] * self.theta_catch**2)
+        self.rho = float(self.P[self._angle, self._angle] * self.theta_catch**2)
 
     def vector(self) -> np.ndarray:
         """The gains ``[k_E, k_x, k_v, x_ref, K (4), P11, P12, ..., P44 (upper triangle), rho]``."""
-        upper = [self.P[i, j] for i, j in _P_INDEX]
+        upper = [self.P[i, j] for i, j in upper_triangle(self.P.shape[0])]
         return np.array([self.k_E, self.k_x, self.k_v, self.x_ref, *self.K[0], *upper, self.rho], dtype=float)
 
     def law(self) -> ca.Function:
-        """The generated law, ``u_energy_lqr(state, gains, params) -> u``."""
+        """The generated law, ``u_energy_lqr(state, gains, params) -> u`` (another plant's: composed from its
+        model, :func:`pendulum.model._energy_plant.energy_law`)."""
+        if self.plant.name != "cartpole":
+            return energy_law(self.plant)
         return casadi_function("u_energy_lqr")
 
     def with_gains(self, gains) -> EnergyLQR:
@@ -258,23 +290,27 @@ class EnergyLQR:
         this controller's, ``Q`` and ``R`` of the result are None (the vector is
         no longer their LQR).
         """
-        n = len(ENERGY_LQR_GAIN_NAMES)
+        n = len(self.gain_names)
         values = finite_array("gains", gains, f"of shape ({n},)")
         if values.shape != (n,):
-            raise InputError(f"gains must have shape ({n},) ordered {list(ENERGY_LQR_GAIN_NAMES)}, got {values.shape}")
+            raise InputError(f"gains must have shape ({n},) ordered {list(self.gain_names)}, got {values.shape}")
         out = object.__new__(EnergyLQR)
-        out.params = self.params
+        out.params, out.plant, out._angle = self.params, self.plant, self._angle
+        if "gain_names" in self.__dict__:
+            out.gain_names = self.gain_names
+        size = self.K.shape[1]
         out.k_E = _positive("k_E", values[0])
         out.k_x = _positive("k_x", values[1], allow_zero=True)
         out.k_v = _positive("k_v", values[2], allow_zero=True)
         out.x_ref = float(values[3])
-        out.K = values[4:8].reshape(1, 4).copy()
-        P = np.empty((4, 4))
-        for value, (i, j) in zip(values[8:-1], _P_INDEX, strict=True):
+        out.K = values[4 : 4 + size].reshape(1, size).copy()
+        P = np.empty((size, size))
+        for value, (i, j) in zip(values[4 + size : -1], upper_triangle(size), strict=True):
             P[i, j] = P[j, i] = value
         out.P = P
         out.rho = _positive("rho", values[-1])
-        out.theta_catch = math.sqrt(out.rho / P[1, 1]) if P[1, 1] > 0 else math.nan
+        a = self._angle
+        out.theta_catch = math.sqrt(out.rho / P[a, a]) if P[a, a] > 0 else math.nan
         same_design = np.array_equal(out.K, self.K) and np.array_equal(out.P, self.P)
         out.Q, out.R = (self.Q, self.R) if same_design and self.Q is not None else (None, None)
         return out

@@ -145,13 +145,23 @@ class Plant:
         state = ca.SX.sym("state", self.n_states)
         u = ca.SX.sym("u", 1)
         params = ca.SX.sym("params", len(self.parameters))
-        D = self._module.mass_matrix()(state, params)
-        rhs = self._module.forcing()(state, u, params)
+        D = self.mass_matrix_function(state, params)
+        rhs = self.forcing_function(state, u, params)
         qddot = ca.solve(D, rhs)
         return ca.Function(
             f"f_{self.name}", [state, u, params], [ca.vertcat(state[n:], qddot)], ["state", "u", "params"],
             ["state_dot"],
         )  # fmt: skip
+
+    @cached_property
+    def mass_matrix_function(self) -> ca.Function:
+        """``mass_matrix(state, params) -> D``, the generated mass matrix of ``D(q) qddot = forcing``."""
+        return self._module.mass_matrix()
+
+    @cached_property
+    def forcing_function(self) -> ca.Function:
+        """``forcing(state, u, params) -> forcing``, the generated right-hand side of ``D(q) qddot = forcing``."""
+        return self._module.forcing()
 
     @cached_property
     def energy_function(self) -> ca.Function:
