@@ -43,7 +43,6 @@ LQR_Q.flags.writeable = False
 LQR_R: float = 0.1
 
 
-
 def statespace(*, params: Params = Params(), equilibrium: str = "up") -> control.StateSpace:
     """The open-loop linearisation at rest as a ``control.StateSpace`` (python-control).
 
