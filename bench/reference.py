@@ -4,10 +4,11 @@
   accuracy measure of the work-precision benchmark: the largest absolute
   difference from it over all four states and all output times.
 - :func:`final_states` is the final state of each of several runs, for the
-  batch benchmark.  A run whose reference leaves ``RUNAWAY`` (the cart or
-  pendulum running away: it then needs ever smaller steps, up to minutes of
-  DOP853) or needs more than ``MAX_STEPS`` steps gets a row of NaN and is left
-  out of the error statistics.
+  batch benchmarks (any plant's, given its right-hand side).  A run whose
+  reference leaves ``RUNAWAY`` (the cart or pendulum running away: it then
+  needs ever smaller steps, up to minutes of DOP853) or needs more than
+  ``MAX_STEPS`` steps gets a row of NaN and is left out of the error
+  statistics.
 
 The reference's own error, estimated once against DOP853 at rtol = atol =
 1e-14, is about 3e-9 in case 1 (``thetadot``), so errors below ~1e-8 are not
@@ -64,19 +65,23 @@ def error(states) -> float:
     return float(diff.max()) if np.isfinite(diff).all() else math.inf
 
 
-def final_states(x0, t_final: float) -> np.ndarray:
+def final_states(x0, t_final: float, *, rhs=None) -> np.ndarray:
     """DOP853 final states of several runs, one at a time (no cache: call it once and keep the result).
 
     Parameters
     ----------
-    x0 : array_like, shape (B, 4)
+    x0 : array_like, shape (B, n)
         Initial states.
     t_final : float
         End time, s.
+    rhs : callable, optional
+        ``f(t, y)``, the closed loop's right-hand side (default: the cart-pole's under law (9),
+        :func:`bench.peers.scipy_peers.rhs`; the double cart-pole's is
+        :func:`bench.peers.double_cartpole_numba.scipy_rhs`).
 
     Returns
     -------
-    numpy.ndarray, shape (B, 4)
+    numpy.ndarray, shape (B, n)
         States at ``t_final``; NaN rows for runs that run away (see ``RUNAWAY``, ``MAX_STEPS``).
     """
     from scipy.integrate import DOP853
@@ -85,7 +90,7 @@ def final_states(x0, t_final: float) -> np.ndarray:
     out = np.full(x0.shape, np.nan)
     for i, row in enumerate(x0):
         # the stepper itself, not solve_ivp: solve_ivp has no step limit, and a runaway run can take minutes
-        solver = DOP853(scipy_peers.rhs, 0.0, row, t_final, rtol=RTOL, atol=ATOL)
+        solver = DOP853(rhs or scipy_peers.rhs, 0.0, row, t_final, rtol=RTOL, atol=ATOL)
         for _ in range(MAX_STEPS):
             if solver.status != "running" or not np.abs(solver.y).max() <= RUNAWAY:
                 break

@@ -85,6 +85,7 @@ def render(results: dict) -> str:
                 f"{side['runs_per_s_per_thread']:.0f} | {errors['median']:.2g} / {errors['p99']:.2g} |"
             )
         lines.append("")
+    lines += _double_cartpole_lines(results.get("double_cartpole"))
     stability = results.get("stability")
     if stability:
         lines += [
@@ -99,6 +100,45 @@ def render(results: dict) -> str:
     lines += _floor_lines(results)
     lines.append(END)
     return "\n".join(lines)
+
+
+def _double_cartpole_lines(double: dict | None) -> list[str]:
+    """The double cart-pole's batch table (no floor: the ratios are reported, not checked)."""
+    if not double:
+        return []
+    bars = "; ".join(
+        f"{name}: median <= {b['median_bar']:g}, 99th pct <= {b['p99_bar']:g}" for name, b in double["bars"].items()
+    )
+    lines = [
+        f"**Double cart-pole batch** ({double['runs']:,} runs x {double['t_final']:g} s under LQR from x, theta1, "
+        f"theta2 uniform in +-{double['spread']:g}; final states; error = max abs final-state error vs DOP853 at 1e-12 "
+        f"on a {double['reference']['subset']}-run subset, bars {bars}; best of {double['repeats']}; no floor):",
+        "",
+        "| contender | bar | setting | threads | time | runs/s | median / 99th pct error |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    rows = [side for side in double["sides"].values() if "failed" not in side]
+    for side in sorted(rows, key=lambda s: (-s["threads"], s["bar"] or "", s["contender"])):
+        errors = side["errors_vs_dop853"]
+        lines.append(
+            f"| {side['contender']} | {side['bar'] or 'none met'} | {side['setting']} | {side['threads']} | "
+            f"{side['best_s']:.3g} s | {side['runs_per_s']:.3g} | {errors['median']:.2g} / {errors['p99']:.2g} |"
+        )
+    ratios = [
+        f"{label.replace('_', ' ')}, {key.replace('_', ' ')}: {value['best']:.3g}x"
+        for label, table in double["speedups_vs_numba_prange"].items()
+        for key, value in table.items()
+        if value is not None
+    ]
+    first = ", ".join(f"{name.replace('_', ' ')} {_ms(seconds)}" for name, seconds in double["first_calls_s"].items())
+    return [
+        *lines,
+        "",
+        f"Speedups over the numba prange RK4 (its time / ours): {'; '.join(ratios)}.",
+        "",
+        f"First calls (4 runs, new interpreter): {first}.",
+        "",
+    ]
 
 
 def _floor_lines(results: dict) -> list[str]:
