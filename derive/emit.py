@@ -14,7 +14,8 @@ What is emitted:
   ``B_open_<eq>`` at the upright and hanging equilibria;
 - every control law of :data:`derive.controllers.LAWS`: ``u_<name>(state,
   gains, params)``, and for a smooth law its closed-loop Jacobians and
-  characteristic polynomials at its equilibria;
+  characteristic polynomials at its equilibria; a law written for another
+  plant (``ControlLaw.plant``) takes that plant's state and parameters;
 - ``SIGNATURES``: every Function's input names and sizes and output names and
   shapes, and ``CONTROLLERS``: each law's gain names, units and equilibria.
   The runtime reads sizes from these, never from literals.
@@ -32,6 +33,7 @@ import sympy as sp
 
 from derive import closed_loop, model, stability
 from derive.controllers import LAWS, ControlLaw
+from derive.plants._spec import PlantSpec
 from derive.printer import casadi_code
 from derive.symbols import INPUT, PAPER_PLANT, PARAMS, STATE
 
@@ -72,15 +74,33 @@ def header(summary: str) -> str:
     )
 
 
-def _arguments(*names: str, gains: ControlLaw | None = None):
+def _plant_arguments(plant: PlantSpec | None) -> dict:
+    """The state, input and parameter arguments of the paper's cart-pole (None) or of a plant specification."""
+    if plant is None:
+        return PLANT_ARGUMENTS
+    return {
+        "state": (plant.state, "[" + ", ".join(s.name for s in plant.state) + "]"),
+        "u": ((plant.input,), f"[{plant.input.name}], {plant.input_meaning}"),
+        "params": (plant.parameter_symbols, "[" + ", ".join(s.name for s in plant.parameter_symbols) + "]"),
+    }
+
+
+def _arguments(*names: str, law: ControlLaw | None = None):
+    """The named arguments: the gains of ``law`` and the state, input and parameters of its plant (without a law,
+    the paper's cart-pole's)."""
+    plant_arguments = _plant_arguments(None if law is None else law.plant)
     out = []
     for name in names:
         if name == "gains":
-            out.append(("gains", gains.gains, "[" + ", ".join(s.name for s in gains.gains) + "]"))
+            out.append(("gains", law.gains, "[" + ", ".join(s.name for s in law.gains) + "]"))
         else:
-            symbols, doc = PLANT_ARGUMENTS[name]
+            symbols, doc = plant_arguments[name]
             out.append((name, symbols, doc))
     return tuple(out)
+
+
+def _input_meaning(law: ControlLaw) -> str:
+    return "the force on the cart" if law.plant is None else law.plant.input_meaning
 
 
 def plant_specs() -> list[Spec]:
@@ -128,8 +148,8 @@ def controller_specs(law: ControlLaw) -> list[Spec]:
     out = [
         Spec(
             f"u_{law.name}",
-            f"{law.summary}: the force on the cart.",
-            _arguments("state", "gains", "params", gains=law),
+            f"{law.summary}: {_input_meaning(law)}.",
+            _arguments("state", "gains", "params", law=law),
             (("u", sp.Matrix([law.law])),),
         )
     ]
@@ -140,13 +160,13 @@ def controller_specs(law: ControlLaw) -> list[Spec]:
             Spec(
                 f"A_{law.name}_{which}",
                 f"Closed-loop Jacobian of u_{law.name} at its {which} equilibrium.",
-                _arguments("gains", "params", gains=law),
+                _arguments("gains", "params", law=law),
                 (("A", closed_loop.jacobian_at(law, which)),),
             ),
             Spec(
                 f"charpoly_{law.name}_{which}",
                 f"Monic characteristic polynomial of A_{law.name}_{which}: [1, a1, ..., an].",
-                _arguments("gains", "params", gains=law),
+                _arguments("gains", "params", law=law),
                 (("coeffs", sp.Matrix(stability.charpoly(law, which))),),
             ),
         ]
@@ -156,7 +176,7 @@ def controller_specs(law: ControlLaw) -> list[Spec]:
                 Spec(
                     f"charpoly_{law.name}_{which}_affine",
                     f"charpoly_{law.name}_{which} as an affine map of the gains: coeffs = C[:, 0] + C[:, 1:] gains.",
-                    _arguments("params"),
+                    _arguments("params", law=law),
                     (("C", affine),),
                 )
             )
@@ -242,6 +262,7 @@ def controllers_table() -> dict:
     return {
         law.name: {
             "summary": law.summary,
+            "plant": law.plant_name,
             "gains": tuple(s.name for s in law.gains),
             "gain_doc": tuple(law.gain_doc[s.name] for s in law.gains),
             "smooth": law.smooth,
@@ -267,6 +288,8 @@ Argument orders (fixed in derive/symbols.py and each controller's module):
     u      = INPUT_NAMES                  (force on the cart, N)
     params = PARAM_NAMES
     gains  = CONTROLLERS[name]["gains"]   (each controller's own)
+A law written for another plant (CONTROLLERS[name]["plant"] is not "cartpole") takes that plant's state
+and params (generated/plants/<plant>.py: STATE_NAMES, PARAMETERS), and so do its Jacobians and polynomials.
 SIGNATURES gives every Function's inputs (name, size) and outputs (name, rows, cols).
 """
 
@@ -308,22 +331,35 @@ def _condition_set(law: ControlLaw, which: str, assumptions: dict) -> dict:
     }
 
 
+def _forms(law: ControlLaw) -> tuple[tuple[str, dict], ...]:
+    """The forms a law's conditions are emitted in: "general", and for the paper's cart-pole also "paper"."""
+    if law.plant is not None:
+        return (("general", {}),)
+    return (("general", {}), ("paper", {**PAPER_PLANT, **law.paper_assumptions}))
+
+
 def conditions_source() -> str:
     data = {
         law.name: {
             form: {which: _condition_set(law, which, assumptions) for which in law.equilibria}
-            for form, assumptions in (("general", {}), ("paper", {**PAPER_PLANT, **law.paper_assumptions}))
+            for form, assumptions in _forms(law)
         }
         for law in LAWS.values()
         if law.analysed
     }
-    symbols = {law.name: tuple(str(v) for v in PARAMS + law.gains) for law in LAWS.values() if law.analysed}
+    symbols = {
+        law.name: tuple(str(v) for v in _plant_arguments(law.plant)["params"][0] + law.gains)
+        for law in LAWS.values()
+        if law.analysed
+    }
     text = header("symbolic stability conditions")
     text += '''"""Symbolic stability conditions of each smooth closed loop, as emitted by derive/.
 
-``CONDITIONS[controller][form][equilibrium]`` with form "general" (any J, beta)
-or "paper" (beta = 0, J = m l^2/3 and the controller's own simplifications, for
-law (9) c = 0: the assumptions of eq. (11)).  Each holds:
+``CONDITIONS[controller][form][equilibrium]`` with form "general" (any parameter
+values: for law (9) any J, beta) or, for the laws on the paper's cart-pole only,
+"paper" (beta = 0, J = m l^2/3 and the controller's own simplifications, for
+law (9) c = 0: the assumptions of eq. (11)).  A law's plant is
+``functions.CONTROLLERS[controller]["plant"]``.  Each holds:
 
 - ``charpoly``: monic coefficients [1, a1, a2, a3, a4], highest power first;
 - ``hurwitz``: the Routh-Hurwitz conditions, each meaning ``expr > 0``;
@@ -334,8 +370,9 @@ law (9) c = 0: the assumptions of eq. (11)).  Each holds:
   ``gain > t1 + t2 + ...``, each term a [numerator, denominator] pair (see
   derive.stability.delta3_bound_terms), or None;
 
-Strings parse with ``sympy.sympify(text, locals=...)`` over ``SYMBOLS[controller]``
-(``beta`` must be given as a symbol, not SymPy's beta function).
+Strings parse with ``sympy.sympify(text, locals=...)`` over ``SYMBOLS[controller]``,
+the plant's parameters and then the gains (``beta`` must be given as a symbol,
+not SymPy's beta function).
 """
 
 '''

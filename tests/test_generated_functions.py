@@ -13,6 +13,10 @@ ORDERS = {
     "params": "[M, m, l, g, beta, J]",
 }
 SIZES = {"state": 4, "u": 1, "params": 6}
+# A law on the Furuta pendulum takes that plant's state and parameters (derive/plants/furuta.py).
+FURUTA_ORDERS = {"state": "[phi, theta, phidot, thetadot]", "params": "[m_p, l_p, J_p, L_r, J_r, b_r, b_p, g]"}
+FURUTA_SIZES = {"state": 4, "params": 8}
+PLANT_OF = {"unified": "cartpole", "energy_lqr": "cartpole", "furuta_unified": "furuta"}
 # Each controller's gains: law (9) as printed in the paper; the energy-LQR as derive/controllers/energy_lqr.py.
 GAIN_ORDERS = {
     "unified": ["k1", "k2", "k3", "k4", "c", "x_ref"],
@@ -20,12 +24,16 @@ GAIN_ORDERS = {
         *("k_E", "k_x", "k_v", "x_ref", "K_x", "K_theta", "K_xdot", "K_thetadot"),
         *("P11", "P12", "P13", "P14", "P22", "P23", "P24", "P33", "P34", "P44", "rho"),
     ],
+    # the Furuta analogue of law (9), as derive/controllers/furuta_unified.py
+    "furuta_unified": ["k1", "k2", "k3", "k4", "c", "phi_ref"],
 }
 
 
-def _controller_of(name: str) -> str:
-    (owner,) = [law for law in GAIN_ORDERS if name == f"u_{law}" or name.startswith((f"A_{law}_", f"charpoly_{law}_"))]
-    return owner
+def _controller_of(name: str) -> str | None:
+    """The law a Function belongs to, or None for the cart-pole's plant Functions."""
+    owners = [law for law in GAIN_ORDERS if name == f"u_{law}" or name.startswith((f"A_{law}_", f"charpoly_{law}_"))]
+    assert len(owners) <= 1, owners
+    return owners[0] if owners else None
 
 
 def test_the_plant_and_every_controller_are_emitted():
@@ -41,6 +49,7 @@ def test_the_plant_and_every_controller_are_emitted():
     assert plant | law <= set(FUNCTION_NAMES)
     for name, spec in generated.CONTROLLERS.items():
         assert f"u_{name}" in FUNCTION_NAMES
+        assert spec["plant"] == PLANT_OF[name]
         assert [n for n, _ in SIGNATURES[f"u_{name}"]["inputs"]] == ["state", "gains", "params"]
         assert SIGNATURES[f"u_{name}"]["inputs"][1][1] == len(spec["gains"]) == len(spec["gain_doc"])
 
@@ -59,8 +68,12 @@ def test_function_has_named_inputs_and_outputs_and_documented_order(name):
     assert isinstance(fn, ca.Function) and fn.name() == name
     inputs = fn.name_in()
     orders, sizes = dict(ORDERS), dict(SIZES)
+    owner = _controller_of(name)
+    if owner is not None and PLANT_OF[owner] == "furuta":
+        orders.update(FURUTA_ORDERS)
+        sizes.update(FURUTA_SIZES)
     if "gains" in inputs:
-        gains = GAIN_ORDERS[_controller_of(name)]
+        gains = GAIN_ORDERS[owner]
         orders["gains"], sizes["gains"] = "[" + ", ".join(gains) + "]", len(gains)
     assert inputs and all(i in orders for i in inputs)
     assert [fn.size1_in(i) for i in range(fn.n_in())] == [sizes[i] for i in inputs]

@@ -3,7 +3,10 @@
 A :class:`ControlLaw` names its gains (with meaning and unit), gives the law
 as a SymPy expression in the plant's state and parameters and its own gains,
 and, for a smooth law, the named closed-loop equilibria at which derive/
-linearises it.  ``derive/emit.py`` writes, for every law in :data:`LAWS`:
+linearises it.  A law is written for one plant: the paper's cart-pole
+(derive/model.py) unless it names a specification of derive/plants/, whose
+state, parameters and input it then uses (``furuta_unified.py``).
+``derive/emit.py`` writes, for every law in :data:`LAWS`:
 
 - ``u_<name>(state, gains, params) -> u``, always;
 - for a smooth law with equilibria: the closed-loop Jacobians
@@ -16,9 +19,13 @@ Adding a controller is one module here that defines a ``ControlLaw`` and its
 entry in :data:`LAWS`.
 """
 
+from __future__ import annotations
+
 from dataclasses import dataclass, field
 
 import sympy as sp
+
+from derive.plants._spec import PlantSpec
 
 NONSMOOTH = (sp.Piecewise, sp.Max, sp.Min, sp.Abs, sp.sign, sp.Heaviside)
 
@@ -47,6 +54,11 @@ class ControlLaw:
     bound_gain, partial_gain : sympy.Symbol or None
         Delta3 > 0 is reduced to a lower bound on ``bound_gain``, written as
         partial fractions in ``partial_gain`` (see derive.stability.delta3_bound_terms).
+    plant : PlantSpec or None
+        The plant the law is written for: a specification of derive/plants/ (``u`` is then its input, in
+        its state and parameters), or None for the paper's cart-pole of derive/model.py (the default).
+        ``paper_assumptions`` apply to the paper's cart-pole only: a law on another plant is emitted
+        in the general form alone.
     """
 
     name: str
@@ -58,12 +70,20 @@ class ControlLaw:
     paper_assumptions: dict = field(default_factory=dict)
     bound_gain: sp.Symbol | None = None
     partial_gain: sp.Symbol | None = None
+    plant: PlantSpec | None = None
 
     def __post_init__(self) -> None:
         if not self.name.isidentifier():
             raise ValueError(f"controller name {self.name!r} is not an identifier")
         if set(self.gain_doc) != {s.name for s in self.gains}:
             raise ValueError(f"{self.name}: gain_doc must document exactly the gains {self.gains}")
+        if self.plant is not None and self.paper_assumptions:
+            raise ValueError(f"{self.name}: paper_assumptions are the cart-pole's; this law is for {self.plant.name}")
+
+    @property
+    def plant_name(self) -> str:
+        """The name of the plant the law is written for (``pendulum.plant(name)``)."""
+        return "cartpole" if self.plant is None else self.plant.name
 
     @property
     def smooth(self) -> bool:
@@ -80,9 +100,9 @@ class ControlLaw:
 
 
 def _laws() -> tuple[ControlLaw, ...]:
-    from derive.controllers import energy_lqr, unified
+    from derive.controllers import energy_lqr, furuta_unified, unified
 
-    return (unified.UNIFIED, energy_lqr.ENERGY_LQR)
+    return (unified.UNIFIED, energy_lqr.ENERGY_LQR, furuta_unified.FURUTA_UNIFIED)
 
 
 #: Every controller emitted into generated/, by name.

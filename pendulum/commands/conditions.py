@@ -4,7 +4,10 @@ Reads what ``derive/`` emitted (``pendulum.generated.conditions``) and never
 re-derives: SymPy is imported only to parse, substitute and print those
 strings.  ``--params`` substitutes a plant (unspecified values take the
 paper's: M = m = 1, l = 0.3, g = 9.81, beta = 1e-4, J = m l^2/3), ``--gains``
-also evaluates every condition and prints the eigenvalues.
+also evaluates every condition and prints the eigenvalues.  ``--plant`` picks
+the plant, and with it the law whose conditions derive/ emitted for it: law (9)
+on the cart-pole (the default), its analogue :class:`pendulum.FurutaUnified`
+on the Furuta pendulum.
 """
 
 from __future__ import annotations
@@ -12,15 +15,71 @@ from __future__ import annotations
 import argparse
 import json
 import re
+from dataclasses import dataclass
 
 from pendulum.commands._options import parse_assignments
 from pendulum.errors import InputError
-from pendulum.model import GAIN_NAMES, PARAM_NAMES
+from pendulum.model import EMITTED_CONTROLLERS, FurutaUnified, Plant, Unified, plant, reference_gain
 
-_WHERE = {
-    "up": "upright equilibrium (theta = 0, x = x_ref, at rest)",
-    "down": "hanging equilibrium (theta = pi, x = x_ref, at rest)",
-}
+#: The controller class of each law whose conditions derive/ emits (``--gains`` builds it).
+_CONTROLLER_CLASSES = {"unified": Unified, "furuta_unified": FurutaUnified}
+
+
+@dataclass(frozen=True)
+class _Law:
+    """The law whose conditions are printed for one plant, and the words the report uses for it."""
+
+    name: str
+    plant: Plant
+    controller: type
+    title: str
+    heading: str
+    general: str
+    others: str
+
+    @property
+    def param_names(self) -> tuple[str, ...]:
+        return tuple(p.name for p in self.plant.parameters)
+
+    @property
+    def linear_gains(self) -> tuple[str, ...]:
+        return tuple(EMITTED_CONTROLLERS[self.name]["linear_gains"])
+
+    def where(self, which: str) -> str:
+        """``upright equilibrium (theta = 0, x = x_ref, at rest)`` in the plant's names."""
+        angle = self.plant.state_names[self.plant.roles.angles[0]]
+        reference = reference_gain(self.controller())
+        at = "upright equilibrium ({} = 0" if which == "up" else "hanging equilibrium ({} = pi"
+        return at.format(angle) + f", {self.plant.track} = {reference}, at rest)"
+
+
+def _law(plant_name: str) -> _Law:
+    """The analysed law of ``--plant`` (an InputError names the plants that have one)."""
+    try:
+        chosen = plant(plant_name)
+    except InputError as error:
+        raise InputError(f"--plant: {error}") from None
+    analysed = [name for name, spec in EMITTED_CONTROLLERS.items() if spec["equilibria"]]
+    laws = [name for name in analysed if EMITTED_CONTROLLERS[name]["plant"] == chosen.name]
+    if not laws or laws[0] not in _CONTROLLER_CLASSES:
+        having = ", ".join(sorted({EMITTED_CONTROLLERS[name]["plant"] for name in analysed}))
+        raise InputError(
+            f"--plant: derive/ emits no stability conditions for the {chosen.name!r} plant; it does for {having}"
+        )
+    name = laws[0]
+    if name == "unified":  # the paper's law, in the paper's words
+        title = "Stability conditions of the unified closed loop, law (9), linearised as in eq. (11)."
+        return _Law(name, chosen, Unified, title, "Stability conditions of the unified closed loop", "any J and beta",
+                    "the paper's")  # fmt: skip
+    summary = EMITTED_CONTROLLERS[name]["summary"]  # "The Furuta analogue of law (9), tau = ..."
+    described, controller = summary[0].lower() + summary[1:], _CONTROLLER_CLASSES[name]
+    return _Law(
+        name, chosen, controller, f"Stability conditions of {described}, linearised at rest.",
+        f"Stability conditions of {described.split(',')[0]}", "any " + ", ".join(p.name for p in chosen.parameters),
+        f"pendulum.{controller.__name__}'s defaults",
+    )  # fmt: skip
+
+
 _LABELS = {
     "a1": "a1 > 0",
     "a2": "a2 > 0",
@@ -45,14 +104,21 @@ def register(subparsers) -> None:
         description="Print the characteristic polynomials of the linearised closed loop at theta = 0 and "
         "theta = pi, their Descartes sign patterns and the Routh-Hurwitz conditions reduced to bounds on "
         "the gains, as emitted by derive/.  --params substitutes a plant (unspecified values: the paper's, "
-        "beta = 1e-4, J = m l^2/3); --gains also evaluates each condition and prints the eigenvalues.",
+        "beta = 1e-4, J = m l^2/3); --gains also evaluates each condition and prints the eigenvalues.  "
+        "--plant furuta prints those of the Furuta analogue of law (9) (pendulum.FurutaUnified).",
+    )
+    parser.add_argument(
+        "--plant",
+        default="cartpole",
+        help="the plant, and with it the law: cartpole (law (9), the default) or furuta (pendulum.FurutaUnified)",
     )
     parser.add_argument("--equilibrium", choices=("up", "down", "both"), default="both")
     parser.add_argument(
         "--form",
         choices=("general", "paper"),
         default="general",
-        help="general: any J and beta (default); paper: beta = 0, c = 0, J = m l^2/3 as in eq. (11)",
+        help="general: any J and beta (default); paper: beta = 0, c = 0, J = m l^2/3 as in eq. (11) "
+        "(the cart-pole only)",
     )
     parser.add_argument("--params", default=None, help="plant, e.g. M=1,m=1,l=0.3,g=9.81 (default: symbolic)")
     parser.add_argument("--gains", default=None, help="gains to evaluate, e.g. k1=2,k2=140,k3=6,k4=60")
@@ -65,37 +131,41 @@ def run(args: argparse.Namespace) -> int:
 
     from pendulum.generated.conditions import CONDITIONS, SYMBOLS
 
-    symbols = {name: sympy.Symbol(name) for name in SYMBOLS["unified"]}
-    given = parse_assignments(args.params, PARAM_NAMES, "--params") if args.params is not None else None
-    gains = parse_assignments(args.gains, GAIN_NAMES[:4], "--gains") if args.gains is not None else None
-    params = _plant(args.form, given, gains)
-    subs = {symbols[name]: value for name, value in zip(PARAM_NAMES, params.vector(), strict=True)} if params else {}
+    law = _law(args.plant)
+    if args.form not in CONDITIONS[law.name]:
+        raise InputError(
+            f"--form {args.form}: the {law.plant.name!r} plant's conditions are emitted in the form(s) "
+            f"{', '.join(CONDITIONS[law.name])} only (the paper's simplifications are the cart-pole's)"
+        )
+    symbols = {name: sympy.Symbol(name) for name in SYMBOLS[law.name]}
+    given = parse_assignments(args.params, law.param_names, "--params") if args.params is not None else None
+    gains = parse_assignments(args.gains, law.linear_gains, "--gains") if args.gains is not None else None
+    params = _plant(law, args.form, given, gains)
+    subs = (
+        {symbols[name]: value for name, value in zip(law.param_names, params.vector(), strict=True)} if params else {}
+    )
     which = ("up", "down") if args.equilibrium == "both" else (args.equilibrium,)
-    report = {eq: _analyse(CONDITIONS["unified"][args.form][eq], symbols, subs) for eq in which}
+    report = {eq: _analyse(CONDITIONS[law.name][args.form][eq], symbols, subs) for eq in which}
     if gains is not None:
-        from pendulum import Unified
-
-        controller = Unified(**gains)
+        controller = law.controller(**gains)
         for eq in which:
-            gain_subs = {symbols[k]: getattr(controller, k) for k in GAIN_NAMES[:4]}
-            _evaluate(report[eq], eq, gain_subs, params, controller)
+            gain_subs = {symbols[k]: getattr(controller, k) for k in law.linear_gains}
+            _evaluate(report[eq], eq, gain_subs, params, controller, law)
     render = {"text": _text, "latex": _latex, "json": _json}[args.format]
-    print(render(report, args.form, params, gains))
+    print(render(report, args.form, params, gains, law))
     return 0
 
 
-def _plant(form: str, given: dict | None, gains: dict | None):
-    """The Params to substitute, or None to stay symbolic."""
+def _plant(law: _Law, form: str, given: dict | None, gains: dict | None):
+    """The plant's Params to substitute, or None to stay symbolic."""
     if given is None and gains is None:
         return None
-    from pendulum import Params
-
     given = dict(given or {})
     if form == "paper":
         if {"beta", "J"} & set(given):
             raise InputError("--params: --form paper fixes beta = 0 and J = m l^2/3; drop them or use --form general")
         given["beta"] = 0.0
-    return Params(**given)
+    return law.plant.Params(**given)
 
 
 def _analyse(emitted: dict, symbols: dict, subs: dict) -> dict:
@@ -135,7 +205,7 @@ def _factored(relation):
     return relation
 
 
-def _evaluate(report: dict, which: str, gain_subs: dict, params, controller) -> None:
+def _evaluate(report: dict, which: str, gain_subs: dict, params, controller, law: _Law) -> None:
     import pendulum
 
     values = {name: float(expr.subs(gain_subs)) for name, expr in report["hurwitz"].items()}
@@ -157,7 +227,7 @@ def _evaluate(report: dict, which: str, gain_subs: dict, params, controller) -> 
             gain: _containing(
                 pendulum.admissible_intervals(gain, params=params, controller=controller), getattr(controller, gain)
             )
-            for gain in GAIN_NAMES[:4]
+            for gain in law.linear_gains
         }
 
 
@@ -190,18 +260,32 @@ def _k1_statement(pattern_last) -> str | None:
     return None
 
 
-def _text(report: dict, form: str, params, gains) -> str:
+def _follows(report: dict) -> bool:
+    """Whether :data:`_CONCLUSION` holds: a4 has the sign of k1 upright and of -k1 hanging."""
+    import sympy
+
+    if set(report) != {"up", "down"}:
+        return False
+    k1 = sympy.Symbol("k1")
+    return (
+        sympy.simplify(report["up"]["descartes"][-1] - k1) == 0
+        and sympy.simplify(report["down"]["descartes"][-1] + k1) == 0
+    )
+
+
+def _text(report: dict, form: str, params, gains, law: _Law) -> str:
+    unused = " and ".join(g for g in EMITTED_CONTROLLERS[law.name]["gains"] if g not in law.linear_gains)
     lines = [
-        "Stability conditions of the unified closed loop, law (9), linearised as in eq. (11).",
-        f"form: {form} ({'any J and beta' if form == 'general' else 'beta = 0, c = 0, J = m l^2/3'}); "
-        "c and x_ref do not enter the linearisation at rest.",
-        f"plant: {_plant_text(params)}",
+        law.title,
+        f"form: {form} ({law.general if form == 'general' else 'beta = 0, c = 0, J = m l^2/3'}); "
+        f"{unused} do not enter the linearisation at rest.",
+        f"plant: {_plant_text(params, law)}",
     ]
     if gains is not None:
-        lines.append("gains: " + ", ".join(f"{k}={v:g}" for k, v in gains.items()) + " (others: the paper's)")
+        lines.append("gains: " + ", ".join(f"{k}={v:g}" for k, v in gains.items()) + f" (others: {law.others})")
     for which, rep in report.items():
         evaluation = rep.get("evaluation")
-        lines += ["", f"== {_WHERE[which]}", "characteristic polynomial p(s) = s^4 + a1 s^3 + a2 s^2 + a3 s + a4:"]
+        lines += ["", f"== {law.where(which)}", "characteristic polynomial p(s) = s^4 + a1 s^3 + a2 s^2 + a3 s + a4:"]
         lines += [f"  a{i} = {_short(c)}" for i, c in enumerate(rep["coeffs"][1:], start=1)]
         pattern = ", ".join("+" if p == 1 else f"sign({_short(p)})" for p in rep["descartes"])
         lines.append(f"Descartes sign pattern (s^4 ... s^0): [{pattern}]")
@@ -235,7 +319,7 @@ def _text(report: dict, form: str, params, gains) -> str:
                 for gain, interval in evaluation["intervals"].items():
                     if interval:
                         lines.append(f"  {gain} alone may range over ({interval[0]:.6g}, {interval[1]:.6g})")
-    if set(report) == {"up", "down"}:
+    if _follows(report):
         lines += ["", "What follows: " + _CONCLUSION]
     return "\n".join(lines)
 
@@ -272,13 +356,25 @@ def _latex_text(text: str) -> str:
     )
 
 
-def _plant_text(params) -> str:
+def _plant_text(params, law: _Law) -> str:
     if params is None:
-        return "symbolic (M, m, l, g, beta, J)"
-    return ", ".join(f"{name}={value:g}" for name, value in zip(PARAM_NAMES, params.vector(), strict=True))
+        return f"symbolic ({', '.join(law.param_names)})"
+    return ", ".join(f"{name}={value:g}" for name, value in zip(law.param_names, params.vector(), strict=True))
 
 
-def _json(report: dict, form: str, params, gains) -> str:
+def _latex_plant(params, law: _Law) -> str:
+    """The plant in LaTeX: the cart-pole's as it always was, another plant's names in math mode (``m_{p}``)."""
+    import sympy
+
+    if law.plant.name == "cartpole":
+        return _plant_text(params, law).replace("beta", r"$\beta$")
+    names = [sympy.latex(sympy.Symbol(name)) for name in law.param_names]
+    if params is None:
+        return f"symbolic ({', '.join(f'${name}$' for name in names)})"
+    return ", ".join(f"${name} = {value:g}$" for name, value in zip(names, params.vector(), strict=True))
+
+
+def _json(report: dict, form: str, params, gains, law: _Law) -> str:
     out = {}
     for which, rep in report.items():
         out[which] = {
@@ -291,10 +387,8 @@ def _json(report: dict, form: str, params, gains) -> str:
     return json.dumps(out, indent=2)
 
 
-def _latex(report: dict, form: str, params, gains) -> str:
+def _latex(report: dict, form: str, params, gains, law: _Law) -> str:
     import sympy
-
-    beta = r"$\beta$"
 
     def tex(expr) -> str:
         return sympy.latex(sympy.N(expr, 6) if expr.atoms(sympy.Float) else expr)
@@ -304,8 +398,8 @@ def _latex(report: dict, form: str, params, gains) -> str:
         r"\usepackage{amsmath}",
         r"\allowdisplaybreaks",
         r"\begin{document}",
-        r"\section*{Stability conditions of the unified closed loop}",
-        f"Form: {form}. Plant: {_plant_text(params).replace('beta', beta)}.",
+        rf"\section*{{{law.heading}}}",
+        f"Form: {form}. Plant: {_latex_plant(params, law)}.",
     ]
     for which, rep in report.items():
         theta = "0" if which == "up" else r"\pi"
@@ -341,7 +435,7 @@ def _latex(report: dict, form: str, params, gains) -> str:
             body.append(r"\par " + _latex_text(statement))
         if "evaluation" in rep:
             body += _latex_evaluation(rep["evaluation"])
-    if set(report) == {"up", "down"}:
+    if _follows(report):
         body.append(r"\paragraph{What follows.} " + _latex_text(_CONCLUSION))
     body.append(r"\end{document}")
     return "\n".join(body)

@@ -4,8 +4,9 @@ Controllers implement one protocol (:class:`Controller`; see
 ``pendulum/model/_controllers.py``): a name, gain names, the gains as a
 vector, the CasADi law ``(state, gains, params) -> u``, a way to swap the
 gains, the commanded cart position and the name of its emitted analysis.
-:class:`Unified` is law (9); :class:`EnergyLQR` the energy swing-up with an LQR catch (the
-standard alternative); :class:`CasadiController` wraps a law of your own.
+:class:`Unified` is law (9); :class:`FurutaUnified` its analogue on the Furuta pendulum;
+:class:`EnergyLQR` the energy swing-up with an LQR catch (the standard alternative);
+:class:`CasadiController` wraps a law of your own.
 """
 
 from pendulum.model._closed_loop import ClosedLoop, closed_loop_of
@@ -16,11 +17,14 @@ from pendulum.model._controllers import (  # noqa: F401
     CasadiController,
     Controller,
     LinearFeedback,
+    SampledController,
     Unified,
     check_controller,
     check_plants_match,
     controller_plant,
     gain_rows,
+    is_sampled_only,
+    reference_gain,
     x_refs,
 )
 from pendulum.model._dynamics import (
@@ -47,17 +51,20 @@ from pendulum.model._functions import (  # noqa: F401
     function_key,
     numpy_expressions,
 )
+from pendulum.model._furuta_unified import FURUTA_GAIN_NAMES, FurutaUnified
 from pendulum.model._lqr import LQR
 from pendulum.model._params import Params, check_params, plant_rows  # noqa: F401
 from pendulum.model._plant import Parameter, Plant, Roles
 from pendulum.model._plants import load_plant, plant, plant_of, plants  # noqa: F401
 
 # Imported above but not in __all__ (checks and helpers the other subpackages share, not the public API):
-# check_controller, x_refs, NUMPY_OPS, function_key, check_params, plant_rows, plant_of.
+# check_controller, is_sampled_only, reference_gain, x_refs, NUMPY_OPS, function_key, check_params, plant_rows,
+# plant_of.
 __all__ = [
     "EMITTED_CONTROLLERS",
     "ENERGY_LQR_GAIN_NAMES",
     "FUNCTION_NAMES",
+    "FURUTA_GAIN_NAMES",
     "GAIN_NAMES",
     "LQR",
     "LQR_Q",
@@ -70,11 +77,13 @@ __all__ = [
     "ClosedLoop",
     "Controller",
     "EnergyLQR",
+    "FurutaUnified",
     "LinearFeedback",
     "Parameter",
     "Params",
     "Plant",
     "Roles",
+    "SampledController",
     "Unified",
     "casadi_function",
     "closed_loop",

@@ -15,8 +15,9 @@ A controller is anything with these members (checked by :func:`check_controller`
     The same law with another gain vector (used to rebuild per-run controllers).
 ``x_ref`` : float
     The commanded cart position, m, that metrics and run statuses measure
-    against.  Where one of the gains is named ``"x_ref"``, per-run gain rows
-    carry it in that column.
+    against.  Where one of the gains is named ``"x_ref"`` (or after the plant's
+    track coordinate, ``"<track>_ref"``: ``"phi_ref"`` on the Furuta pendulum),
+    per-run gain rows carry it in that column (:func:`reference_gain`).
 ``emitted`` : str or None
     The name under which derive/ emitted this law's closed-loop linearisation
     (``A_<emitted>_up``, ``charpoly_<emitted>_up``, ...); None for a law with
@@ -53,11 +54,14 @@ __all__ = [
     "CasadiController",
     "Controller",
     "LinearFeedback",
+    "SampledController",
     "Unified",
     "check_controller",
     "check_plants_match",
     "controller_plant",
     "gain_rows",
+    "is_sampled_only",
+    "reference_gain",
     "x_refs",
 ]
 
@@ -86,6 +90,36 @@ class Controller(Protocol):
     def law(self) -> ca.Function: ...
 
     def with_gains(self, gains) -> Controller: ...
+
+
+@runtime_checkable
+class SampledController(Protocol):
+    """A controller that is asked at sample times only: ``sample(t, state) -> u`` (trajectory LQR, MPC).
+
+    It needs the time, or solves a problem at each sample, so it has no CasADi law and runs only in a
+    sampled-data loop (``simulate(..., sample_time=dt)``), which holds its input between samples.  Besides
+    ``sample`` it names itself (``name``), its plant (``plant``, a :class:`Plant`) and the commanded value of
+    the plant's track coordinate (``x_ref``) that statuses and metrics measure against.
+
+    Examples
+    --------
+    >>> class Hold:
+    ...     name, x_ref = "hold", 0.0
+    ...     def sample(self, t, state):
+    ...         return 0.0
+    >>> isinstance(Hold(), SampledController), isinstance(Unified(), SampledController)
+    (True, False)
+    """
+
+    name: str
+    x_ref: float
+
+    def sample(self, t: float, state: np.ndarray) -> float: ...
+
+
+def is_sampled_only(value: object) -> bool:
+    """Whether ``value`` is a :class:`SampledController` and not a :class:`Controller` (it has no law)."""
+    return isinstance(value, SampledController) and not isinstance(value, Controller)
 
 
 def check_controller(value: object, name: str = "controller") -> Controller:
@@ -168,6 +202,24 @@ def _cartpole() -> Plant:
 
 
 _CARTPOLE_PLANT: Plant | None = None
+
+
+def reference_gain(controller: Controller) -> str | None:
+    """The name of the gain that holds the commanded track coordinate, or None where no gain does.
+
+    ``"x_ref"``, else the plant's track coordinate followed by ``_ref`` (``"phi_ref"`` for a law on the Furuta
+    pendulum, whose track is its arm angle).
+
+    Examples
+    --------
+    >>> reference_gain(Unified())
+    'x_ref'
+    """
+    names = controller.gain_names
+    if "x_ref" in names:
+        return "x_ref"
+    own = f"{controller_plant(controller).track}_ref"
+    return own if own in names else None
 
 
 def check_plants_match(controller: Controller, params) -> Plant:
@@ -271,9 +323,10 @@ class CasadiController:
         The k gain values.
     gain_names : sequence of str, optional
         Names of the gains (default ``gain0, gain1, ...``).  A gain named
-        ``"x_ref"`` is taken as the commanded cart position.
+        ``"x_ref"`` (or ``"<track>_ref"`` after the plant's track coordinate,
+        e.g. ``"phi_ref"``) is taken as the commanded cart position.
     x_ref : float, optional
-        Commanded cart position, m, when no gain is named ``"x_ref"`` (default 0).
+        Commanded cart position, m, when no gain is so named (default 0).
     name : str, optional
         Identifier of the law (default: the Function's name).
     plant : Plant or str, optional
@@ -338,8 +391,10 @@ class CasadiController:
         names = tuple(f"gain{i}" for i in range(values.size)) if gain_names is None else tuple(gain_names)
         if len(names) != values.size or len(set(names)) != len(names) or not all(isinstance(n, str) for n in names):
             raise InputError(f"gain_names must be {values.size} distinct strings, got {gain_names!r}")
-        if x_ref is not None and "x_ref" in names:
-            raise InputError("x_ref is one of the gains; give it there, not as x_ref=")
+        reference = "x_ref" if "x_ref" in names else f"{owner.track}_ref" if f"{owner.track}_ref" in names else None
+        if x_ref is not None and reference is not None:
+            raise InputError(f"{reference} is one of the gains; give it there, not as x_ref=")
+        self._reference = reference
         self._function = function
         self._gains = values
         self.plant = owner
@@ -351,9 +406,9 @@ class CasadiController:
 
     @property
     def x_ref(self) -> float:
-        """Commanded cart position, m (the gain named ``x_ref`` where there is one)."""
-        if "x_ref" in self.gain_names:
-            return float(self._gains[self.gain_names.index("x_ref")])
+        """Commanded cart position, m (the gain named ``x_ref`` or ``<track>_ref`` where there is one)."""
+        if self._reference is not None:
+            return float(self._gains[self.gain_names.index(self._reference)])
         return self._x_ref
 
     def vector(self) -> np.ndarray:
@@ -366,7 +421,7 @@ class CasadiController:
 
     def with_gains(self, gains) -> CasadiController:
         """The same law with the gain vector ``gains``."""
-        x_ref = None if "x_ref" in self.gain_names else self._x_ref
+        x_ref = None if self._reference is not None else self._x_ref
         return CasadiController(
             self._function, gains, gain_names=self.gain_names, x_ref=x_ref, name=self.name, plant=self.plant
         )
@@ -507,7 +562,7 @@ def gain_rows(controller: Controller, gains=None, *, complete: bool = True) -> t
 
 
 def x_refs(controller: Controller, rows: np.ndarray) -> np.ndarray:
-    """The commanded cart position of each gain row (B,): its ``x_ref`` column, else ``controller.x_ref``.
+    """The commanded cart position of each gain row (B,): its :func:`reference_gain` column, else ``controller.x_ref``.
 
     Parameters
     ----------
@@ -526,6 +581,7 @@ def x_refs(controller: Controller, rows: np.ndarray) -> np.ndarray:
     [0.5]
     """
     controller = check_controller(controller)
-    if "x_ref" in controller.gain_names:
-        return rows[:, controller.gain_names.index("x_ref")].astype(float)
+    reference = reference_gain(controller)
+    if reference is not None:
+        return rows[:, controller.gain_names.index(reference)].astype(float)
     return np.full(rows.shape[0], float(controller.x_ref))

@@ -49,13 +49,16 @@ def statespace(*, params: Params = Params(), equilibrium: str = "up") -> control
     ``A`` and ``B`` are the emitted ``A_open_<equilibrium>``, ``B_open_<equilibrium>``
     (:func:`pendulum.open_loop_linearization`); the output is the full state
     (``C = I``, ``D = 0``).  States and outputs are named ``x, theta, xdot,
-    thetadot``, the input ``F``.
+    thetadot``, the input ``F``.  Another plant's parameters
+    (``pendulum.plant(name).Params()``) give that plant's linearisation
+    (:meth:`pendulum.Plant.linearize`), named by its state and input.
 
     Parameters
     ----------
     params : Params
-        The plant.
-    equilibrium : {"up", "down"}
+        The plant (the paper's cart-pole, or another plant's parameters).
+    equilibrium : str
+        ``"up"`` or ``"down"``; for another plant, a name of its ``equilibria``.
         Upright (theta = 0) or hanging (theta = pi), at rest with u = 0.
 
     Returns
@@ -80,20 +83,19 @@ def statespace(*, params: Params = Params(), equilibrium: str = "up") -> control
     """
     import control
 
-    params = check_params(params)
-    if equilibrium not in OPEN_LOOP_EQUILIBRIA:
-        raise InputError(f"equilibrium must be one of {', '.join(OPEN_LOOP_EQUILIBRIA)}, got {equilibrium!r}")
-    A, B = open_loop_linearization(equilibrium, params=params)
-    n = len(STATE_NAMES)
+    plant = plant_of(params)
+    if plant.name == "cartpole":
+        params = check_params(params)
+        if equilibrium not in OPEN_LOOP_EQUILIBRIA:
+            raise InputError(f"equilibrium must be one of {', '.join(OPEN_LOOP_EQUILIBRIA)}, got {equilibrium!r}")
+        A, B = open_loop_linearization(equilibrium, params=params)
+        names, input_name, name = STATE_NAMES, "F", f"cart_pole_{equilibrium}"
+    else:
+        A, B = plant.linearize(equilibrium, params)
+        names, input_name, name = plant.state_names, plant.input_name, f"{plant.name}_{equilibrium}"
+    n = len(names)
     return control.StateSpace(
-        A,
-        B,
-        np.eye(n),
-        np.zeros((n, 1)),
-        inputs=["F"],
-        states=list(STATE_NAMES),
-        outputs=list(STATE_NAMES),
-        name=f"cart_pole_{equilibrium}",
+        A, B, np.eye(n), np.zeros((n, 1)), inputs=[input_name], states=list(names), outputs=list(names), name=name
     )
 
 

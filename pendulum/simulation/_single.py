@@ -31,6 +31,7 @@ from pendulum.model import (
     check_plants_match,
     closed_loop_of,
     evaluate_function,
+    is_sampled_only,
     plant_of,
 )
 from pendulum.simulation import _adaptive
@@ -489,6 +490,7 @@ def simulate(
     u_max: float | None = None,
     x_max: float | None = None,
     tolerance: Tolerance = Tolerance(),
+    sample_time: float | None = None,
 ) -> Trajectory:
     """Simulate the pendulum on a cart under a controller (default: the paper's law (9)).
 
@@ -540,6 +542,14 @@ def simulate(
     tolerance : Tolerance
         The thresholds of the run's status: ``"converged"`` within them at ``t_final``; a run beyond
         ``tolerance.runaway`` stops there, ``"diverged"``.
+    sample_time : float, optional
+        A digital controller's period, s (> 0): the controller is sampled at ``t = k sample_time`` and its
+        input held until the next sample (zero-order hold), as on a lab rig.  Any controller can be run
+        so; a controller with a ``sample(t, state)`` method (trajectory LQR, MPC) is asked through it.
+        The plant is integrated by CVODES between the samples and output times (``method`` None or
+        ``"cvodes"``; ``rtol``, ``atol``, ``max_steps`` as for CVODES).  ``Trajectory.u`` is the held input,
+        ``info["samples"]`` the number of samples and ``info["controller_s"]`` the controller's compute
+        time at each.  None (the default): continuous feedback.
 
     Returns
     -------
@@ -590,7 +600,14 @@ def simulate(
     ('off-track', 0.2574, 0.5)
     """
     chosen = default_method() if method is None else method_named(method)
-    controller = check_controller(controller)
+    if is_sampled_only(controller):  # trajectory LQR, MPC: asked at the samples, no law to compose
+        if sample_time is None:
+            raise InputError(
+                f"controller {controller.name!r} is sampled (it has sample(t, state), not a CasADi law): "
+                f"give sample_time=, the period at which it is asked, e.g. sample_time=0.02"
+            )
+    else:
+        controller = check_controller(controller)
     owner = check_plants_match(controller, params)
     terms = _terms(owner)
     roles = terms.get("roles")
@@ -604,6 +621,11 @@ def simulate(
     if x_max is not None and abs(state0[track := owner.roles.track]) > x_max:
         what = "the cart starts off the track, |x|" if roles is None else f"|{owner.track}|"
         raise InputError(f"x0: {what} = {abs(state0[track]):g} > x_max = {x_max:g}")
+    if sample_time is not None:
+        return _simulate_sampled(
+            state0, t_final, params, controller, owner, method, rtol, atol, max_steps, dt, n_points, u_max, x_max,
+            tolerance, sample_time,
+        )  # fmt: skip
     settings = chosen.settings("simulate", rtol=rtol, atol=atol, max_steps=max_steps, dt=dt)
     loop = closed_loop_of(controller, u_max=u_max)
     gains, plant = np.asarray(controller.vector(), dtype=float), params.vector()
@@ -657,6 +679,60 @@ def simulate(
     return Trajectory(
         t=t, states=states, u=u, params=params, controller=controller, method=chosen.name, info=info,
         u_max=u_max, status=status, x_max=x_max, message=message, tolerance=tolerance, samples=samples,
+    )  # fmt: skip
+
+
+def _simulate_sampled(
+    state0, t_final, params, controller, owner, method, rtol, atol, max_steps, dt, n_points, u_max, x_max, tolerance,
+    sample_time,
+) -> Trajectory:  # fmt: skip
+    """A sampled-data run (:mod:`pendulum.simulation._sampled`), as a :class:`Trajectory`."""
+    from pendulum.simulation._sampled import check_sample_time, run_sampled
+
+    if method not in (None, "cvodes"):
+        raise InputError(
+            f"sample_time runs with method='cvodes' (the held input restarts the integrator at every sample), "
+            f"not {method!r}"
+        )
+    if dt is not None:
+        raise InputError("dt is RK4's step; a sampled-data run is integrated by CVODES (set rtol/atol)")
+    sample_time = check_sample_time(sample_time, t_final)
+    chosen = method_named("cvodes")
+    settings = chosen.settings("simulate", rtol=rtol, atol=atol, max_steps=max_steps, dt=None)
+    if is_sampled_only(controller):
+        force, gains = None, np.zeros(0)
+    else:
+        force, gains = closed_loop_of(controller, u_max=u_max).force, np.asarray(controller.vector(), dtype=float)
+    plant = params.vector()
+    t, _ = output_times(t_final, n_points)
+    x_ref = float(controller.x_ref)
+    terms = _terms(owner)
+    run = run_sampled(
+        plant=owner, controller=controller, force=force, gains=gains, params=plant, x0=state0, t=t,
+        sample_time=sample_time, u_max=u_max, x_max=x_max, x_ref=x_ref, runaway=tolerance.runaway,
+        rtol=settings.rtol, atol=settings.atol, max_steps=settings.max_steps,
+    )  # fmt: skip
+    status = status_of(run.code, run.final, x_ref, tolerance, terms.get("roles"))
+    states, u = run.states, run.u
+    if run.code != "ok":
+        keep = int(np.searchsorted(t, run.t_reached, side="left"))
+        t, states = _until_event(t, states, run.t_reached, run.final)
+        u = np.append(u[:keep], u[keep - 1] if keep else math.nan)[: t.size]
+        t.flags.writeable = False
+    states.flags.writeable = False
+    info = {
+        "sample_time": sample_time, "samples": run.samples, "controller_s": run.controller_s,
+        "t_reached": run.t_reached, "stop": run.code, "t_final": t_final, "max_steps": settings.max_steps,
+    }  # fmt: skip
+    if run.detail is not None:
+        info["detail"] = run.detail
+    message = status_message(
+        status, run.code, t_reached=run.t_reached, t_final=t_final, final=run.final, x_ref=x_ref,
+        tolerance=tolerance, method="cvodes", max_steps=settings.max_steps, x_max=x_max, detail=run.detail, **terms,
+    )  # fmt: skip
+    return Trajectory(
+        t=t, states=states, u=u, params=params, controller=controller, method="cvodes", info=info, u_max=u_max,
+        status=status, x_max=x_max, message=message, tolerance=tolerance, samples=None,
     )  # fmt: skip
 
 

@@ -24,13 +24,11 @@ from pendulum.model import (
     Controller,
     Params,
     Unified,
-    check_controller,
-    check_params,
     evaluate,
     gain_rows,
 )
 from pendulum.stability._hurwitz import hurwitz, quartic_determinants, stable_columns
-from pendulum.stability._linearization import coefficient_rows, emitted_name
+from pendulum.stability._linearization import checked, coefficient_rows, emitted_name
 from pendulum.stability._verdict import NONFINITE, UNSURE, YES, verdict_codes
 
 __all__ = ["admissible_intervals", "is_admissible"]
@@ -210,7 +208,7 @@ def is_admissible(gains=None, *, params: Params = Params(), controller: Controll
     >>> is_admissible([[2, 140, 6, 60], [2, 30, 6, 60], [-2, 140, 6, 60]])
     array([ True, False, False])
     """
-    params, controller = check_params(params), check_controller(controller)
+    params, controller = checked(params, controller)
     emitted = emitted_name(controller, "is_admissible")
     rows, batched = gain_rows(controller, gains, complete=False)
     verdict = _verdict(emitted, rows, params.vector(), np.asarray(controller.vector(), dtype=float))
@@ -256,7 +254,7 @@ def admissible_intervals(gain: str, *, params: Params = Params(), controller: Co
     >>> [(round(lo, 3), round(hi, 3)) for lo, hi in admissible_intervals("k1")]
     [(0.0, 11.987)]
     """
-    params, controller = check_params(params), check_controller(controller)
+    params, controller = checked(params, controller)
     emitted = emitted_name(controller, "admissible_intervals")
     varied = EMITTED_CONTROLLERS[emitted]["linear_gains"]
     if gain not in varied:

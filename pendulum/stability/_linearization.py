@@ -12,6 +12,8 @@ Every function takes ``params`` and ``controller`` by keyword, and an optional
 ``gains`` batch (B, j): the first j gains of each run, the rest from
 ``controller`` (:func:`pendulum.model.gain_rows`).  Results carry a leading
 batch axis exactly when a batch was given (in ``gains`` or in the state).
+A controller written for another plant (its ``plant`` member, e.g.
+:class:`pendulum.FurutaUnified`) takes that plant's parameters and state.
 """
 
 from __future__ import annotations
@@ -21,23 +23,35 @@ import numpy as np
 from pendulum._validate import vector_or_batch
 from pendulum.errors import InputError
 from pendulum.model import (
-    STATE_NAMES,
     Controller,
     Params,
     Unified,
     check_controller,
     check_params,
+    check_plants_match,
     closed_loop_of,
+    controller_plant,
     evaluate,
     evaluate_function,
     gain_rows,
     numpy_expressions,
 )
 
-__all__ = ["EQUILIBRIA", "charpoly", "eigenvalues", "emitted_name", "linearize"]
+__all__ = ["EQUILIBRIA", "charpoly", "checked", "eigenvalues", "emitted_name", "linearize"]
 
 #: The named equilibria of law (9), eq. (10): theta = 0 (up) and theta = pi (down), at rest, x = x_ref.
 EQUILIBRIA = ("up", "down")
+
+
+def checked(params, controller) -> tuple:
+    """``(params, controller)`` checked: a cart-pole controller takes a :class:`Params`, and a controller written
+    for another plant that plant's parameters (a TypeError names both plants otherwise)."""
+    owner = getattr(controller, "plant", None)
+    if owner is None or getattr(owner, "name", None) == "cartpole":
+        return check_params(params), check_controller(controller)  # the paper's plant: as it always was
+    controller = check_controller(controller)
+    check_plants_match(controller, params)
+    return params, controller
 
 
 def emitted_name(controller: Controller, what: str) -> str:
@@ -51,12 +65,12 @@ def emitted_name(controller: Controller, what: str) -> str:
     return controller.emitted
 
 
-def _equilibrium(equilibrium) -> str | np.ndarray:
+def _equilibrium(equilibrium, controller: Controller) -> str | np.ndarray:
     if isinstance(equilibrium, str):
         if equilibrium not in EQUILIBRIA:
             raise InputError(f"equilibrium must be 'up', 'down' or a state array, got {equilibrium!r}")
         return equilibrium
-    return vector_or_batch("equilibrium state", equilibrium, len(STATE_NAMES))
+    return vector_or_batch("equilibrium state", equilibrium, controller_plant(controller).n_states)
 
 
 def _finite(values: np.ndarray, what: str) -> np.ndarray:
@@ -113,8 +127,8 @@ def linearize(equilibrium, *, params: Params = Params(), controller: Controller 
     >>> A[3].round(3)   # last row of A_1 in eq. (11) at the paper's gains and plant
     array([  -4.  , -240.76,  -12.  , -120.  ])
     """
-    params, controller = check_params(params), check_controller(controller)
-    where = _equilibrium(equilibrium)
+    params, controller = checked(params, controller)
+    where = _equilibrium(equilibrium, controller)
     rows, batched = gain_rows(controller, gains)
     arg = rows if batched else rows[0]
     if isinstance(where, str):
@@ -159,8 +173,8 @@ def charpoly(equilibrium, *, params: Params = Params(), controller: Controller =
     >>> bool(charpoly("down")[-1] < 0)     # a4 < 0 for k1 > 0: a positive real root
     True
     """
-    params, controller = check_params(params), check_controller(controller)
-    where = _equilibrium(equilibrium)
+    params, controller = checked(params, controller)
+    where = _equilibrium(equilibrium, controller)
     rows, batched = gain_rows(controller, gains)
     if isinstance(where, str):
         name = emitted_name(controller, "a named equilibrium")
