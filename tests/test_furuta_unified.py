@@ -26,6 +26,8 @@ PLANT = pendulum.plant("furuta")
 DEFAULTS = {p.name: p.default for p in PLANT.parameters}
 # The box of docs/scripts/furuta_unified.py's gain search: k1, k2, k3, k4 (c does not enter the linearisation).
 LOW, HIGH = np.array([1e-5, 1e-2, 1e-3, 1e-4]), np.array([1.0, 10.0, 1.0, 1.0])
+# An admissible set that settles the arm within 5 s (the defaults, the search's best swing-up, take longer).
+BALANCING = {"k1": 0.001, "k2": 0.1, "k3": 0.003, "k4": 0.01, "c": 0.0}
 
 
 def law(state, gains) -> float:
@@ -155,7 +157,7 @@ def test_the_k2_interval_starts_where_the_rightmost_upright_eigenvalue_crosses_t
 
 
 def test_balancing_from_near_upright_agrees_with_scipy_on_the_independent_dynamics():
-    controller = pendulum.FurutaUnified(phi_ref=0.3)
+    controller = pendulum.FurutaUnified(**BALANCING, phi_ref=0.3)
     x0 = [0.0, 0.2, 0.0, 0.0]
     t = np.linspace(0.0, 5.0, 51)
     run = pendulum.simulate(x0, 5.0, params=PLANT.Params(), controller=controller, n_points=51, rtol=1e-11,
@@ -170,7 +172,7 @@ def test_balancing_from_near_upright_agrees_with_scipy_on_the_independent_dynami
 
 
 def test_each_runs_phi_ref_column_is_what_its_status_is_measured_against():
-    rows = np.tile(pendulum.FurutaUnified().vector(), (2, 1))
+    rows = np.tile(pendulum.FurutaUnified(**BALANCING).vector(), (2, 1))
     rows[1, 5] = 1.0  # the second run is commanded to phi = 1 rad
     batch = pendulum.simulate_batch([0.0, 0.1, 0.0, 0.0], 8.0, params=PLANT.Params(),
                                     controller=pendulum.FurutaUnified(), gains=rows)  # fmt: skip
@@ -237,3 +239,25 @@ def test_cli_usage_errors_name_the_remedy(capsys, argv, message):
     status, out, err = run_cli(capsys, *argv)
     assert status == 2 and not out
     assert message in err and "Traceback" not in err
+
+
+def test_the_default_gains_swing_up_from_hanging_as_scipy_does_on_the_independent_model():
+    """The finding of docs/findings.rst (*The unified law on a Furuta pendulum*): the defaults, the search's best
+    set, swing the QUBE-Servo 2 up from 0.01 rad off hanging, with about 1.5 N m and two turns of the arm; the
+    first 4 s (the swing-up and the catch, at 2.7 s) agree with DOP853 on the reference model."""
+    controller = pendulum.FurutaUnified()
+    x0 = [0.0, math.pi - 0.01, 0.0, 0.0]
+    run = pendulum.simulate(x0, 20.0, params=PLANT.Params(), controller=controller, n_points=2001, rtol=1e-10,
+                            atol=1e-10)  # fmt: skip
+    assert run.status == "converged", run.message
+    gains = controller.vector()
+    t = run.t[run.t <= 4.0 + 1e-9]
+    done = solve_ivp(lambda _t, s: closed_loop(s, gains, DEFAULTS), (0.0, 4.0), x0, method="DOP853", t_eval=t,
+                     rtol=1e-11, atol=1e-11)  # fmt: skip
+    assert done.success
+    np.testing.assert_allclose(run.states[: t.size], done.y.T, rtol=0, atol=1e-3)  # |phidot| peaks near 64 rad/s
+    assert abs(math.remainder(done.y[1, -1], 2 * math.pi)) < 0.05  # SciPy's run is upright at 4 s too
+    torque = np.array([law(s, gains) for s in done.y.T])
+    assert 1.0 < np.abs(torque).max() < 2.0 and np.abs(done.y[0]).max() > 2 * math.pi
+    # the QUBE-Servo 2's stall torque is about 0.05 N m: clipped there, the same gains do not swing it up
+    assert pendulum.simulate(x0, 20.0, params=PLANT.Params(), controller=controller, u_max=0.05).status != "converged"

@@ -75,11 +75,11 @@ class FurutaUnified:
     gain_names: ClassVar[tuple[str, ...]] = FURUTA_GAIN_NAMES
     emitted: ClassVar[str | None] = "furuta_unified"
 
-    k1: float = 0.001
-    k2: float = 0.1
-    k3: float = 0.003
-    k4: float = 0.01
-    c: float = 0.0
+    k1: float = 0.0009475
+    k2: float = 0.1644
+    k3: float = 0.00373
+    k4: float = 0.03696
+    c: float = 0.0001646
     phi_ref: float = 0.0
 
     def __post_init__(self) -> None:
