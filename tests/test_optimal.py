@@ -102,6 +102,37 @@ def test_the_least_peak_force_over_a_fixed_horizon_and_its_epigraph():
     assert check["max_track_violation"] <= 1e-3 and check["max_state_deviation"] <= 1e-3, check
 
 
+def test_a_warm_start_from_a_solution_or_a_simulated_swing_up_reaches_the_same_least_time(minimum_time):
+    radau = minimum_time["radau"]
+    # from its own solution: the same optimum, in fewer iterations than from the straight line
+    again = swing_up(u_max=20.0, x_max=0.5, intervals=60, initial=radau)
+    assert again.report["success"] and again.t_final == pytest.approx(radau.t_final, rel=1e-6)
+    assert again.report["iterations"] < radau.report["iterations"]
+    # from law (9)'s simulated swing-up (443 N, 2 m of track: far from feasible here), clipped to the limit, over
+    # 1.5 s (it is upright at 1.24 s; from its 2 s run IPOPT takes 266 iterations, and from its 4 s run, with
+    # more than two seconds of balancing in the guess, it finds no solution)
+    run = pendulum.simulate([0.01, math.pi, 0.0, 0.0], 1.5)
+    warmed = swing_up(u_max=20.0, x_max=0.5, intervals=60, initial=run)
+    assert warmed.report["success"], warmed.report
+    check = warmed.verify()
+    assert check["max_input_violation"] <= 1e-6 and check["max_track_violation"] <= 1e-6, check
+    # both are local optima of one non-convex problem: from these two starts, the same one
+    assert warmed.t_final == pytest.approx(radau.t_final, rel=0.01)
+
+
+def test_a_warm_start_of_another_kind_or_plant_is_a_type_error_naming_it():
+    from pendulum.errors import InputTypeError
+
+    with pytest.raises(InputTypeError, match="initial must be an OptimalTrajectory or a pendulum Trajectory"):
+        swing_up(initial=np.zeros((10, 4)))
+    furuta = pendulum.plant("furuta")
+    run = pendulum.simulate(
+        [0.0, 0.1, 0.0, 0.0], 0.5, params=furuta.Params(), controller=pendulum.LQR(params=furuta.Params())
+    )
+    with pytest.raises(InputTypeError, match="initial is a trajectory of the 'furuta' plant"):
+        swing_up(initial=run)
+
+
 def test_bad_requests_name_what_is_wrong():
     with pytest.raises(InputError, match="objective must be one of 'time', 'force', 'effort'"):
         swing_up(objective="speed")

@@ -3,10 +3,12 @@
 :func:`swing_up` solves the least-time, least-force or least-effort manoeuvre of any plant between two
 states at rest, under an input limit and a bound on one coordinate, by orthogonal collocation or multiple
 shooting (:data:`TRANSCRIPTIONS`), and returns an :class:`OptimalTrajectory` whose :meth:`~OptimalTrajectory.verify`
-re-integrates it with CVODES.
+re-integrates it with CVODES; :class:`TrajectoryLQR` tracks it with time-varying LQR and catches it with an LQR
+at the upright.
 """
 
 from pendulum.optimal._swing_up import OBJECTIVES, OptimalTrajectory, swing_up
+from pendulum.optimal._tracking import TrajectoryLQR
 from pendulum.optimal._transcriptions import TRANSCRIPTIONS
 
-__all__ = ["OBJECTIVES", "TRANSCRIPTIONS", "OptimalTrajectory", "swing_up"]
+__all__ = ["OBJECTIVES", "TRANSCRIPTIONS", "OptimalTrajectory", "TrajectoryLQR", "swing_up"]

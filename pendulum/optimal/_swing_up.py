@@ -10,7 +10,7 @@ import casadi as ca
 import numpy as np
 
 from pendulum._validate import limit, real_number
-from pendulum.errors import InputError
+from pendulum.errors import InputError, InputTypeError
 from pendulum.model import plant, plant_of
 from pendulum.optimal._transcriptions import TRANSCRIPTIONS
 
@@ -117,6 +117,7 @@ def swing_up(
     target=None,
     t_guess: float = 2.0,
     t_max: float = 20.0,
+    initial=None,
 ) -> OptimalTrajectory:
     """The optimal swing-up (or any rest-to-rest manoeuvre) of a plant under an input and a track limit.
 
@@ -148,6 +149,12 @@ def swing_up(
         The horizon of the initial guess (a straight line from ``start`` to ``target``, u = 0), s.
     t_max : float
         Upper bound of a free horizon, s.
+    initial : OptimalTrajectory or Trajectory, optional
+        A warm start instead of the straight line: another solution (of a neighbouring problem, say) or a
+        simulated swing-up (:func:`pendulum.simulate` under law (9) or :class:`pendulum.EnergyLQR`), of the
+        same plant.  Its states and input are interpolated onto the transcription's points, and its length
+        is the initial horizon (``t_guess`` is then not used).  The problems are not convex: a good warm start
+        can find a better local optimum, or one where the straight line finds none.
 
     Returns
     -------
@@ -222,8 +229,15 @@ def swing_up(
     else:
         cost = h * ca.sumsqr(nodes.U)
     opti.minimize(cost)
-    # the initial guess: a straight line from start to target (at every path point: collocation states too)
-    opti.set_initial(nodes.path, (x0[:, None] + (xN - x0)[:, None] * nodes.path_times[None, :]))
+    if initial is None:
+        # the initial guess: a straight line from start to target (at every path point: collocation states too)
+        opti.set_initial(nodes.path, (x0[:, None] + (xN - x0)[:, None] * nodes.path_times[None, :]))
+    else:
+        length, path, inputs = _warm_start(initial, owner, nodes.path_times, int(intervals))
+        opti.set_initial(nodes.path, path)
+        opti.set_initial(nodes.U, np.clip(inputs, -u_max, u_max)[None, :])
+        if objective == "time":
+            opti.set_initial(horizon, min(length, t_max))
     opti.solver("ipopt", {"print_time": False}, {"print_level": 0, "sb": "yes", "max_iter": 3000, "tol": 1e-9})
     started = time.perf_counter()
     try:
@@ -247,3 +261,30 @@ def swing_up(
         inputs=np.atleast_1d(np.array(solution.value(nodes.U), dtype=float)).ravel(), value=float(solution.value(cost)),
         u_max=u_max, x_max=x_max, coordinate=index, report=report,
     )  # fmt: skip
+
+
+def _warm_start(initial, owner, path_times: np.ndarray, intervals: int) -> tuple[float, np.ndarray, np.ndarray]:
+    """The length, the states at ``path_times`` (fractions of it) and the input on each interval of ``initial``."""
+    if isinstance(initial, OptimalTrajectory):
+        times, states, plant = initial.times, initial.states, initial.plant
+
+        def input_at(t):
+            return initial.u(t)
+    elif all(hasattr(initial, name) for name in ("t", "states", "u", "params")):  # a simulated Trajectory
+        times, states, plant = np.asarray(initial.t), np.asarray(initial.states), plant_of(initial.params)
+
+        def input_at(t):
+            return np.interp(t, times, np.nan_to_num(np.asarray(initial.u, dtype=float)))
+    else:
+        raise InputTypeError(
+            f"initial must be an OptimalTrajectory or a pendulum Trajectory, got {type(initial).__name__}"
+        )
+    if plant is not owner:
+        raise InputTypeError(f"initial is a trajectory of the {plant.name!r} plant; this problem is {owner.name!r}'s")
+    if not np.isfinite(states).all() or times[-1] <= 0:
+        raise InputError("initial: its states must be finite over a positive length of time")
+    length = float(times[-1])
+    at = path_times * length
+    path = np.vstack([np.interp(at, times, states[:, i]) for i in range(owner.n_states)])
+    middles = (np.arange(intervals) + 0.5) / intervals * length
+    return length, path, np.asarray(input_at(middles), dtype=float)
