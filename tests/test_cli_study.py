@@ -34,7 +34,7 @@ def test_study_plot_redraws_a_saved_study_as_png(tmp_path, capsys):
 
 def test_study_limits_and_robustness_run_from_the_command_line(tmp_path, capsys):
     assert main(["study", "limits", "--u-max", "5,500", "--x-max", "inf", "--basin-grid", "2x2",
-                 "--t-final", "20", "--json", "--quiet"]) == 0  # fmt: skip
+                 "--t-final", "20", "--optimal-horizon", "none", "--json", "--quiet"]) == 0  # fmt: skip
     report = json.loads(capsys.readouterr().out)
     assert report["hanging_success"] == [[False], [True]]
     zarr = tmp_path / "rob.zarr"

@@ -166,7 +166,9 @@ _START = [0.0, 0.1, 0.0, 0.0]
 def _study_limits(**limit):
     from pendulum.studies import limits
 
-    return limits(**{k: [v] for k, v in limit.items()}, shape=2, progress=False)  # one value of each given limit
+    return limits(
+        **{k: [v] for k, v in limit.items()}, shape=2, optimal_horizon=None, progress=False
+    )  # one value of each given limit
 
 
 # Every entry point that takes a force limit u_max and a track half-length x_max: the call (a function

@@ -160,14 +160,14 @@ def test_a_force_limit_of_1e6_newton_equals_the_unsaturated_basin():
 
 
 def test_a_force_limit_of_1_newton_fails_the_swing_up_from_hanging():
-    ds = limits([1.0], [math.inf], shape=1, settings=RunSettings(t_final=20.0), progress=False)
+    ds = limits([1.0], [math.inf], shape=1, optimal_horizon=None, settings=RunSettings(t_final=20.0), progress=False)
     assert not bool(ds.hanging_success.item())
     assert float(ds.hanging_peak_force.item()) <= 1.0
 
 
 def test_limits_at_one_force_limit_agree_with_scipy_on_the_clipped_rhs():
     u_max = 60.0
-    ds = limits([u_max], [math.inf], shape=1, settings=RunSettings(t_final=30.0), progress=False)
+    ds = limits([u_max], [math.inf], shape=1, optimal_horizon=None, settings=RunSettings(t_final=30.0), progress=False)
     success, swing, ratio = scipy_run(HANGING, 30.0, u_max=u_max)
     assert not 0.5 <= ratio <= 2.0
     assert bool(ds.hanging_success.item()) == success
@@ -208,7 +208,14 @@ def test_chunking_does_not_change_the_result():
 def test_a_saved_study_reloads_identical(tmp_path, suffix):
     for ds in (
         basin(3, settings=RunSettings(t_final=5.0, x_max=1.0), progress=False),
-        limits([20.0, math.inf], [1.0, math.inf], shape=2, settings=RunSettings(t_final=5.0), progress=False),
+        limits(
+            [20.0, math.inf],
+            [1.0, math.inf],
+            shape=2,
+            optimal_horizon=None,
+            settings=RunSettings(t_final=5.0),
+            progress=False,
+        ),
         robustness_monte_carlo(3, settings=RunSettings(t_final=5.0), progress=False),
     ):
         path = save(ds, tmp_path / f"{ds.attrs['study']}{suffix}")

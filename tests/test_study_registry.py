@@ -29,6 +29,7 @@ from pendulum.studies import (
     basin_monte_carlo,
     limits,
     load,
+    optimal,
     plot_study,
     register_study,
     robustness,
@@ -51,10 +52,10 @@ def study_commands(parser: argparse.ArgumentParser) -> dict[str, argparse.Argume
 
 
 def test_the_built_in_studies_are_the_registry_in_the_order_the_command_line_lists_them():
-    assert STUDIES == ("basin", "basin_monte_carlo", "robustness", "robustness_monte_carlo", "limits")
+    assert STUDIES == ("basin", "basin_monte_carlo", "robustness", "robustness_monte_carlo", "limits", "optimal")
     assert tuple(REGISTRY)[: len(STUDIES)] == STUDIES
     functions = [REGISTRY[name].function for name in STUDIES]
-    assert functions == [basin, basin_monte_carlo, robustness, robustness_monte_carlo, limits]
+    assert functions == [basin, basin_monte_carlo, robustness, robustness_monte_carlo, limits, optimal]
 
 
 @pytest.mark.parametrize("name", STUDIES)
@@ -80,7 +81,7 @@ def test_every_study_takes_one_settings_object_and_the_execution_keywords_and_no
         assert parameters[keyword].kind is inspect.Parameter.KEYWORD_ONLY
     fields = {"t_final", "params", "controller", "tolerance", "method", "rtol", "atol", "output_dt", "chunk_size"}
     assert not fields & set(parameters), f"{name} still takes RunSettings fields {fields & set(parameters)}"
-    if name != "limits":  # limits sweeps u_max and x_max: they are its own arguments
+    if name not in ("limits", "optimal"):  # these sweep u_max and x_max: they are their own arguments
         assert not {"u_max", "x_max"} & set(parameters)
 
 

@@ -12,7 +12,9 @@ SHORT = studies.RunSettings(t_final=1.0)
     [
         lambda: studies.basin((3, 3), settings=SHORT, progress=False),
         lambda: studies.robustness((2, 2, 2), settings=SHORT, progress=False),
-        lambda: studies.limits(u_max=[20.0], x_max=[1.0], shape=(2, 2), settings=SHORT, progress=False),
+        lambda: studies.limits(
+            u_max=[20.0], x_max=[1.0], shape=(2, 2), optimal_horizon=None, settings=SHORT, progress=False
+        ),
     ],
     ids=["basin", "robustness", "limits"],
 )

@@ -8,6 +8,11 @@ coarse basin, for each force limit ``u_max`` (the force clipped inside the close
 half-length; :func:`pendulum.studies.limits_figure` draws the swing-up time, the cart's travel
 and the share of starts that still succeed. The runs last the studies' 30 s: over 10 s the
 swing-up from hanging under 100 N and 50 N is still "unsettled", not yet failed.
+
+The dashed lines are the optimal reference: on each track, the least peak force with which an
+open-loop input found by IPOPT (:func:`pendulum.optimal.swing_up`, objective ``"force"``) swings
+the pendulum up from the same start within 5 s. The gap between it and the markers is what law (9)
+gives away.
 """
 
 import numpy as np

@@ -7,6 +7,7 @@
   plant varied; the local conditions (:func:`pendulum.is_admissible`) against
   the simulated swing-up;
 - :func:`limits` / :func:`smallest_force`: force and track limits;
+- :func:`optimal`: the least swing-up time (optimal control) over force limits and track lengths;
 - :func:`save` / :func:`load`: netCDF or zarr; :func:`plot_study` and one
   figure function per study.
 
@@ -28,7 +29,7 @@ one module and one :func:`register_study` call.
 """
 
 from pendulum.studies._basin import DEFAULT_BOX, PLANE_RANGES, basin, basin_monte_carlo
-from pendulum.studies._figures import basin_figure, limits_figure, robustness_figure
+from pendulum.studies._figures import basin_figure, limits_figure, optimal_figure, robustness_figure
 from pendulum.studies._io import (
     FORMATS,
     check_study_path,  # noqa: F401  (shared with pendulum.commands, not public)
@@ -36,6 +37,7 @@ from pendulum.studies._io import (
     save,
 )
 from pendulum.studies._limits import DEFAULT_U_MAX, DEFAULT_X_MAX, limits, smallest_force
+from pendulum.studies._optimal import optimal
 from pendulum.studies._registry import REGISTRY, Study, plot_study, register_study
 from pendulum.studies._robustness import (
     PAPER_START,
@@ -80,6 +82,8 @@ __all__ = [
     "limits",
     "limits_figure",
     "load",
+    "optimal",
+    "optimal_figure",
     "plot_study",
     "register_study",
     "robustness",

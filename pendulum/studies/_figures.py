@@ -254,8 +254,10 @@ def limits_figure(dataset) -> Figure:
     """Success, swing-up time and peak cart excursion against the force limit, one curve per track length.
 
     Panels: (a) success rate of the coarse basin (lines) and swing-up from
-    hanging (markers, 1 = success); (b) swing-up time and (c) peak ``|x|`` of
-    the swing-up from hanging, without a track limit (the largest ``x_max``).
+    hanging (markers, 1 = success), and where the Dataset holds the optimal
+    reference, the least open-loop force on each track (dashed vertical
+    lines); (b) swing-up time and (c) peak ``|x|`` of the swing-up from
+    hanging, without a track limit (the largest ``x_max``).
 
     Parameters
     ----------
@@ -275,7 +277,9 @@ def limits_figure(dataset) -> Figure:
     --------
     >>> from pendulum.studies import limits
     >>> from pendulum.studies import RunSettings
-    >>> fig = limits_figure(limits([20.0, 400.0], [1.0], shape=2, settings=RunSettings(t_final=5.0), progress=False))
+    >>> ds = limits([20.0, 400.0], [1.0], shape=2, optimal_horizon=None, settings=RunSettings(t_final=5.0),
+    ...             progress=False)
+    >>> fig = limits_figure(ds)
     >>> fig.axes[0].get_xlabel()
     'force limit u_max (N)'
     """
@@ -288,10 +292,16 @@ def limits_figure(dataset) -> Figure:
         cut = dataset.sel(x_max=x_max)
         (line,) = a.plot(u, cut.basin_success_rate.values, "-", label=f"basin, {label}")
         a.plot(u, cut.hanging_success.values.astype(float), "o", color=line.get_color(), mfc="none")
+        if "optimal_least_force" in dataset and np.isfinite(cut.optimal_least_force.item()):
+            # the least force any input needs on this track (open loop, within the reference's horizon)
+            a.axvline(cut.optimal_least_force.item(), color=line.get_color(), ls="--", lw=1)
     widest = dataset.sel(x_max=dataset.x_max.values.max())
     b.plot(u, widest.hanging_swing_up_time.values, "o-")
     c.plot(u, widest.hanging_peak_x.values, "o-")
-    a.set_ylabel("success rate (basin lines; hanging start markers)")
+    reference = ""
+    if "optimal_least_force" in dataset:
+        reference = f"; dashed: least open-loop force in {dataset.attrs['optimal_horizon']:g} s"
+    a.set_ylabel(f"success rate (basin lines; hanging start markers{reference})")
     b.set_ylabel("swing-up time from hanging (s)")
     c.set_ylabel("peak cart excursion max |x| (m)")
     a.legend(fontsize=8)
@@ -302,6 +312,56 @@ def limits_figure(dataset) -> Figure:
     fig.suptitle(
         f"limits: controller {dataset.attrs['controller']}, start x0 = {np.round(dataset.attrs['x0'], 3).tolist()}"
         f", basin grid {dataset.attrs['grid']} over {dataset.attrs['plane']}",
+        fontsize=10,
+    )
+    return fig
+
+
+def optimal_figure(dataset) -> Figure:
+    """The least swing-up time and the optimal trajectory's cart excursion against the force limit.
+
+    One curve per track half-length; a cell with no swing-up found is left out of its curve.
+
+    Parameters
+    ----------
+    dataset : xarray.Dataset
+        From :func:`pendulum.studies.optimal`.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    Raises
+    ------
+    InputError
+        If the Dataset is not an optimal study.
+
+    Examples
+    --------
+    >>> from pendulum.studies import optimal
+    >>> fig = optimal_figure(optimal([20.0, 40.0], [0.5], intervals=30, progress=False))
+    >>> fig.axes[0].get_ylabel()
+    'least swing-up time (s)'
+    """
+    _require(dataset, ("optimal",))
+    fig = agg_figure((10, 4.5))
+    a, b = fig.subplots(1, 2, sharex=True)
+    u = dataset.u_max.values
+    for x_max in dataset.x_max.values:
+        label = "no track limit" if math.isinf(x_max) else f"|x| ≤ {x_max:g} m"
+        cut = dataset.sel(x_max=x_max)
+        a.plot(u, cut.min_time.values, "o-", label=label)
+        b.plot(u, cut.peak_x.values, "o-", label=label)
+    a.set_ylabel("least swing-up time (s)")
+    b.set_ylabel("peak |x| of the optimal trajectory (m)")
+    a.legend(fontsize=8)
+    for ax, name in zip((a, b), ("(a)", "(b)"), strict=True):
+        ax.set_xscale("log")
+        ax.set_xlabel(LABELS["u_max"])
+        ax.set_title(name, loc="left", fontsize=10)
+    fig.suptitle(
+        f"optimal: least time from hanging to upright at rest, {dataset.attrs['transcription']} with "
+        f"{dataset.attrs['intervals']} intervals, horizon at most {dataset.attrs['t_max']:g} s",
         fontsize=10,
     )
     return fig

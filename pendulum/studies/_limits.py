@@ -54,6 +54,13 @@ DEFAULT_U_MAX: tuple[float, ...] = tuple(np.geomspace(10.0, 500.0, 15).tolist())
 #: Default track half-lengths of :func:`limits`, m (inf: no track limit).
 DEFAULT_X_MAX: tuple[float, ...] = (0.5, 1.0, 2.0, math.inf)
 
+#: Default duration of the optimal reference's swing-up in :func:`limits`, s: a few swings (law (9) and the
+#: energy-LQR take 1-5 s to swing up where they do), an NLP IPOPT solves in seconds.
+DEFAULT_OPTIMAL_HORIZON = 5.0
+
+#: Transcription intervals per second of the reference's horizon (50 ms each).
+REFERENCE_INTERVALS_PER_SECOND = 20
+
 
 def _limits(values, name: str, unit: str) -> np.ndarray:
     if isinstance(values, (int, float, np.integer, np.floating)) and not isinstance(values, bool):
@@ -89,12 +96,20 @@ def limits(
     plane: Sequence[str] = ("theta0", "thetadot0"),
     ranges: Mapping[str, Sequence[float]] | None = None,
     x0: Sequence[float] = PAPER_START,
+    optimal_horizon: float | None = DEFAULT_OPTIMAL_HORIZON,
+    optimal_intervals: int | None = None,
     settings: RunSettings = RunSettings(),
     executor: Executor | None = None,
     chunk_timeout: float | None = None,
     progress: bool = True,
 ):
     """Swing-up from ``x0`` and a coarse basin for every force limit ``u_max`` and track half-length ``x_max``.
+
+    Beside the controller's results, the *optimal reference*: on each track, the least peak force with which
+    any open-loop input swings the plant up from ``x0`` to upright at rest within ``optimal_horizon``
+    (:func:`pendulum.optimal.swing_up`, objective ``"force"``; IPOPT's local optima, so an upper bound of
+    the least force there is), and the least force limit of the grid under which the controller swings up
+    from ``x0`` within ``settings.t_final``.
 
     Parameters
     ----------
@@ -108,6 +123,12 @@ def limits(
         As for :func:`pendulum.studies.basin` (``x0 = xdot0 = 0`` off the plane).
     x0 : sequence of 4 float
         The swing-up start (default the paper's case 1, :data:`~pendulum.studies.PAPER_START`).
+    optimal_horizon : float or None
+        The fixed duration of the optimal reference's swing-up, s (default
+        :data:`DEFAULT_OPTIMAL_HORIZON`; None: no reference).  A longer horizon allows more swings and less
+        force, and a larger NLP (IPOPT takes ~5 s at 5 s and 100 intervals, ~40 s at 10 s and 200).
+    optimal_intervals : int or None
+        Its transcription's intervals (default: 20 per second of ``optimal_horizon``).
     settings : RunSettings
         As for :func:`pendulum.studies.basin`, without limits: the study sets
         ``u_max`` and ``x_max`` of each group of runs, so ``settings.u_max``
@@ -120,8 +141,10 @@ def limits(
     xarray.Dataset
         Coordinates ``u_max``, ``x_max`` and the plane's two; the per-run
         variables over all four (the basin), the same variables prefixed
-        ``hanging_`` over (u_max, x_max) for the swing-up from ``x0``, and
-        ``basin_success_rate`` over (u_max, x_max); attrs ``study = "limits"``.
+        ``hanging_`` over (u_max, x_max) for the swing-up from ``x0``,
+        ``basin_success_rate`` over (u_max, x_max), ``least_force`` over
+        ``x_max`` (the controller's), and with a reference ``optimal_least_force``
+        and ``optimal_solved`` over ``x_max``; attrs ``study = "limits"``.
 
     Raises
     ------
@@ -131,7 +154,8 @@ def limits(
 
     Examples
     --------
-    >>> ds = limits([1.0, 1e6], [math.inf], shape=2, settings=RunSettings(t_final=10.0), progress=False)
+    >>> ds = limits([1.0, 1e6], [math.inf], shape=2, optimal_horizon=None, settings=RunSettings(t_final=10.0),
+    ...             progress=False)
     >>> ds.hanging_success.sel(x_max=math.inf).values.tolist()
     [False, True]
     """
@@ -152,9 +176,61 @@ def limits(
     mesh = np.meshgrid(*axes.values(), indexing="ij")
     grid = state_rows(np.zeros(4), {name: g.ravel() for name, g in zip(plane, mesh, strict=True)})
     runs = np.concatenate([start[None, :], grid])
+    horizon, intervals = _reference_options(optimal_horizon, optimal_intervals)
     groups = [Group(base.replace(u_max=u, x_max=x), runs) for u in u_values for x in x_values]
     values = run_groups(groups, executor=executor, chunk_timeout=chunk_timeout, progress=progress, desc="limits")
-    return _dataset(base, u_values, x_values, axes, values, shape, plane, ranges, start)
+    dataset = _dataset(base, u_values, x_values, axes, values, shape, plane, ranges, start)
+    if horizon is not None:
+        reference = _optimal_reference(x_values, horizon, intervals, base.params, start, executor, chunk_timeout)
+        _add_reference(dataset, reference, horizon, intervals)
+    return dataset
+
+
+def _reference_options(horizon, intervals) -> tuple[float | None, int | None]:
+    """``optimal_horizon`` and ``optimal_intervals`` checked (None: no reference)."""
+    if horizon is None:
+        if intervals is not None:
+            raise InputError("optimal_intervals is given without an optimal_horizon; give both, or neither")
+        return None, None
+    horizon = positive("optimal_horizon", horizon, "s")
+    if intervals is None:
+        intervals = max(10, math.ceil(REFERENCE_INTERVALS_PER_SECOND * horizon))
+    if isinstance(intervals, bool) or not isinstance(intervals, (int, np.integer)) or not 2 <= intervals <= 5000:
+        raise InputError(f"optimal_intervals must be an integer from 2 to 5000, got {intervals!r}")
+    return horizon, int(intervals)
+
+
+def _optimal_reference(x_values, horizon, intervals, params, start, executor, chunk_timeout) -> list[dict]:
+    """The least open-loop force on each track (one task: the tracks warm-start each other, shortest first)."""
+    from pendulum.studies._optimal import CELL_TIMEOUT, least_force_row
+    from pendulum.studies._runs import _progress_bar, _wait_all, _watch, check_chunk_timeout
+
+    arguments = {"horizon": horizon, "intervals": intervals, "params": params, "start": start}
+    tracks = [float(x) for x in x_values]
+    if executor is None:
+        return least_force_row(tracks, **arguments)
+    timeout = check_chunk_timeout(CELL_TIMEOUT * len(tracks) if chunk_timeout is None else chunk_timeout)
+    future = executor.submit(least_force_row, tracks, **arguments)
+    bar = _progress_bar(1, False, "optimal reference")
+    try:
+        _wait_all([future], [1], bar, timeout, _watch(executor))
+    finally:
+        future.cancel()
+        bar.close()
+    return future.result()
+
+
+def _add_reference(dataset, reference: list[dict], horizon: float, intervals: int) -> None:
+    """The optimal reference's variables over ``x_max``, and its attrs."""
+    dataset["optimal_least_force"] = ("x_max", np.array([cell["least_force"] for cell in reference], dtype=float))
+    dataset["optimal_least_force"].attrs = {
+        "units": "N",
+        "long_name": f"least peak |u| of an open-loop swing-up from x0 to upright at rest in {horizon:g} s "
+        "(IPOPT, a local optimum: an upper bound; NaN: none found)",
+    }
+    dataset["optimal_solved"] = ("x_max", np.array([cell["solved"] for cell in reference], dtype=bool))
+    dataset["optimal_solved"].attrs = {"units": "1", "long_name": "IPOPT solved the least-force problem"}
+    dataset.attrs.update(optimal_horizon=horizon, optimal_intervals=intervals, optimal_transcription="radau")
 
 
 def add_limits_options(parser: argparse.ArgumentParser) -> None:
@@ -163,6 +239,10 @@ def add_limits_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--u-max", help="force limits, N, comma-separated (inf: none); overrides --grid")
     parser.add_argument("--x-max", default="0.5,1,2,inf", help="track half-lengths, m (default: %(default)s)")
     parser.add_argument("--basin-grid", default="21x21", help="coarse basin grid, NxM (default: %(default)s)")
+    parser.add_argument(
+        "--optimal-horizon", default=str(DEFAULT_OPTIMAL_HORIZON),
+        help="duration of the optimal reference's open-loop swing-up, s (default: %(default)s; none: no reference)",
+    )  # fmt: skip
 
 
 def limits_arguments(args: argparse.Namespace, settings: RunSettings) -> dict:
@@ -175,7 +255,21 @@ def limits_arguments(args: argparse.Namespace, settings: RunSettings) -> dict:
     shape = parse_grid(args.basin_grid, 2, (21, 21), "--basin-grid")
     check_runs_option(math.prod(shape), "--basin-grid")
     check_runs_option(len(u_max) * len(x_max) * (math.prod(shape) + 1), "--u-max x --x-max x --basin-grid")
-    return {"u_max": u_max, "x_max": x_max, "shape": shape, "settings": settings}
+    horizon = args.optimal_horizon.strip().lower()
+    if horizon in ("none", "0", ""):
+        optimal_horizon = None
+    else:
+        try:
+            optimal_horizon = float(horizon)
+        except ValueError:
+            raise InputError(
+                f"--optimal-horizon must be a positive number of seconds or none, got {args.optimal_horizon!r}"
+            ) from None
+        if not (math.isfinite(optimal_horizon) and optimal_horizon > 0):
+            raise InputError(
+                f"--optimal-horizon must be a positive number of seconds or none, got {args.optimal_horizon!r}"
+            )
+    return {"u_max": u_max, "x_max": x_max, "shape": shape, "optimal_horizon": optimal_horizon, "settings": settings}
 
 
 def limits_variables(attrs: Mapping) -> dict[str, tuple[str, ...]]:
@@ -184,12 +278,25 @@ def limits_variables(attrs: Mapping) -> dict[str, tuple[str, ...]]:
     expected = {name: dims for name in RUN_VARIABLES}
     expected.update({f"hanging_{name}": dims[:2] for name in RUN_VARIABLES})
     expected["basin_success_rate"] = dims[:2]
+    expected["least_force"] = ("x_max",)
+    if "optimal_horizon" in attrs:
+        expected.update(optimal_least_force=("x_max",), optimal_solved=("x_max",))
     return expected
 
 
 def limits_report(dataset) -> dict:
-    """What ``pendulum study limits --json`` adds to the summary: the rates over (u_max, x_max)."""
+    """What ``pendulum study limits --json`` adds to the summary: the rates over (u_max, x_max), the least forces."""
+
+    def numbers(values):
+        return [None if math.isnan(v) else v for v in values.tolist()]
+
+    reference = {}
+    if "optimal_least_force" in dataset:
+        reference = {"optimal_least_force": numbers(dataset.optimal_least_force.values),
+                     "optimal_horizon": float(dataset.attrs["optimal_horizon"])}  # fmt: skip
     return {
+        "least_force": numbers(dataset.least_force.values),
+        **reference,
         "basin_success_rate": dataset.basin_success_rate.values.tolist(),
         "hanging_success": dataset.hanging_success.values.tolist(),
         "hanging_swing_up_time": [
@@ -214,6 +321,14 @@ def _dataset(base, u_values, x_values, axes, values, shape, plane, ranges, start
         dataset[f"hanging_{key}"].attrs.update(dataset[key].attrs)
         if "long_name" in dataset[key].attrs:
             dataset[f"hanging_{key}"].attrs["long_name"] = f"{dataset[key].attrs['long_name']}, from hanging"
+    # the least force limit of the grid that swings up from x0 (success need not be monotone in u_max)
+    hanging = dataset.hanging_success.values
+    least = [float(u_values[hanging[:, j]].min()) if hanging[:, j].any() else math.nan for j in range(x_values.size)]
+    dataset["least_force"] = ("x_max", np.array(least, dtype=float))
+    dataset["least_force"].attrs = {
+        "units": "N",
+        "long_name": "the smallest u_max of the grid under which the controller swings up from x0 (NaN: none)",
+    }
     dataset["basin_success_rate"] = dataset.success.mean(dim=tuple(axes))
     dataset["basin_success_rate"].attrs = {"units": "1", "long_name": "fraction of the coarse basin that succeeds"}
     dataset["u_max"].attrs["units"] = "N"

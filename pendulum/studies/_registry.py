@@ -22,7 +22,7 @@ from types import MappingProxyType
 from typing import TYPE_CHECKING, Any
 
 from pendulum.errors import InputError, InputTypeError
-from pendulum.studies import _basin, _figures, _limits, _robustness
+from pendulum.studies import _basin, _figures, _limits, _optimal, _robustness
 from pendulum.studies._runs import RunSettings
 
 if TYPE_CHECKING:  # matplotlib and xarray are imported when a study runs or a figure is drawn
@@ -280,5 +280,19 @@ register_study(
         arguments=_limits.limits_arguments,
         variables=_limits.limits_variables,
         report=_limits.limits_report,
+    )
+)
+register_study(
+    Study(
+        name="optimal",
+        function=_optimal.optimal,
+        figure=_figures.optimal_figure,
+        summary="the least swing-up time (optimal control, IPOPT) over force limits x track half-lengths",
+        description="The limits of the possible: for every --u-max and --x-max, the least time from hanging to "
+        "upright at rest, by direct transcription (pendulum.optimal.swing_up); --t-final bounds the horizon.",
+        add_options=_optimal.add_optimal_options,
+        arguments=_optimal.optimal_arguments,
+        variables=_optimal.optimal_variables,
+        report=_optimal.optimal_report,
     )
 )
