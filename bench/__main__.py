@@ -22,7 +22,7 @@ from pathlib import Path
 
 from pendulum._files import write_text
 
-MODULES = ("simulate", "stability", "work_precision", "batch", "double_cartpole", "envs")
+MODULES = ("simulate", "stability", "work_precision", "batch", "double_cartpole", "envs", "optimal")
 RESULTS = Path(__file__).resolve().parent / "results.json"
 
 

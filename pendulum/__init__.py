@@ -9,6 +9,7 @@ Importing it never imports SymPy.  The subpackages follow the pipeline:
 - :mod:`pendulum.simulation`: single runs, batches, the compiled-code cache, metrics;
 - :mod:`pendulum.stability`: linearisation, Descartes, Routh-Hurwitz, admissible
   gains, gain search, region figures;
+- :mod:`pendulum.optimal`: optimal swing-up, trajectory LQR, nonlinear MPC;
 - :mod:`pendulum.paper`: the paper's cases and figures.
 
 Every plant derive/ emits from its specification (the cart-pole, the Furuta pendulum, the double
@@ -42,6 +43,7 @@ from pendulum.model import (
     plants,
     statespace,
 )
+from pendulum.optimal import MPC, TrajectoryLQR
 from pendulum.paper import CASES, Case, paper_case
 from pendulum.simulation import (
     STATUSES,
@@ -71,6 +73,7 @@ __all__ = [
     "CASES",
     "GAIN_NAMES",
     "LQR",
+    "MPC",
     "PARAM_NAMES",
     "STATE_NAMES",
     "STATUSES",
@@ -91,6 +94,7 @@ __all__ = [
     "SimulationError",
     "Tolerance",
     "Trajectory",
+    "TrajectoryLQR",
     "Unified",
     "admissible_intervals",
     "casadi_function",

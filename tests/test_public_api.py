@@ -14,6 +14,7 @@ SUBPACKAGES = (
     "pendulum.model",
     "pendulum.simulation",
     "pendulum.stability",
+    "pendulum.optimal",
     "pendulum.paper",
     "pendulum.studies",
     "pendulum.envs",

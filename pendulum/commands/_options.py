@@ -141,3 +141,14 @@ def with_compile_notes(run, args) -> int:
         return run(args)
     finally:
         set_compile_notes(before)
+
+
+def check_model_error(fraction: float, option: str = "--model-error") -> float:
+    """``fraction`` if a finite number above -1 and at most 1 (0.2: the plant's m and l 20 % above the model's),
+    else an InputError naming the option."""
+    if not (math.isfinite(fraction) and -1 < fraction <= 1):
+        raise InputError(
+            f"{option} must be a fraction above -1 and at most 1 (0.2: the plant 20 % off the model; 0: none), "
+            f"got {fraction!r}"
+        )
+    return fraction

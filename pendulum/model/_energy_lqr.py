@@ -18,13 +18,13 @@ import casadi as ca
 import numpy as np
 
 from pendulum._validate import finite_array, real_number
+from pendulum._weights import input_weight, state_weight
 from pendulum.errors import InputError
 from pendulum.model._dynamics import OPEN_LOOP_EQUILIBRIA, open_loop_linearization
 from pendulum.model._energy_plant import check_single_pendulum, energy_gain_names, energy_law, upper_triangle
 from pendulum.model._functions import EMITTED_CONTROLLERS, STATE_NAMES, casadi_function
 from pendulum.model._params import Params, check_params
 from pendulum.model._plants import plant_of
-from pendulum.model._weights import input_weight, state_weight
 
 if TYPE_CHECKING:
     import control

@@ -10,11 +10,11 @@ import control
 import numpy as np
 
 from pendulum._validate import finite_array
+from pendulum._weights import input_weight, state_weight
 from pendulum.errors import InputError
 from pendulum.model._controllers import CasadiController
 from pendulum.model._plant import Plant
 from pendulum.model._plants import plant_of
-from pendulum.model._weights import input_weight, state_weight
 
 __all__ = ["LQR"]
 

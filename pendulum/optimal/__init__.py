@@ -4,11 +4,12 @@
 states at rest, under an input limit and a bound on one coordinate, by orthogonal collocation or multiple
 shooting (:data:`TRANSCRIPTIONS`), and returns an :class:`OptimalTrajectory` whose :meth:`~OptimalTrajectory.verify`
 re-integrates it with CVODES; :class:`TrajectoryLQR` tracks it with time-varying LQR and catches it with an LQR
-at the upright.
+at the upright; :class:`MPC` re-solves a warm-started optimal-control problem at every sample (nonlinear MPC).
 """
 
+from pendulum.optimal._mpc import MPC, SOLVERS
 from pendulum.optimal._swing_up import OBJECTIVES, OptimalTrajectory, swing_up
 from pendulum.optimal._tracking import TrajectoryLQR
 from pendulum.optimal._transcriptions import TRANSCRIPTIONS
 
-__all__ = ["OBJECTIVES", "TRANSCRIPTIONS", "OptimalTrajectory", "TrajectoryLQR", "swing_up"]
+__all__ = ["MPC", "OBJECTIVES", "SOLVERS", "TRANSCRIPTIONS", "OptimalTrajectory", "TrajectoryLQR", "swing_up"]

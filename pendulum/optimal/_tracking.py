@@ -19,9 +19,9 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
+from pendulum._weights import input_weight, state_weight
 from pendulum.errors import InputError, InputTypeError
 from pendulum.model import LQR, Plant
-from pendulum.model._weights import input_weight, state_weight
 from pendulum.optimal._swing_up import OptimalTrajectory
 
 __all__ = ["TrajectoryLQR"]

@@ -1,9 +1,10 @@
-"""Animations of simulated runs: the cart on its track, the pole, the time and the force (matplotlib, Agg).
+"""Animations of simulated runs: the plant (the cart on its track and the pole), the time and the input.
 
-The pole is drawn as the uniform rod of the paper's plant: length ``2 l`` from
-the pivot, so that its centre of mass is at ``l``.  Frames are taken from the
-run's output grid at multiples of ``1 / fps`` (nearest output time), so the
-output spacing must be at most ``1 / fps``.
+What a frame shows is the scene of the runs' plant (:mod:`pendulum.paper._scenes`: the cart-pole, the
+double cart-pole, the Furuta pendulum; any other plant's coordinates traced against time).  The pole is
+drawn as the uniform rod of the paper's plant: length ``2 l`` from the pivot, so that its centre of mass is
+at ``l``.  Frames are taken from the run's output grid at multiples of ``1 / fps`` (nearest output time),
+so the output spacing must be at most ``1 / fps``.
 
 A GIF is streamed: each frame is drawn, put on one palette (the first frame's)
 and written, so memory does not grow with the number of frames; it is written
@@ -15,15 +16,15 @@ from __future__ import annotations
 import contextlib
 import shutil
 import sys
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
 import numpy as np
 from tqdm import tqdm
 
-from pendulum._figure import agg_figure
 from pendulum._files import atomic_path
 from pendulum.errors import InputError, InputTypeError
+from pendulum.paper._scenes import scene_of
 from pendulum.simulation import Trajectory
 
 if TYPE_CHECKING:  # matplotlib is imported when a figure is drawn, not with the package
@@ -92,6 +93,9 @@ def _check_runs(runs) -> list[tuple[str, Trajectory]]:
             raise InputTypeError(
                 f"runs must be (str, Trajectory) pairs, got ({type(label).__name__}, {type(traj).__name__})"
             )
+    names = {traj.plant.name for _, traj in runs}
+    if len(names) > 1:  # one scene draws every row
+        raise InputError(f"the runs must be of one plant, got {', '.join(sorted(names))}")
     t = runs[0][1].t
     if any(traj.t.shape != t.shape or not np.array_equal(traj.t, t) for _, traj in runs[1:]):
         raise InputError("the runs must share their output times (simulate them with the same t_final and n_points)")
@@ -107,48 +111,6 @@ def _check_frame_size(fig: Figure, dpi: float) -> None:
             f"dpi {dpi:g} makes frames of {width} x {height} pixels, more than the {MAX_FRAME_PIXELS:,} "
             f"of an animation frame; use dpi {most} or less"
         )
-
-
-def _scene(runs: list[tuple[str, Trajectory]], dpi: float) -> tuple[Figure, Callable[[int], None]]:
-    """The figure (one row per run) and ``draw(i)``, which puts every run at output index ``i``."""
-    from matplotlib.patches import Rectangle
-
-    pole = [2.0 * traj.params.l for _, traj in runs]
-    width = [0.8 * traj.params.l for _, traj in runs]
-    reach = max(pole)
-    low = min(float(np.min(traj.x)) for _, traj in runs) - reach - max(width)
-    high = max(float(np.max(traj.x)) for _, traj in runs) + reach + max(width)
-    h_max = 0.5 * max(width)
-    row = 7.4 * (2.3 * reach + h_max) / (high - low) + 0.8  # inches: the axes keep equal scales, plus labels
-    fig = agg_figure((8.0, min(0.2 + row * len(runs), 12.0)), dpi=dpi)
-    axes = np.atleast_1d(fig.subplots(len(runs), 1, squeeze=False)[:, 0])
-    artists = []
-    for ax, (label, traj), length, w in zip(axes, runs, pole, width, strict=True):
-        h = 0.5 * w
-        ax.set_xlim(low, high)
-        ax.set_ylim(-1.15 * reach, 1.15 * reach + h)
-        ax.set_aspect("equal")
-        ax.set_xlabel("cart position x (m)")
-        ax.set_yticks([])
-        ax.set_title(label, loc="left", fontsize=10)
-        ax.axhline(0.0, color="0.4", lw=1.5, zorder=0)  # the track
-        ax.axvline(traj.controller.x_ref, color="k", ls=":", lw=0.8, zorder=0)
-        cart = Rectangle((0.0, -h / 2), w, h, facecolor="C0", edgecolor="k", zorder=2)
-        ax.add_patch(cart)
-        (rod,) = ax.plot([], [], color="C3", lw=3, solid_capstyle="round", zorder=3)
-        (pivot,) = ax.plot([], [], "o", color="k", ms=4, zorder=4)
-        text = ax.text(0.99, 0.95, "", transform=ax.transAxes, ha="right", va="top", family="monospace", fontsize=9)
-        artists.append((traj, cart, rod, pivot, text, length, w, h))
-
-    def draw(i: int) -> None:
-        for traj, cart, rod, pivot, text, length, w, h in artists:
-            x, theta = traj.states[i, 0], traj.states[i, 1]
-            cart.set_xy((x - w / 2, -h / 2))
-            rod.set_data([x, x + length * np.sin(theta)], [0.0, length * np.cos(theta)])
-            pivot.set_data([x], [0.0])
-            text.set_text(f"t = {traj.t[i]:6.2f} s\nF = {traj.u[i]:7.1f} N")
-
-    return fig, draw
 
 
 class _GifStream:
@@ -258,6 +220,9 @@ def save_animation(
 ) -> np.ndarray:
     """Write an animation of one or more runs, one row each (track, cart, pole, time and force): GIF or MP4.
 
+    The rows show the runs' plant: the cart-pole, the double cart-pole (cart and two links) and the Furuta
+    pendulum (its arm from above and its pendulum seen along the arm) are drawn as mechanisms; another
+    plant's coordinates and input are traced against time (:mod:`pendulum.paper._scenes`).
     Each frame is drawn (matplotlib, Agg), put on the first frame's palette and written at once,
     so memory stays that of one frame whatever their number.  The GIF is written to a temporary
     name beside ``path`` and moved into place when complete: an error or Ctrl-C leaves an old
@@ -266,7 +231,7 @@ def save_animation(
     Parameters
     ----------
     runs : sequence of (str, Trajectory)
-        Row titles and runs; the runs must share their output times.
+        Row titles and runs; the runs must be of one plant and share their output times.
     path : str
         The file to write: a ``.gif``, or an ``.mp4`` (H.264, through ffmpeg, which must be installed).
     fps : float
@@ -286,8 +251,8 @@ def save_animation(
     TypeError
         If ``runs`` is not (label, Trajectory) pairs.
     ValueError
-        If the runs do not share their output times, the grid is coarser than a frame, or a frame
-        would have more than :data:`MAX_FRAME_PIXELS` pixels.
+        If the runs are of different plants or do not share their output times, the grid is coarser
+        than a frame, or a frame would have more than :data:`MAX_FRAME_PIXELS` pixels.
     OSError
         If the file cannot be written.
 
@@ -303,9 +268,9 @@ def save_animation(
     """
     runs = _check_runs(runs)
     frames = animation_frame_times(runs[0][1].t, fps)
-    fig, draw = _scene(runs, dpi)
+    fig, draw = scene_of(runs, dpi)
     _check_frame_size(fig, dpi)
-    # The layout is computed once and then frozen: only the cart, the pole and the text move; each frame
+    # The layout is computed once and then frozen: only the plant's artists and the text move; each frame
     # is drawn once (FuncAnimation would draw it three times).
     fig.draw_without_rendering()
     fig.set_layout_engine("none")
@@ -335,10 +300,13 @@ def save_animation(
 def cart_pole_frame(runs: Sequence[tuple[str, Trajectory]], t: float, *, dpi: float = 100.0) -> Figure:
     """One still frame of :func:`save_animation`: every run at the output time nearest ``t``.
 
+    Despite its name (the cart-pole's was the first), it draws the runs' plant, whichever it is, as
+    :func:`save_animation` does.
+
     Parameters
     ----------
     runs : sequence of (str, Trajectory)
-        Row titles and runs sharing their output times.
+        Row titles and runs of one plant sharing their output times.
     t : float
         Time of the frame, s, within the runs.
     dpi : float
@@ -353,7 +321,7 @@ def cart_pole_frame(runs: Sequence[tuple[str, Trajectory]], t: float, *, dpi: fl
     TypeError
         If ``runs`` is not (label, Trajectory) pairs.
     ValueError
-        If ``t`` is outside the runs or the runs do not share their output times.
+        If ``t`` is outside the runs, or the runs are of different plants or do not share their output times.
 
     Examples
     --------
@@ -362,11 +330,19 @@ def cart_pole_frame(runs: Sequence[tuple[str, Trajectory]], t: float, *, dpi: fl
     >>> fig = cart_pole_frame([("law (9)", simulate([0.01, np.pi, 0, 0], 2.0))], 1.0)
     >>> fig.axes[0].texts[0].get_text().splitlines()[0]
     't =   1.00 s'
+
+    The Furuta pendulum balanced by its LQR: its arm from above, its pendulum seen along the arm:
+
+    >>> import pendulum
+    >>> furuta = pendulum.plant("furuta")
+    >>> run = simulate([0, 0.1, 0, 0], 1.0, params=furuta.Params(), controller=pendulum.LQR(params=furuta.Params()))
+    >>> [ax.get_title(loc="left") for ax in cart_pole_frame([("furuta: LQR", run)], 0.5).axes]
+    ['furuta: LQR: from above', 'along the arm']
     """
     runs = _check_runs(runs)
     times = runs[0][1].t
     if not (isinstance(t, (int, float)) and times[0] <= t <= times[-1]):
         raise InputError(f"t must be a time within the runs, {times[0]:g} to {times[-1]:g} s, got {t!r}")
-    fig, draw = _scene(runs, dpi)
+    fig, draw = scene_of(runs, dpi)
     draw(int(np.argmin(np.abs(times - t))))
     return fig
