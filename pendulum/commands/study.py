@@ -7,6 +7,14 @@ entry, and the options every study shares, added here (horizon and controller, w
 Runs per second are printed (and given in ``--json``).  ``--workers N`` starts a local dask
 cluster of N single-threaded worker processes; ``--dask-scheduler ADDRESS`` connects to a
 running one.
+
+``--plant NAME`` runs the study on another plant (``pendulum.plants()``; the default, ``cartpole``, is the
+paper's), with ``--params name=value,...`` its own parameters (the cart-pole's too) and ``--controller``
+one of that plant's: ``lqr`` (:class:`pendulum.LQR` at upright, the default), and for ``furuta`` also
+``energy-lqr`` (``k_E = 3e4, R = 50``) and ``furuta-unified`` (:class:`pendulum.FurutaUnified`), as
+``pendulum animate --plant`` (:func:`pendulum.commands._runs.plant_controller`).  The study's options then
+name the plant's coordinates and parameters (``--plane phi0,phidot0``, ``--vary m_p,L_r``), and ``--u-max``
+and ``--x-max`` limit its input and its track coordinate.
 """
 
 from __future__ import annotations
@@ -19,8 +27,8 @@ import sys
 import time
 
 from pendulum._files import save_figure
-from pendulum.commands._options import check_dpi, figure_path, with_compile_notes
-from pendulum.commands._runs import CONTROLLERS, check_t_final
+from pendulum.commands._options import check_dpi, figure_path, plant_params, with_compile_notes
+from pendulum.commands._runs import CONTROLLERS, PLANT_CONTROLLERS, check_t_final
 from pendulum.errors import InputError
 
 #: Largest --workers of a local cluster.
@@ -61,9 +69,23 @@ def register(subparsers) -> None:
 
 
 def _common(parser) -> None:
-    """The options every study takes: its RunSettings (horizon, controller), output, scale-out."""
+    """The options every study takes: its RunSettings (horizon, plant, controller), output, scale-out."""
     parser.add_argument("--t-final", type=float, default=30.0, help="horizon, s (default: %(default)s)")
-    parser.add_argument("--controller", choices=tuple(CONTROLLERS), default="unified", help="(default: unified)")
+    parser.add_argument(
+        "--plant", default="cartpole",
+        help="a plant of pendulum.plants() (default cartpole; double_cartpole, furuta)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--params", default="",
+        help="the plant's parameters, e.g. M=1,m=1.2 or (--plant furuta) m_p=0.03 (default: its defaults)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--controller",
+        choices=(*CONTROLLERS, *(key for key in PLANT_CONTROLLERS if key not in CONTROLLERS)),
+        default=None,
+        help="the cart-pole: unified (law (9), the default) or energy-lqr; another --plant: lqr (its LQR at "
+        "upright, the default), and for furuta energy-lqr or furuta-unified",
+    )
     parser.add_argument("--save", metavar="FILE", help="write the Dataset to FILE (.nc or .zarr)")
     parser.add_argument("--json", action="store_true", help="print a machine-readable summary on stdout")
     parser.add_argument("-o", "--output", metavar="FIGURE", help="write the study's figure to FIGURE")
@@ -205,14 +227,36 @@ def _connect(client_class, address: str, timeout: float):
 
 def _build(args):
     """The study's registry entry and its keyword arguments, all values checked (before any run)."""
-    from pendulum.commands._runs import case_controller
     from pendulum.studies import RunSettings
 
     study = args.study_entry
-    settings = RunSettings(t_final=check_t_final(args.t_final), controller=case_controller(1, args.controller))
+    t_final = check_t_final(args.t_final)
+    params, controller = _plant_controller(args)
+    settings = RunSettings(t_final=t_final, params=params, controller=controller)
     arguments = dict(study.arguments(args, settings))
     arguments.setdefault("settings", settings)
     return study, arguments
+
+
+def _plant_controller(args):
+    """The plant's params (``--plant``, ``--params``) and the controller of ``--controller`` designed for them.
+
+    The cart-pole's are law (9) with the paper's gains (case 1) or its energy-LQR; another plant's
+    :func:`pendulum.commands._runs.plant_controller`.  A controller of another plant is an error naming the
+    choices.
+    """
+    from pendulum.commands._runs import case_controller, plant_controller
+
+    chosen, params = plant_params(args.plant, args.params)
+    if chosen.name != "cartpole":
+        return params, plant_controller(chosen, params, "lqr" if args.controller is None else args.controller)
+    key = "unified" if args.controller is None else args.controller
+    if key not in CONTROLLERS:
+        raise InputError(
+            f"--controller {key} is not a controller of the cartpole plant; choose {' or '.join(CONTROLLERS)} "
+            f"({key} is for another --plant)"
+        )
+    return params, case_controller(1, key, params)
 
 
 def run_study(args: argparse.Namespace) -> int:
@@ -248,8 +292,9 @@ def _run_study(args: argparse.Namespace) -> int:
 
 
 _SUMMARY_KEYS = (
-    "study", "controller", "grid", "t_final", "u_max", "x_max", "success_rate", "success_ci_low", "success_ci_high",
-    "runaway_fraction", "counts", "admissible_rate", "admissible_but_fails", "succeeds_not_admissible",
+    "study", "plant_name", "controller", "grid", "t_final", "u_max", "x_max", "success_rate", "success_ci_low",
+    "success_ci_high", "runaway_fraction", "counts", "admissible_rate", "admissible_but_fails",
+    "succeeds_not_admissible",
     "hanging_success_rate",
 )  # fmt: skip
 

@@ -22,6 +22,11 @@ and a dask cluster that loses its scheduler or all its workers fails the study
 with :class:`ClusterError`.  The per-run variables and the success rule are
 defined in ``pendulum/studies/_runs.py``.
 
+Every study runs on the plant of ``RunSettings.params``: the cart-pole by default, or any plant of
+:func:`pendulum.plants` with a controller of that plant (``RunSettings(params=pendulum.plant("furuta").Params(),
+controller=pendulum.FurutaUnified())``); names, units and defaults follow from the plant
+(``pendulum/studies/_plants.py``), and ``attrs["plant_name"]`` records it.
+
 One :class:`Study` entry per study in :data:`REGISTRY` names its function,
 figure, command-line options and docs page: ``pendulum study <name>``,
 :func:`plot_study` and :func:`load`'s check follow from it, so a new study is

@@ -1,4 +1,4 @@
-"""Basins of attraction of the upright equilibrium: a grid over a plane of initial states, or Monte Carlo in 4-D.
+"""Basins of attraction of the upright equilibrium: a grid over a plane of initial states, or Monte Carlo in a box.
 
 Every run starts at ``base_state`` with two of its components swept
 (default: ``theta0`` over [-pi, pi] and ``thetadot0`` over [-10, 10] rad/s,
@@ -7,6 +7,12 @@ Every run starts at ``base_state`` with two of its components swept
 the track).  Note that theta0 = +-pi, thetadot0 = 0 with ``x0 = xdot0 = 0`` is
 the hanging *equilibrium* of law (9) (zero force, so it never moves): the
 paper's case 1 starts at ``x0 = 0.01`` for that reason.
+
+On another plant (``RunSettings(params=pendulum.plant(name).Params(), controller=...)``) the coordinates
+are ``<state name>0`` (``phi0, theta0, phidot0, thetadot0`` on the Furuta pendulum), the default plane is
+its first pendulum angle and that angle's rate, the base state its upright equilibrium, and the default
+ranges follow :mod:`pendulum.studies._plants` (a pendulum angle over [-pi, pi], its rate over [-10, 10]
+rad/s, the track coordinate and its rate as the cart's).
 
 Each study's command-line options (``add_*_options``, ``*_arguments``) and the
 variables its Dataset holds (``*_variables``, checked by :func:`~pendulum.studies.load`)
@@ -31,6 +37,15 @@ from pendulum.studies._options import (
     parse_grid,
     parse_names,
     with_limit_options,
+)
+from pendulum.studies._plants import (
+    DEFAULT_BOX,
+    PLANE_RANGES,
+    default_box,
+    default_plane,
+    plane_ranges,
+    state_coords,
+    upright_state,
 )
 from pendulum.studies._runs import (
     RUN_VARIABLES,
@@ -62,32 +77,18 @@ __all__ = [
     "sample_variables",
 ]
 
-#: Default range of each initial-state coordinate when it is swept (m, rad, m/s, rad/s).
-PLANE_RANGES: dict[str, tuple[float, float]] = {
-    "x0": (-2.0, 2.0),
-    "theta0": (-math.pi, math.pi),
-    "xdot0": (-5.0, 5.0),
-    "thetadot0": (-10.0, 10.0),
-}
 
-#: Default 4-D box of :func:`basin_monte_carlo` (m, rad, m/s, rad/s).
-DEFAULT_BOX: dict[str, tuple[float, float]] = {
-    "x0": (-1.0, 1.0),
-    "theta0": (-math.pi, math.pi),
-    "xdot0": (-2.0, 2.0),
-    "thetadot0": (-10.0, 10.0),
-}
-
-
-def check_plane(plane, name: str = "plane") -> tuple[str, str]:
+def check_plane(plane, name: str = "plane", coords: Sequence[str] = STATE_COORDS) -> tuple[str, str]:
     """``plane`` as two distinct names of initial-state coordinates, else InputError naming the bad one.
 
     Parameters
     ----------
     plane : sequence of str
-        Two of ``x0, theta0, xdot0, thetadot0``.
+        Two of ``coords``.
     name : str
         The argument's name, for the message (the command line passes ``"--plane"``).
+    coords : sequence of str
+        The plant's initial-state coordinates (default the cart-pole's ``x0, theta0, xdot0, thetadot0``).
 
     Returns
     -------
@@ -108,10 +109,10 @@ def check_plane(plane, name: str = "plane") -> tuple[str, str]:
     pendulum.errors.InputError: plane: unknown coordinate 'theta'; expected two of x0, theta0, xdot0, thetadot0
     """
     if isinstance(plane, str) or not isinstance(plane, Sequence) or len(plane) != 2:
-        raise InputError(f"{name} must be two names of {', '.join(STATE_COORDS)}, got {plane!r}")
+        raise InputError(f"{name} must be two names of {', '.join(coords)}, got {plane!r}")
     for coordinate in plane:
-        if coordinate not in STATE_COORDS:
-            raise InputError(f"{name}: unknown coordinate {coordinate!r}; expected two of {', '.join(STATE_COORDS)}")
+        if coordinate not in coords:
+            raise InputError(f"{name}: unknown coordinate {coordinate!r}; expected two of {', '.join(coords)}")
     if plane[0] == plane[1]:
         raise InputError(f"{name}: give two different coordinates, got {plane[0]!r} twice")
     return (str(plane[0]), str(plane[1]))
@@ -170,23 +171,24 @@ def _shape(shape, dims: int, what: str = "shape") -> tuple[int, ...]:
     return sizes
 
 
-def state_vector(value, name: str) -> np.ndarray:
-    """``value`` as 4 finite numbers ``[x, theta, xdot, thetadot]``, else InputError naming ``name``."""
+def state_vector(value, name: str, names: Sequence[str] = ("x", "theta", "xdot", "thetadot")) -> np.ndarray:
+    """``value`` as one finite number per state of ``names`` (default the cart-pole's ``[x, theta, xdot,
+    thetadot]``), else InputError naming ``name``."""
     try:
         state = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
         state = None
-    if state is None or state.shape != (4,) or not np.isfinite(state).all():
-        raise InputError(f"{name} must be 4 finite numbers [x, theta, xdot, thetadot], got {value!r}")
+    if state is None or state.shape != (len(names),) or not np.isfinite(state).all():
+        raise InputError(f"{name} must be {len(names)} finite numbers [{', '.join(names)}], got {value!r}")
     return state
 
 
 def basin(
     shape: int | Sequence[int] = (201, 201),
     *,
-    plane: Sequence[str] = ("theta0", "thetadot0"),
+    plane: Sequence[str] | None = None,
     ranges: Mapping[str, Sequence[float]] | None = None,
-    base_state: Sequence[float] = (0.0, 0.0, 0.0, 0.0),
+    base_state: Sequence[float] | None = None,
     settings: RunSettings = RunSettings(),
     executor: Executor | None = None,
     chunk_timeout: float | None = None,
@@ -198,17 +200,21 @@ def basin(
     ----------
     shape : int or (int, int)
         Grid points along ``plane[0]`` and ``plane[1]`` (default 201 x 201).
-    plane : (str, str)
+    plane : (str, str), optional
         The two swept initial-state coordinates, of ``x0, theta0, xdot0,
-        thetadot0`` (m, rad, m/s, rad/s).
+        thetadot0`` (m, rad, m/s, rad/s); another plant's ``<state name>0``.
+        Default: the first pendulum angle and its rate (``theta0, thetadot0``).
     ranges : mapping, optional
         ``{name: (low, high)}`` of the swept coordinates (default
-        :data:`PLANE_RANGES`), both ends included.
-    base_state : sequence of 4 float
-        The initial state's components that are not swept.
+        :data:`PLANE_RANGES`; another plant's from the same rule, see
+        :mod:`pendulum.studies._plants`), both ends included.
+    base_state : sequence of float, optional
+        The initial state's components that are not swept (default: the
+        plant's upright equilibrium, zeros).
     settings : RunSettings
         How every run is simulated and judged: horizon, plant, controller
-        (default law (9) with the paper's gains, x_ref = 0), tolerances,
+        (default law (9) with the paper's gains, x_ref = 0, on the cart-pole;
+        another plant's params with a controller of that plant), tolerances,
         method, force and track limit, chunk size (see
         :class:`~pendulum.studies.RunSettings`).
     executor : concurrent.futures.Executor, optional
@@ -248,15 +254,26 @@ def basin(
     (('theta0', 'thetadot0'), 9)
     >>> ds.status.sel(theta0=0.0, thetadot0=0.0).item()
     'converged'
+
+    On the Furuta pendulum, balanced by its LQR:
+
+    >>> import pendulum
+    >>> furuta = pendulum.plant("furuta").Params()
+    >>> settings = RunSettings(t_final=5.0, params=furuta, controller=pendulum.LQR(params=furuta))
+    >>> ds = basin((3, 3), ranges={"theta0": (-0.2, 0.2), "thetadot0": (-1, 1)}, settings=settings, progress=False)
+    >>> ds.success.dims, ds.attrs["plant_name"], int(ds.success.sum())
+    (('theta0', 'thetadot0'), 'furuta', 9)
     """
-    plane = check_plane(plane)
-    shape = _shape(shape, 2)
-    ranges = check_ranges(ranges, plane, PLANE_RANGES)
-    base = state_vector(base_state, "base_state")
     settings = check_settings(settings)
+    owner = settings.plant
+    coords = state_coords(owner)
+    plane = check_plane(default_plane(owner) if plane is None else plane, coords=coords)
+    shape = _shape(shape, 2)
+    ranges = check_ranges(ranges, plane, plane_ranges(owner))
+    base = upright_state(owner) if base_state is None else state_vector(base_state, "base_state", owner.state_names)
     axes = {name: np.linspace(*ranges[name], n) for name, n in zip(plane, shape, strict=True)}
     mesh = np.meshgrid(*axes.values(), indexing="ij")
-    x0 = state_rows(base, {name: grid.ravel() for name, grid in zip(plane, mesh, strict=True)})
+    x0 = state_rows(base, {name: grid.ravel() for name, grid in zip(plane, mesh, strict=True)}, coords)
     values = run_groups(
         [Group(settings, x0)], executor=executor, chunk_timeout=chunk_timeout, progress=progress, desc="basin"
     )
@@ -270,13 +287,18 @@ def basin(
 def add_basin_options(parser: argparse.ArgumentParser) -> None:
     """The options of ``pendulum study basin``."""
     parser.add_argument("--grid", help="grid points, NxM (default 201x201)")
-    parser.add_argument("--plane", default="theta0,thetadot0", help="two of x0,theta0,xdot0,thetadot0")
+    parser.add_argument(
+        "--plane", help="two of x0,theta0,xdot0,thetadot0 (default theta0,thetadot0); with --plant, of its state "
+        "names followed by 0 (default: its first pendulum angle and that angle's rate)",
+    )  # fmt: skip
     add_limit_options(parser)
 
 
 def basin_arguments(args: argparse.Namespace, settings: RunSettings) -> dict:
     """The keyword arguments of :func:`basin` from ``pendulum study basin``'s options, checked."""
-    plane = check_plane(parse_names(args.plane), "--plane")
+    owner = settings.plant
+    text = ",".join(default_plane(owner)) if args.plane is None else args.plane
+    plane = check_plane(parse_names(text), "--plane", state_coords(owner))
     shape = parse_grid(args.grid, 2, (201, 201))
     check_runs_option(math.prod(shape), "--grid")
     return {"shape": shape, "plane": plane, "settings": with_limit_options(args, settings)}
@@ -293,7 +315,7 @@ def grid_dataset(study: str, settings: RunSettings, axes: dict[str, np.ndarray],
 
     shape = tuple(a.size for a in axes.values())
     dataset = xr.Dataset(coords={name: (name, a) for name, a in axes.items()})
-    add_run_variables(dataset, values, tuple(axes), shape)
+    add_run_variables(dataset, values, tuple(axes), shape, settings.plant)
     dataset.attrs = settings_attrs(settings, study=study, **summary_attrs(values), **extra)
     return dataset
 
@@ -324,15 +346,17 @@ def basin_monte_carlo(
     chunk_timeout: float | None = None,
     progress: bool = True,
 ):
-    """The success rate from initial states drawn uniformly from a 4-D box, with its 95 % Wilson interval.
+    """The success rate from initial states drawn uniformly from a box of states, with its 95 % Wilson interval.
 
     Parameters
     ----------
     n : int
         Number of samples (>= 1).
     box : mapping, optional
-        ``{name: (low, high)}`` for some of ``x0, theta0, xdot0, thetadot0``;
-        the others from :data:`DEFAULT_BOX`.
+        ``{name: (low, high)}`` for some of ``x0, theta0, xdot0, thetadot0``
+        (another plant's ``<state name>0``); the others from
+        :data:`DEFAULT_BOX` (another plant's from the same rule, see
+        :mod:`pendulum.studies._plants`).
     seed : int
         Seed of ``numpy.random.default_rng`` (the samples depend on it only).
     settings, executor, chunk_timeout, progress
@@ -342,7 +366,7 @@ def basin_monte_carlo(
     -------
     xarray.Dataset
         Dimension ``sample``, the sampled states as coordinates ``x0 ...
-        thetadot0`` along it, the per-run variables; attrs ``study =
+        thetadot0`` (the plant's) along it, the per-run variables; attrs ``study =
         "basin_monte_carlo"``, ``success_rate``, ``success_ci_low``,
         ``success_ci_high`` (Wilson, 95 %), ``box``, ``seed``.
 
@@ -361,12 +385,14 @@ def basin_monte_carlo(
     n = count("n", n)
     check_runs(n, "n")
     seed = count("seed", seed, minimum=0)
-    box = check_ranges(box, STATE_COORDS, DEFAULT_BOX, "box")
     settings = check_settings(settings)
+    owner = settings.plant
+    coords = state_coords(owner)
+    box = check_ranges(box, coords, default_box(owner), "box")
     rng = np.random.default_rng(seed)
-    low = np.array([box[name][0] for name in STATE_COORDS])
-    high = np.array([box[name][1] for name in STATE_COORDS])
-    x0 = rng.uniform(low, high, size=(n, 4))
+    low = np.array([box[name][0] for name in coords])
+    high = np.array([box[name][1] for name in coords])
+    x0 = rng.uniform(low, high, size=(n, len(coords)))
     values = run_groups(
         [Group(settings, x0)],
         executor=executor,
@@ -375,7 +401,7 @@ def basin_monte_carlo(
         desc="basin (Monte Carlo)",
     )
     return sample_dataset(
-        "basin_monte_carlo", settings, {name: x0[:, k] for k, name in enumerate(STATE_COORDS)}, values,
+        "basin_monte_carlo", settings, {name: x0[:, k] for k, name in enumerate(coords)}, values,
         box=json.dumps(box), seed=seed, grid=json.dumps([n]),
     )  # fmt: skip
 
@@ -397,7 +423,7 @@ def sample_arguments(args: argparse.Namespace) -> dict:
 
 def add_basin_monte_carlo_options(parser: argparse.ArgumentParser) -> None:
     """The options of ``pendulum study basin-monte-carlo``."""
-    add_sample_options(parser, "initial states of the 4-D box")
+    add_sample_options(parser, "initial states of the box")
     add_limit_options(parser)
 
 
@@ -419,6 +445,6 @@ def sample_dataset(study: str, settings: RunSettings, samples: dict[str, np.ndar
     coords = {"sample": ("sample", np.arange(n))}
     coords.update({name: ("sample", v) for name, v in samples.items()})
     dataset = xr.Dataset(coords=coords)
-    add_run_variables(dataset, values, ("sample",), (n,))
+    add_run_variables(dataset, values, ("sample",), (n,), settings.plant)
     dataset.attrs = settings_attrs(settings, study=study, **summary_attrs(values), **extra)
     return dataset

@@ -30,7 +30,7 @@ STATUS_COLOURS = {
     "off-track": "#9467bd",
 }
 
-#: Axis labels (with units) of the coordinates a study sweeps.
+#: Axis labels (with units) of the coordinates a cart-pole study sweeps (another plant's: :func:`_label`).
 LABELS = {
     "x0": "initial cart position x₀ (m)",
     "theta0": "initial angle θ₀ (rad)",
@@ -44,6 +44,55 @@ LABELS = {
     "u_max": "force limit u_max (N)",
     "x_max": "track half-length x_max (m)",
 }
+
+
+def _is_cartpole(dataset) -> bool:
+    """Whether the Dataset is of the cart-pole (a Dataset saved before other plants had studies is)."""
+    return dataset.attrs.get("plant_name", "cartpole") == "cartpole"
+
+
+def _label(dataset, name: str) -> str:
+    """The axis label of coordinate ``name``: :data:`LABELS` on the cart-pole, else the coordinate's own
+    ``long_name`` and ``units`` (:func:`pendulum.studies._plants.coordinate_attrs`)."""
+    if _is_cartpole(dataset) and name in LABELS:
+        return LABELS[name]
+    attrs = dataset[name].attrs if name in dataset.variables else {}
+    long_name, units = attrs.get("long_name", name), attrs.get("units")
+    text = long_name if name in long_name.split() else f"{long_name} {name}"
+    return f"{text} ({units})" if units else text
+
+
+def _track(dataset) -> str:
+    """The name of the plant's track coordinate (``x`` on the cart-pole, or where the plant is not loaded)."""
+    if _is_cartpole(dataset):
+        return "x"
+    from pendulum.model import plant
+
+    try:
+        return plant(dataset.attrs["plant_name"]).track
+    except InputError:
+        return "x"
+
+
+def _units(dataset, name: str, cartpole: str) -> str:
+    """The unit of ``name`` (``u_max``, ``x_max``) in the Dataset, ``cartpole`` where it does not say."""
+    if _is_cartpole(dataset) or name not in dataset.variables:
+        return cartpole
+    return dataset[name].attrs.get("units", cartpole)
+
+
+def _sample_plane(dataset) -> tuple[str, str]:
+    """The (angle, rate) plane a Monte-Carlo basin is projected on: the plant's default plane."""
+    if _is_cartpole(dataset):
+        return "theta0", "thetadot0"
+    from pendulum.model import plant
+    from pendulum.studies._plants import default_plane
+
+    try:
+        return default_plane(plant(dataset.attrs["plant_name"]))
+    except InputError:  # a plant of one's own that is not loaded here: the first two sampled coordinates
+        names = [name for name in dataset.coords if name != "sample"]
+        return names[0], names[1]
 
 
 def _require(dataset, studies: tuple[str, ...]) -> str:
@@ -74,7 +123,7 @@ def _mark_paper_start(ax, dataset, xname: str, yname: str) -> bool:
 
     The stars stand on the plot's edges (theta0 = +-pi): drawn unclipped, so that they are whole.
     """
-    if (xname, yname) != ("theta0", "thetadot0"):
+    if (xname, yname) != ("theta0", "thetadot0") or not _is_cartpole(dataset):
         return False
     marked = False
     for theta in (-math.pi, math.pi):
@@ -128,18 +177,18 @@ def basin_figure(dataset) -> Figure:
         if any([_mark_paper_start(ax, dataset, xname, yname) for ax in (left, right)]):
             fig.supxlabel(PAPER_START_CAPTION, fontsize=8)
     else:
-        xname, yname = "theta0", "thetadot0"
+        xname, yname = _sample_plane(dataset)
         colours = [STATUS_COLOURS[s] for s in dataset.status.values]
-        left.scatter(dataset.theta0, dataset.thetadot0, c=colours, s=6)
+        left.scatter(dataset[xname], dataset[yname], c=colours, s=6)
         ok = dataset.success.values
-        mesh = right.scatter(dataset.theta0[ok], dataset.thetadot0[ok], c=dataset.swing_up_time[ok], s=6)
+        mesh = right.scatter(dataset[xname][ok], dataset[yname][ok], c=dataset.swing_up_time[ok], s=6)
     fig.colorbar(mesh, ax=right, label="swing-up time (s)")
     rate = dataset.attrs["success_rate"]
     left.set_title(f"status at t = {dataset.attrs['t_final']:g} s (success {100 * rate:.1f} %)", fontsize=10)
     right.set_title("swing-up time of the successful runs (grey: failure)", fontsize=10)
     for ax in (left, right):
-        ax.set_xlabel(LABELS[xname])
-        ax.set_ylabel(LABELS[yname])
+        ax.set_xlabel(_label(dataset, xname))
+        ax.set_ylabel(_label(dataset, yname))
     fig.suptitle(_subtitle(dataset), fontsize=10)
     return fig
 
@@ -148,10 +197,11 @@ def _subtitle(dataset) -> str:
     a = dataset.attrs
     limits = []
     if math.isfinite(a.get("u_max", math.inf)) if np.ndim(a.get("u_max", 0)) == 0 else False:
-        limits.append(f"|u| ≤ {a['u_max']:g} N")
+        limits.append(f"|u| ≤ {a['u_max']:g} {_units(dataset, 'u_max', 'N')}")
     if math.isfinite(a.get("x_max", math.inf)) if np.ndim(a.get("x_max", 0)) == 0 else False:
-        limits.append(f"|x| ≤ {a['x_max']:g} m")
-    return f"{a['study']}: controller {a['controller']}, {a['integrator']} rtol {a['rtol']:g}" + (
+        limits.append(f"|{_track(dataset)}| ≤ {a['x_max']:g} {_units(dataset, 'x_max', 'm')}")
+    plant = "" if _is_cartpole(dataset) else f" on {a['plant_name']}"
+    return f"{a['study']}{plant}: controller {a['controller']}, {a['integrator']} rtol {a['rtol']:g}" + (
         ", " + ", ".join(limits) if limits else ""
     )
 
@@ -211,8 +261,8 @@ def robustness_figure(dataset, slices: int = 3) -> Figure:
         ax.scatter(x, y, c=np.where(ok, "#2ca02c", "#d62728"), s=12)
         ax.plot(x[adm & ~ok], y[adm & ~ok], "kx", ls="none")
         ax.plot(x[ok & ~adm], y[ok & ~adm], "o", mfc="none", color="blue", ls="none")
-        ax.set_xlabel(LABELS[xname])
-        ax.set_ylabel(LABELS[yname] if yname else "")
+        ax.set_xlabel(_label(dataset, xname))
+        ax.set_ylabel(_label(dataset, yname) if yname else "")
         ax.legend(handles=handles, fontsize=8)
         axes = [ax]
     else:
@@ -236,10 +286,10 @@ def robustness_figure(dataset, slices: int = 3) -> Figure:
             ax.pcolormesh(X, Y, ok.astype(float), cmap=cmap, vmin=0, vmax=1, shading="nearest")
             ax.plot(X[adm & ~ok], Y[adm & ~ok], "kx", ls="none")
             ax.plot(X[ok & ~adm], Y[ok & ~adm], "o", mfc="none", color="blue", ls="none")
-            ax.set_xlabel(LABELS[xname])
+            ax.set_xlabel(_label(dataset, xname))
             if pick is not None:
                 ax.set_title(f"{middle} = {float(cut[middle]):.3g}", fontsize=10)
-        axes[0].set_ylabel(LABELS[yname])
+        axes[0].set_ylabel(_label(dataset, yname))
         axes[-1].legend(handles=handles, fontsize=8, loc="upper right")
     a = dataset.attrs
     fig.suptitle(
@@ -287,8 +337,9 @@ def limits_figure(dataset) -> Figure:
     fig = agg_figure((14, 4.5))
     a, b, c = fig.subplots(1, 3, sharex=True)
     u = dataset.u_max.values
+    unit, x = _units(dataset, "x_max", "m"), _track(dataset)
     for x_max in dataset.x_max.values:
-        label = "no track limit" if math.isinf(x_max) else f"|x| ≤ {x_max:g} m"
+        label = "no track limit" if math.isinf(x_max) else f"|{x}| ≤ {x_max:g} {unit}"
         cut = dataset.sel(x_max=x_max)
         (line,) = a.plot(u, cut.basin_success_rate.values, "-", label=f"basin, {label}")
         a.plot(u, cut.hanging_success.values.astype(float), "o", color=line.get_color(), mfc="none")
@@ -303,11 +354,11 @@ def limits_figure(dataset) -> Figure:
         reference = f"; dashed: least open-loop force in {dataset.attrs['optimal_horizon']:g} s"
     a.set_ylabel(f"success rate (basin lines; hanging start markers{reference})")
     b.set_ylabel("swing-up time from hanging (s)")
-    c.set_ylabel("peak cart excursion max |x| (m)")
+    c.set_ylabel("peak cart excursion max |x| (m)" if _is_cartpole(dataset) else f"peak |{x}| ({unit})")
     a.legend(fontsize=8)
     for ax, name in zip((a, b, c), ("(a)", "(b)", "(c)"), strict=True):
         ax.set_xscale("log")
-        ax.set_xlabel(LABELS["u_max"])
+        ax.set_xlabel(_label(dataset, "u_max"))
         ax.set_title(name, loc="left", fontsize=10)
     fig.suptitle(
         f"limits: controller {dataset.attrs['controller']}, start x0 = {np.round(dataset.attrs['x0'], 3).tolist()}"
@@ -347,17 +398,18 @@ def optimal_figure(dataset) -> Figure:
     fig = agg_figure((10, 4.5))
     a, b = fig.subplots(1, 2, sharex=True)
     u = dataset.u_max.values
+    unit, x = _units(dataset, "x_max", "m"), _track(dataset)
     for x_max in dataset.x_max.values:
-        label = "no track limit" if math.isinf(x_max) else f"|x| ≤ {x_max:g} m"
+        label = "no track limit" if math.isinf(x_max) else f"|{x}| ≤ {x_max:g} {unit}"
         cut = dataset.sel(x_max=x_max)
         a.plot(u, cut.min_time.values, "o-", label=label)
         b.plot(u, cut.peak_x.values, "o-", label=label)
     a.set_ylabel("least swing-up time (s)")
-    b.set_ylabel("peak |x| of the optimal trajectory (m)")
+    b.set_ylabel(f"peak |{x}| of the optimal trajectory ({unit})")
     a.legend(fontsize=8)
     for ax, name in zip((a, b), ("(a)", "(b)"), strict=True):
         ax.set_xscale("log")
-        ax.set_xlabel(LABELS["u_max"])
+        ax.set_xlabel(_label(dataset, "u_max"))
         ax.set_title(name, loc="left", fontsize=10)
     fig.suptitle(
         f"optimal: least time from hanging to upright at rest, {dataset.attrs['transcription']} with "

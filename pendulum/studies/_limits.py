@@ -6,6 +6,12 @@ Each (u_max, x_max) pair is one group of runs sharing the force limit
 the paper's case 1) and a coarse grid over a plane of initial states.  Note
 that every distinct ``u_max`` is a distinct closed loop, compiled once (a
 second or two) and cached on disk.
+
+On another plant (``settings.params = pendulum.plant(name).Params()``) ``u_max`` limits its input (a
+torque in N m on the Furuta pendulum) and ``x_max`` its track coordinate (the Furuta arm's angle, rad);
+the default start is hanging at rest with the track coordinate 0.01 off
+(:func:`pendulum.studies._plants.hanging_start`), the basin's plane and ranges are the plant's
+(:func:`pendulum.studies.basin`), and the default limits are the cart-pole's numbers, in those units.
 """
 
 from __future__ import annotations
@@ -20,9 +26,10 @@ import numpy as np
 
 from pendulum._validate import limit
 from pendulum.errors import InputError
-from pendulum.studies._basin import PLANE_RANGES, _shape, check_plane, check_ranges, state_vector, summary_attrs
+from pendulum.studies._basin import _shape, check_plane, check_ranges, summary_attrs
 from pendulum.studies._options import check_runs_option, parse_grid, parse_limit_list
-from pendulum.studies._robustness import PAPER_START
+from pendulum.studies._plants import default_plane, plane_ranges, state_coords, track_unit, upright_state
+from pendulum.studies._robustness import _start
 from pendulum.studies._runs import (
     RUN_VARIABLES,
     Group,
@@ -93,9 +100,9 @@ def limits(
     x_max: Sequence[float] = DEFAULT_X_MAX,
     *,
     shape: int | Sequence[int] = (21, 21),
-    plane: Sequence[str] = ("theta0", "thetadot0"),
+    plane: Sequence[str] | None = None,
     ranges: Mapping[str, Sequence[float]] | None = None,
-    x0: Sequence[float] = PAPER_START,
+    x0: Sequence[float] | None = None,
     optimal_horizon: float | None = DEFAULT_OPTIMAL_HORIZON,
     optimal_intervals: int | None = None,
     settings: RunSettings = RunSettings(),
@@ -114,15 +121,18 @@ def limits(
     Parameters
     ----------
     u_max : sequence of float
-        Force limits, N (inf: unsaturated); default :data:`DEFAULT_U_MAX`.
+        Force limits, N (inf: unsaturated); default :data:`DEFAULT_U_MAX`.  Another plant's input limits,
+        in its input's unit.
     x_max : sequence of float
-        Track half-lengths, m (inf: none); default :data:`DEFAULT_X_MAX`.
+        Track half-lengths, m (inf: none); default :data:`DEFAULT_X_MAX`.  Another plant's limits of its
+        track coordinate, in its unit (rad for the Furuta arm).
     shape : int or (int, int)
         The coarse basin grid over ``plane`` (default 21 x 21).
     plane, ranges
-        As for :func:`pendulum.studies.basin` (``x0 = xdot0 = 0`` off the plane).
-    x0 : sequence of 4 float
-        The swing-up start (default the paper's case 1, :data:`~pendulum.studies.PAPER_START`).
+        As for :func:`pendulum.studies.basin` (``x0 = xdot0 = 0`` off the plane: the upright state).
+    x0 : sequence of float, optional
+        The swing-up start (default the paper's case 1, :data:`~pendulum.studies.PAPER_START`; another
+        plant's: hanging at rest with its track coordinate 0.01 off).
     optimal_horizon : float or None
         The fixed duration of the optimal reference's swing-up, s (default
         :data:`DEFAULT_OPTIMAL_HORIZON`; None: no reference).  A longer horizon allows more swings and less
@@ -161,12 +171,14 @@ def limits(
     """
     u_values = _limits(u_max, "u_max", "N")
     x_values = _limits(x_max, "x_max", "m")
-    plane = check_plane(plane)
+    base = _unswept(settings, "limits")
+    owner = base.plant
+    coords = state_coords(owner)
+    plane = check_plane(default_plane(owner) if plane is None else plane, coords=coords)
     shape = _shape(shape, 2)
     check_runs(u_values.size * x_values.size * (math.prod(shape) + 1), "limits")
-    ranges = check_ranges(ranges, plane, PLANE_RANGES)
-    start = state_vector(x0, "x0")
-    base = _unswept(settings, "limits")
+    ranges = check_ranges(ranges, plane, plane_ranges(owner))
+    start = _start(x0, owner)
     if base.x_max is not None:
         raise InputError(
             f"settings.x_max: limits sets the track half-length itself; leave RunSettings.x_max None "
@@ -174,7 +186,7 @@ def limits(
         )
     axes = {name: np.linspace(*ranges[name], n) for name, n in zip(plane, shape, strict=True)}
     mesh = np.meshgrid(*axes.values(), indexing="ij")
-    grid = state_rows(np.zeros(4), {name: g.ravel() for name, g in zip(plane, mesh, strict=True)})
+    grid = state_rows(upright_state(owner), {name: g.ravel() for name, g in zip(plane, mesh, strict=True)}, coords)
     runs = np.concatenate([start[None, :], grid])
     horizon, intervals = _reference_options(optimal_horizon, optimal_intervals)
     groups = [Group(base.replace(u_max=u, x_max=x), runs) for u in u_values for x in x_values]
@@ -182,7 +194,7 @@ def limits(
     dataset = _dataset(base, u_values, x_values, axes, values, shape, plane, ranges, start)
     if horizon is not None:
         reference = _optimal_reference(x_values, horizon, intervals, base.params, start, executor, chunk_timeout)
-        _add_reference(dataset, reference, horizon, intervals)
+        _add_reference(dataset, reference, horizon, intervals, owner.input_unit)
     return dataset
 
 
@@ -220,11 +232,11 @@ def _optimal_reference(x_values, horizon, intervals, params, start, executor, ch
     return future.result()
 
 
-def _add_reference(dataset, reference: list[dict], horizon: float, intervals: int) -> None:
-    """The optimal reference's variables over ``x_max``, and its attrs."""
+def _add_reference(dataset, reference: list[dict], horizon: float, intervals: int, unit: str = "N") -> None:
+    """The optimal reference's variables over ``x_max`` (``unit``: the plant's input's), and its attrs."""
     dataset["optimal_least_force"] = ("x_max", np.array([cell["least_force"] for cell in reference], dtype=float))
     dataset["optimal_least_force"].attrs = {
-        "units": "N",
+        "units": unit,
         "long_name": f"least peak |u| of an open-loop swing-up from x0 to upright at rest in {horizon:g} s "
         "(IPOPT, a local optimum: an upper bound; NaN: none found)",
     }
@@ -315,7 +327,8 @@ def _dataset(base, u_values, x_values, axes, values, shape, plane, ranges, start
     dataset = xr.Dataset(coords=coords)
     reshaped = {key: v.reshape(*pairs, per_group) for key, v in values.items()}
     grid = {k: v[:, :, 1:] for k, v in reshaped.items()}
-    add_run_variables(dataset, grid, ("u_max", "x_max", *axes), (*pairs, *shape))
+    owner = base.plant
+    add_run_variables(dataset, grid, ("u_max", "x_max", *axes), (*pairs, *shape), owner)
     for key, v in reshaped.items():
         dataset[f"hanging_{key}"] = (("u_max", "x_max"), v[:, :, 0])
         dataset[f"hanging_{key}"].attrs.update(dataset[key].attrs)
@@ -326,13 +339,13 @@ def _dataset(base, u_values, x_values, axes, values, shape, plane, ranges, start
     least = [float(u_values[hanging[:, j]].min()) if hanging[:, j].any() else math.nan for j in range(x_values.size)]
     dataset["least_force"] = ("x_max", np.array(least, dtype=float))
     dataset["least_force"].attrs = {
-        "units": "N",
+        "units": owner.input_unit,
         "long_name": "the smallest u_max of the grid under which the controller swings up from x0 (NaN: none)",
     }
     dataset["basin_success_rate"] = dataset.success.mean(dim=tuple(axes))
     dataset["basin_success_rate"].attrs = {"units": "1", "long_name": "fraction of the coarse basin that succeeds"}
-    dataset["u_max"].attrs["units"] = "N"
-    dataset["x_max"].attrs["units"] = "m"
+    dataset["u_max"].attrs["units"] = owner.input_unit
+    dataset["x_max"].attrs["units"] = track_unit(owner)
     hanging = {key: v[:, :, 0].ravel() for key, v in reshaped.items()}
     dataset.attrs = settings_attrs(
         base, study="limits", **{f"hanging_{k}": v for k, v in summary_attrs(hanging).items()},
@@ -349,7 +362,7 @@ def smallest_force(
     low: float = 1.0,
     high: float = 500.0,
     resolution: float = 1.0,
-    x0: Sequence[float] = PAPER_START,
+    x0: Sequence[float] | None = None,
     settings: RunSettings = RunSettings(),
 ) -> tuple[float, float]:
     """Bisect the force limit at which the swing-up from ``x0`` still succeeds.
@@ -366,8 +379,9 @@ def smallest_force(
         Initial bracket, N: the swing-up must fail under ``low`` and succeed under ``high``.
     resolution : float
         Stop when ``high - low <= resolution``, N.
-    x0 : sequence of 4 float
-        The swing-up start (default the paper's case 1).
+    x0 : sequence of float, optional
+        The swing-up start (default the paper's case 1; another plant's: hanging, its track coordinate 0.01
+        off).
     settings : RunSettings
         As for :func:`pendulum.studies.basin`; ``settings.x_max`` is the one
         track limit, and ``settings.u_max`` must be None (it is bisected).
@@ -394,8 +408,8 @@ def smallest_force(
     resolution = positive("resolution", resolution, "N")
     if low >= high:
         raise InputError(f"low ({low:g} N) must be below high ({high:g} N)")
-    start = state_vector(x0, "x0")
     base = _unswept(settings, "smallest_force")
+    start = _start(x0, base.plant)
 
     def succeeds(u: float) -> bool:
         return bool(run_chunk(base.replace(u_max=u), start[None, :])["success"][0])

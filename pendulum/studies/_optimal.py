@@ -4,7 +4,9 @@ Each (u_max, x_max) cell is one optimal-control problem, solved by :func:`pendul
 (direct transcription, IPOPT) from hanging at rest to upright at rest, with the horizon free up to
 ``settings.t_final``.  The problem is not convex: each cell is solved from several starts (the straight-line
 guesses of :data:`T_GUESSES` horizons, and the solution of the same force limit on the next shorter track,
-which is feasible on this one), and the best local optimum is kept.  A cell where no start is solved gets
+which is feasible on this one), and the best local optimum is kept; where none of these is solved (a weak
+motor needs several swings, which no straight line suggests), from a least-force swing-up of a fixed horizon
+(:data:`FORCE_HORIZONS`) whose peak force is within the cell's limit.  A cell where no start is solved gets
 NaN: within the transcription and the horizon no swing-up was found there, which is not a proof that none
 exists.  One force limit (a row over the tracks) is one task: locally one after the other, or on any
 ``concurrent.futures.Executor`` with every wait bounded, as the other studies' chunks.
@@ -22,6 +24,7 @@ import numpy as np
 from pendulum.errors import InputError, InputTypeError
 from pendulum.studies._limits import _limits
 from pendulum.studies._options import parse_limit_list
+from pendulum.studies._plants import coordinate_attrs, is_cartpole, track_unit
 from pendulum.studies._runs import (
     RunSettings,
     _progress_bar,
@@ -52,6 +55,13 @@ DEFAULT_OPTIMAL_X_MAX: tuple[float, ...] = (0.25, 0.5, 1.0, 2.0, math.inf)
 #: Horizons of the straight-line initial guesses tried in turn, s (the second where IPOPT fails from the first).
 T_GUESSES: tuple[float, ...] = (2.0, 5.0)
 
+#: The force bound of the least-force problems, N: far above any force the reference needs, so never active.
+LEAST_FORCE_BOUND = 1e4
+
+#: Fixed horizons, s, of the least-force swing-ups tried as starts where the straight lines fail (IPOPT takes
+#: ~6 s at 5 s and 100 intervals, ~40 s at 10 s and 200).
+FORCE_HORIZONS: tuple[float, ...] = (5.0, 10.0)
+
 #: Seconds one cell may take on an executor (a row: this times its tracks) before the study fails (IPOPT takes
 #: ~1-10 s per start at 100 intervals).
 CELL_TIMEOUT = 600.0
@@ -65,26 +75,33 @@ _VARIABLES = {
 }
 
 
-def _over_tracks(x_values: list[float], solve, straight_starts: list[dict], better) -> dict[float, object]:
+def _over_tracks(x_values: list[float], solve, straight_starts: list[dict], better, fallback=None) -> dict:
     """The best solution found for each track half-length, shortest first: each from ``straight_starts`` and from
-    the previous (shorter-track) solution, which is feasible on the longer track; None where none is found.
+    the previous (shorter-track) solution, which is feasible on the longer track; the last failure where none is.
 
-    ``solve(x_max, **start)`` returns an OptimalTrajectory or raises InputError; ``better(a, b)`` says a beats b.
-    So the optimum never worsens as the track lengthens, local optima of a non-convex problem notwithstanding.
+    ``solve(x_max, **start)`` returns an OptimalTrajectory or raises InputError; ``better(a, b)`` says a beats b;
+    ``fallback(x_max)``, where no start was solved, gives more starts to try.  So the optimum never worsens as
+    the track lengthens, local optima of a non-convex problem notwithstanding.
     """
     found: dict[float, object] = {}
     previous = None
     for x_max in sorted(x_values):
+        bound = None if math.isinf(x_max) else x_max
         starts = list(straight_starts) + ([{"initial": previous}] if previous is not None else [])
         best, last = None, None
         for start in starts:
             try:
-                candidate = solve(None if math.isinf(x_max) else x_max, **start)
+                candidate = solve(bound, **start)
             except InputError as error:  # IPOPT did not solve it from this start
                 last = error
                 continue
             if best is None or better(candidate, best):
                 best = candidate
+        for start in fallback(bound) if best is None and fallback is not None else []:
+            try:
+                best = solve(bound, **start)
+            except InputError as error:
+                last = error
         found[x_max] = best if best is not None else last
         previous = best if best is not None else previous
     return found
@@ -111,8 +128,23 @@ def _solve_row(u_max: float, x_values: list[float], intervals: int, transcriptio
         return swing_up(params=params, objective="time", u_max=u_max, x_max=x_max, intervals=intervals,
                         transcription=transcription, t_max=t_max, **start)  # fmt: skip
 
+    def least_force_start(x_max) -> list[dict]:
+        """Where the straight lines fail (a weak motor needs several swings): a least-force swing-up of a fixed
+        horizon, feasible for this force limit, is a start that already swings."""
+        for horizon in FORCE_HORIZONS:
+            if horizon > t_max:
+                break
+            try:
+                plan = swing_up(params=params, objective="force", u_max=LEAST_FORCE_BOUND, x_max=x_max,
+                                t_final=horizon, intervals=max(intervals, math.ceil(20 * horizon)))  # fmt: skip
+            except InputError:
+                continue
+            if plan.value <= u_max:
+                return [{"initial": plan}]
+        return []
+
     starts = [{"t_guess": min(guess, t_max)} for guess in T_GUESSES]
-    found = _over_tracks(x_values, solve, starts, lambda a, b: a.t_final < b.t_final)
+    found = _over_tracks(x_values, solve, starts, lambda a, b: a.t_final < b.t_final, least_force_start)
     track = plant_of(params).roles.track
     out = []
     for x_max in x_values:
@@ -121,10 +153,6 @@ def _solve_row(u_max: float, x_values: list[float], intervals: int, transcriptio
         cell["min_time"] = cell.pop("value")
         out.append(cell)
     return out
-
-
-#: The force bound of the least-force problems, N: far above any force the reference needs, so never active.
-LEAST_FORCE_BOUND = 1e4
 
 
 def least_force_row(x_values: Sequence[float], *, horizon: float, intervals: int, params, start) -> list[dict]:
@@ -198,7 +226,9 @@ def optimal(
     transcription : str
         A name of :data:`pendulum.optimal.TRANSCRIPTIONS` (default Radau collocation).
     settings : RunSettings
-        ``settings.params`` is the plant and ``settings.t_final`` the longest swing-up allowed (the upper
+        ``settings.params`` is the plant (any plant's: ``pendulum.plant(name).Params()``; ``u_max`` then limits
+        its input and ``x_max`` its track coordinate, in their units) and ``settings.t_final`` the longest
+        swing-up allowed (the upper
         bound of the free horizon); the controller and the integrator settings do not enter, and the
         limits are this study's own arguments (``settings.u_max`` and ``settings.x_max`` must be None).
     executor : concurrent.futures.Executor, optional
@@ -273,14 +303,19 @@ def optimal(
 def _dataset(settings, u_values, x_values, results, intervals, transcription):
     import xarray as xr
 
+    owner = settings.plant
+    coordinates = coordinate_attrs(owner)
     shape = (u_values.size, x_values.size)
     dataset = xr.Dataset(coords={"u_max": ("u_max", u_values), "x_max": ("x_max", x_values)})
     for name, (unit, long_name) in _VARIABLES.items():
         values = np.array([r[name] for r in results], dtype=bool if name == "solved" else float).reshape(shape)
         dataset[name] = (("u_max", "x_max"), values)
+        if name == "peak_x" and not is_cartpole(owner):  # the plant's track coordinate, in its unit
+            unit, long_name = track_unit(owner), f"largest |{owner.track}| of the optimal trajectory at its nodes"
         dataset[name].attrs = {"units": unit, "long_name": long_name}
-    dataset["u_max"].attrs = {"units": "N", "long_name": "force limit"}
-    dataset["x_max"].attrs = {"units": "m", "long_name": "track half-length"}
+    for name in ("u_max", "x_max"):
+        units, long_name = coordinates[name]
+        dataset[name].attrs = {"units": units, "long_name": long_name}
     attrs = settings_attrs(
         settings, study="optimal", intervals=intervals, transcription=transcription,
         objective="time", start="hanging at rest (the plant's 'down')", target="upright at rest",
@@ -309,7 +344,7 @@ def optimal_arguments(args: argparse.Namespace, settings: RunSettings) -> dict:
     """The keyword arguments of :func:`optimal` from ``pendulum study optimal``'s options, checked."""
     from pendulum.optimal import TRANSCRIPTIONS
 
-    if args.controller != "unified":
+    if args.controller not in (None, "unified"):  # (the cart-pole's default, which it always accepted)
         raise InputError("--controller: the optimal study simulates no controller; leave it out")
     u_max = parse_limit_list(args.u_max, "--u-max", "N")
     if any(math.isinf(u) for u in u_max):

@@ -15,6 +15,15 @@ For each plant two verdicts are recorded:
 
 The plant's inertia follows the rod, ``J = m l^2 / 3``, unless ``J`` is varied
 or ``rod_inertia=False`` (then ``settings.params.J`` is kept).
+
+On another plant (``settings.params = pendulum.plant(name).Params()``) the varied parameters are its own,
+by name (:func:`pendulum.studies._plants.variable_params`: every one but gravity); by default its masses
+and lengths (units kg and m: ``m_p, l_p, L_r`` on the Furuta pendulum, as ``M, m, l`` on the cart-pole),
+with its other parameters (the inertias among them) kept at ``settings.params``: the rod rule is the
+cart-pole's.  The default start is the same rule as case 1's: hanging at rest, the track coordinate 0.01
+off (:func:`pendulum.studies._plants.hanging_start`).  For a controller without an emitted analysis
+``admissible`` is read from the eigenvalues of the closed loop's Jacobian at the plant's upright and
+hanging states (the track coordinate at ``x_ref``).
 """
 
 from __future__ import annotations
@@ -28,7 +37,7 @@ from concurrent.futures import Executor
 import numpy as np
 
 from pendulum.errors import InputError, InputTypeError
-from pendulum.model import PARAM_NAMES, Params
+from pendulum.model import Plant
 from pendulum.studies._basin import (
     _shape,
     add_sample_options,
@@ -43,6 +52,14 @@ from pendulum.studies._options import (
     parse_grid,
     parse_names,
     with_limit_options,
+)
+from pendulum.studies._plants import (
+    PAPER_START,
+    VARIABLE_PARAMS,
+    default_vary,
+    hanging_start,
+    is_cartpole,
+    variable_params,
 )
 from pendulum.studies._runs import (
     RUN_VARIABLES,
@@ -69,15 +86,10 @@ __all__ = [
     "robustness_variables",
 ]
 
-#: The paper's case-1 start, [x, theta, xdot, thetadot]: hanging, the cart 1 cm off the command.
-PAPER_START: tuple[float, float, float, float] = (0.01, math.pi, 0.0, 0.0)
-
-#: Plant parameters a robustness study may vary.
-VARIABLE_PARAMS: tuple[str, ...] = ("M", "m", "l", "beta", "J")
-
 
 def admissible_plants(settings: RunSettings, plants: np.ndarray) -> np.ndarray:
-    """(B,) whether the controller's gains are admissible at each plant row ``[M, m, l, g, beta, J]``.
+    """(B,) whether the controller's gains are admissible at each plant row ``[M, m, l, g, beta, J]`` (another
+    plant's rows: its parameters in order).
 
     Examples
     --------
@@ -88,20 +100,34 @@ def admissible_plants(settings: RunSettings, plants: np.ndarray) -> np.ndarray:
     from pendulum.stability import eigenvalues, is_admissible
 
     controller = settings.controller
+    owner = settings.plant
+    names = tuple(p.name for p in owner.parameters)
+    # a law without an emitted analysis: the Jacobian at the rest states themselves (any controller has one)
+    up, down = _rest_states(owner, controller.x_ref)
     out = np.empty(plants.shape[0], dtype=bool)
     for i, row in enumerate(plants):
-        params = Params(**dict(zip(PARAM_NAMES, row.tolist(), strict=True)))
+        params = type(settings.params)(**dict(zip(names, row.tolist(), strict=True)))
         if controller.emitted is not None:
             out[i] = bool(is_admissible(params=params, controller=controller))
         else:
-            up = eigenvalues("up", params=params, controller=controller)
-            down = eigenvalues("down", params=params, controller=controller)
-            out[i] = bool(up.real.max() < 0 and down.real.max() > 0)
+            upright = eigenvalues(up, params=params, controller=controller)
+            hanging = eigenvalues(down, params=params, controller=controller)
+            out[i] = bool(upright.real.max() < 0 and hanging.real.max() > 0)
     return out
 
 
-def check_vary(vary, what: str = "vary") -> tuple[str, ...]:
-    """``vary`` as distinct names of :data:`VARIABLE_PARAMS`, else InputError naming ``what``.
+def _rest_states(owner: Plant, x_ref: float) -> tuple[np.ndarray, np.ndarray]:
+    """The plant's upright and hanging states with its track coordinate at ``x_ref``."""
+    states = []
+    for name in (owner.upright, "down"):
+        state = owner.equilibrium(name).copy()
+        state[owner.roles.track] = x_ref
+        states.append(state)
+    return states[0], states[1]
+
+
+def check_vary(vary, what: str = "vary", allowed: Sequence[str] = VARIABLE_PARAMS) -> tuple[str, ...]:
+    """``vary`` as distinct names of ``allowed``, else InputError naming ``what``.
 
     Parameters
     ----------
@@ -109,6 +135,9 @@ def check_vary(vary, what: str = "vary") -> tuple[str, ...]:
         The varied plant parameters.
     what : str
         The argument's name, for the message (the command line passes ``"--vary"``).
+    allowed : sequence of str
+        The parameters that may vary (default the cart-pole's, :data:`VARIABLE_PARAMS`; another plant's:
+        :func:`pendulum.studies._plants.variable_params`).
 
     Returns
     -------
@@ -129,10 +158,10 @@ def check_vary(vary, what: str = "vary") -> tuple[str, ...]:
     pendulum.errors.InputError: --vary: unknown parameter 'q'; expected some of M, m, l, beta, J
     """
     if isinstance(vary, str) or not isinstance(vary, Sequence) or not vary:
-        raise InputError(f"{what} must be a non-empty sequence of names of {', '.join(VARIABLE_PARAMS)}, got {vary!r}")
+        raise InputError(f"{what} must be a non-empty sequence of names of {', '.join(allowed)}, got {vary!r}")
     for name in vary:
-        if name not in VARIABLE_PARAMS:
-            raise InputError(f"{what}: unknown parameter {name!r}; expected some of {', '.join(VARIABLE_PARAMS)}")
+        if name not in allowed:
+            raise InputError(f"{what}: unknown parameter {name!r}; expected some of {', '.join(allowed)}")
     if len(set(vary)) != len(vary):
         raise InputError(f"{what}: a parameter is given twice in {list(vary)!r}")
     return tuple(str(v) for v in vary)
@@ -172,16 +201,31 @@ def check_spread(spread, what: str = "spread") -> float:
     return spread
 
 
-def _plant_rows(params: Params, varied: dict[str, np.ndarray], rod_inertia: bool) -> np.ndarray:
-    """(B, 6) plants: ``params`` with the varied columns, and J = m l^2/3 where the rod rule applies."""
+def check_rod_inertia(rod_inertia, owner: Plant) -> bool:
+    """``rod_inertia`` as a bool (None: True on the cart-pole, False on another plant), else an InputTypeError;
+    an InputError for True on a plant without the cart-pole's rod rule."""
+    if rod_inertia is None:
+        return is_cartpole(owner)
     if not isinstance(rod_inertia, (bool, np.bool_)):
-        raise InputTypeError(f"rod_inertia must be True or False, got {rod_inertia!r}")
+        raise InputTypeError(f"rod_inertia must be True or False (None: the plant's default), got {rod_inertia!r}")
+    if rod_inertia and not is_cartpole(owner):
+        raise InputError(
+            f"rod_inertia: the rod rule J = m l^2/3 is the cart-pole's; the {owner.name!r} plant keeps its inertias "
+            "at settings.params (vary them by name) -- leave rod_inertia None or False"
+        )
+    return bool(rod_inertia)
+
+
+def _plant_rows(params, owner: Plant, varied: dict[str, np.ndarray], rod_inertia: bool) -> np.ndarray:
+    """(B, p) plants of ``owner``: ``params`` with the varied columns, and (the cart-pole's rule) J = m l^2/3
+    where ``rod_inertia`` says so."""
+    names = tuple(p.name for p in owner.parameters)
     size = next(iter(varied.values())).size
     rows = np.tile(params.vector(), (size, 1))
     for name, values in varied.items():
-        rows[:, PARAM_NAMES.index(name)] = values
+        rows[:, names.index(name)] = values
     if rod_inertia and "J" not in varied:
-        rows[:, PARAM_NAMES.index("J")] = rows[:, PARAM_NAMES.index("m")] * rows[:, PARAM_NAMES.index("l")] ** 2 / 3
+        rows[:, names.index("J")] = rows[:, names.index("m")] * rows[:, names.index("l")] ** 2 / 3
     return rows
 
 
@@ -204,12 +248,12 @@ def _disagreements(values: dict, coords: dict[str, np.ndarray]) -> dict:
 
 
 def robustness(
-    shape: int | Sequence[int] = 21,
+    shape: int | Sequence[int] | None = None,
     *,
     spread: float = 0.5,
-    vary: Sequence[str] = ("M", "m", "l"),
-    x0: Sequence[float] = PAPER_START,
-    rod_inertia: bool = True,
+    vary: Sequence[str] | None = None,
+    x0: Sequence[float] | None = None,
+    rod_inertia: bool | None = None,
     settings: RunSettings = RunSettings(),
     executor: Executor | None = None,
     chunk_timeout: float | None = None,
@@ -219,18 +263,25 @@ def robustness(
 
     Parameters
     ----------
-    shape : int or sequence of int
-        Grid points per varied parameter (an int: the same for each; default 21).
+    shape : int or sequence of int, optional
+        Grid points per varied parameter (an int: the same for each).  Default
+        21 per parameter (21 x 21 x 21 for M, m, l), fewer where that makes more
+        than 21^3 runs (:func:`default_points`: 4 per parameter for the six
+        masses and lengths of the double cart-pole).
     spread : float
         Each varied parameter runs over ``nominal * (1 - spread) .. nominal *
         (1 + spread)`` (default 0.5: +-50 %), in [0, 1).
-    vary : sequence of str
-        The varied parameters, some of :data:`VARIABLE_PARAMS` (default M, m, l).
-    x0 : sequence of 4 float
-        The start of every swing-up (default :data:`PAPER_START`).
-    rod_inertia : bool
+    vary : sequence of str, optional
+        The varied parameters, some of :data:`VARIABLE_PARAMS` (default M, m, l);
+        another plant's by name, any but gravity (default its masses and
+        lengths, :func:`pendulum.studies._plants.default_vary`).
+    x0 : sequence of float, optional
+        The start of every swing-up (default :data:`PAPER_START`; another
+        plant's: hanging, its track coordinate 0.01 off).
+    rod_inertia : bool, optional
         Unless ``J`` is varied: J = m l^2/3 of each plant (True, the paper's
-        rod) or ``settings.params.J`` throughout (False).
+        rod; the default on the cart-pole) or ``settings.params.J`` throughout
+        (False).  Another plant keeps its inertias (None or False).
     settings : RunSettings
         As for :func:`pendulum.studies.basin`; ``settings.params`` is the
         nominal plant, and ``settings.controller`` holds the fixed gains.
@@ -260,11 +311,13 @@ def robustness(
     >>> ds.success.dims, ds.attrs["admissible_rate"], ds.attrs["success_rate"]
     (('M', 'l'), 1.0, 1.0)
     """
-    vary = check_vary(vary)
-    spread = check_spread(spread)
-    shape = _shape(shape, len(vary))
-    start = state_vector(x0, "x0")
     settings = check_settings(settings)
+    owner = settings.plant
+    vary = check_vary(default_vary(owner) if vary is None else vary, allowed=variable_params(owner))
+    spread = check_spread(spread)
+    shape = _shape(default_points(len(vary)) if shape is None else shape, len(vary))
+    start = _start(x0, owner)
+    rod_inertia = check_rod_inertia(rod_inertia, owner)
     nominal = settings.params
     axes = {
         name: getattr(nominal, name) * np.linspace(1 - spread, 1 + spread, n)
@@ -272,7 +325,7 @@ def robustness(
     }
     mesh = np.meshgrid(*axes.values(), indexing="ij")
     varied = {name: grid.ravel() for name, grid in zip(vary, mesh, strict=True)}
-    plants = _plant_rows(nominal, varied, rod_inertia)
+    plants = _plant_rows(nominal, owner, varied, rod_inertia)
     group = Group(settings, np.tile(start, (plants.shape[0], 1)), plants, admissible=admissible_plants)
     values = run_groups([group], executor=executor, chunk_timeout=chunk_timeout, progress=progress, desc="robustness")
     return grid_dataset(
@@ -282,23 +335,55 @@ def robustness(
     )  # fmt: skip
 
 
+#: Most runs of the default grid of :func:`robustness` (21 per parameter for three parameters).
+DEFAULT_GRID_RUNS = 21**3
+
+
+def default_points(dims: int) -> int:
+    """Grid points per parameter of the default robustness grid: 21, fewer where 21**dims exceeds 21**3 runs.
+
+    Examples
+    --------
+    >>> default_points(3), default_points(6)
+    (21, 4)
+    """
+    points = 21
+    while points > 2 and points**dims > DEFAULT_GRID_RUNS:
+        points -= 1
+    return points
+
+
+def _start(x0, owner: Plant) -> np.ndarray:
+    """The swing-up start: ``x0`` checked against the plant's state, or its default (case 1's rule)."""
+    if x0 is None:
+        return hanging_start(owner)
+    return state_vector(x0, "x0", owner.state_names)
+
+
 def _add_plant_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--spread", type=float, default=0.5, help="+- fraction of nominal (default: 0.5)")
-    parser.add_argument("--vary", default="M,m,l", help="varied parameters, of M,m,l,beta,J (default M,m,l)")
+    parser.add_argument(
+        "--vary", help="varied parameters, of M,m,l,beta,J (default M,m,l); with --plant, of its parameters but g "
+        "(default: its masses and lengths)",
+    )  # fmt: skip
     add_limit_options(parser)
 
 
 def _plant_arguments(args: argparse.Namespace, settings: RunSettings) -> dict:
+    owner = settings.plant
+    text = ",".join(default_vary(owner)) if args.vary is None else args.vary
     return {
         "spread": check_spread(args.spread, "--spread"),
-        "vary": check_vary(parse_names(args.vary), "--vary"),
+        "vary": check_vary(parse_names(text), "--vary", variable_params(owner)),
         "settings": with_limit_options(args, settings),
     }
 
 
 def add_robustness_options(parser: argparse.ArgumentParser) -> None:
     """The options of ``pendulum study robustness``."""
-    parser.add_argument("--grid", help="points per varied parameter, N or NxMxK (default 21)")
+    parser.add_argument(
+        "--grid", help="points per varied parameter, N or NxMxK (default 21; fewer beyond three parameters)"
+    )
     _add_plant_options(parser)
 
 
@@ -306,7 +391,7 @@ def robustness_arguments(args: argparse.Namespace, settings: RunSettings) -> dic
     """The keyword arguments of :func:`robustness` from ``pendulum study robustness``'s options, checked."""
     arguments = _plant_arguments(args, settings)
     dims = len(arguments["vary"])
-    shape = parse_grid(args.grid, dims, (21,) * dims)
+    shape = parse_grid(args.grid, dims, (default_points(dims),) * dims)
     check_runs_option(math.prod(shape), "--grid")
     return {"shape": shape, **arguments}
 
@@ -334,10 +419,10 @@ def robustness_monte_carlo(
     n: int,
     *,
     spread: float = 0.5,
-    vary: Sequence[str] = ("M", "m", "l"),
+    vary: Sequence[str] | None = None,
     seed: int = 0,
-    x0: Sequence[float] = PAPER_START,
-    rod_inertia: bool = True,
+    x0: Sequence[float] | None = None,
+    rod_inertia: bool | None = None,
     settings: RunSettings = RunSettings(),
     executor: Executor | None = None,
     chunk_timeout: float | None = None,
@@ -375,14 +460,16 @@ def robustness_monte_carlo(
     n = count("n", n)
     check_runs(n, "n")
     seed = count("seed", seed, minimum=0)
-    vary = check_vary(vary)
-    spread = check_spread(spread)
-    start = state_vector(x0, "x0")
     settings = check_settings(settings)
+    owner = settings.plant
+    vary = check_vary(default_vary(owner) if vary is None else vary, allowed=variable_params(owner))
+    spread = check_spread(spread)
+    start = _start(x0, owner)
+    rod_inertia = check_rod_inertia(rod_inertia, owner)
     rng = np.random.default_rng(seed)
     factors = rng.uniform(1 - spread, 1 + spread, size=(n, len(vary)))
     varied = {name: getattr(settings.params, name) * factors[:, k] for k, name in enumerate(vary)}
-    plants = _plant_rows(settings.params, varied, rod_inertia)
+    plants = _plant_rows(settings.params, owner, varied, rod_inertia)
     group = Group(settings, np.tile(start, (n, 1)), plants, admissible=admissible_plants)
     values = run_groups(
         [group], executor=executor, chunk_timeout=chunk_timeout, progress=progress, desc="robustness (Monte Carlo)"

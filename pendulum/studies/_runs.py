@@ -11,7 +11,14 @@ chunks run in this process, or on any :class:`concurrent.futures.Executor`
 in submission order, and each run is integrated with its own steps, so the
 result does not depend on the executor or the chunking.
 
-Per-run variables (``RUN_VARIABLES``):
+Every run is of the plant of ``RunSettings.params`` (:func:`pendulum.model.plant_of`: the cart-pole, or
+another plant's ``pendulum.plant(name).Params()``), and is measured through the plant's roles
+(:attr:`pendulum.model.Plant.roles`): below, ``x`` is its track coordinate (the cart; the Furuta arm's
+angle, rad), ``theta`` its pendulum angle from upright (with several, each: the metrics of
+:mod:`pendulum.simulation._metrics` combine them) and ``u`` its input (a force in N, a torque in N m).
+Names and defaults that follow from the plant are in :mod:`pendulum.studies._plants`.
+
+Per-run variables (``RUN_VARIABLES``; units of the cart-pole, another plant's in :func:`run_units`):
 
 ``status``
     :data:`pendulum.STATUSES` of :func:`pendulum.simulate_batch`, with
@@ -57,16 +64,17 @@ from pendulum.errors import InputError, InputTypeError, PendulumError
 from pendulum.model import (
     FUNCTION_NAMES,
     PARAM_NAMES,
-    STATE_NAMES,
     Controller,
     Params,
+    Plant,
     Unified,
     casadi_function,
     check_controller,
-    check_params,
+    controller_plant,
     evaluate_function,
     function_key,
     numpy_expressions,
+    plant_of,
 )
 from pendulum.simulation import (
     MAX_OUTPUT_VALUES,
@@ -74,6 +82,13 @@ from pendulum.simulation import (
     Tolerance,
     metric_arrays,
     simulate_batch,
+)
+from pendulum.studies._plants import (
+    CARTPOLE_COORDINATE_ATTRS,
+    coordinate_attrs,
+    is_cartpole,
+    run_units,
+    state_coords,
 )
 
 __all__ = [
@@ -96,7 +111,8 @@ DEFAULT_ATOL = 1e-8
 #: Most runs of one study (a 2000 x 2000 grid): the Dataset stays below ~250 MB.
 MAX_STUDY_RUNS = 4_000_000
 
-#: Per-run variables of every study Dataset, and their units (definitions in this module's docstring).
+#: Per-run variables of every study Dataset, and their units on the cart-pole (definitions in this module's
+#: docstring; another plant's units: :func:`pendulum.studies._plants.run_units`).
 RUN_VARIABLES = {
     "status": "",
     "success": "",
@@ -132,9 +148,11 @@ class RunSettings:
     t_final : float
         Horizon, s.
     params : Params
-        The plant (the nominal plant of a robustness study, which varies it).
+        The plant (the nominal plant of a robustness study, which varies it): :class:`pendulum.Params`
+        (the cart-pole, the default) or another plant's, ``pendulum.plant(name).Params()``.
     controller : Controller
-        The law and its (fixed) gains.
+        The law and its (fixed) gains, written for the plant of ``params`` (a controller's ``plant``;
+        :class:`pendulum.Unified`, the default, is the cart-pole's law (9)).
     tolerance : Tolerance
         Thresholds of the final status.
     method : str or None
@@ -151,9 +169,10 @@ class RunSettings:
     output_dt : float
         Spacing of the output grid on which the metrics are computed, s.
     u_max, x_max : float or None
-        Force limit (N) and track half-length (m); None or inf: none.  A study
-        that sweeps them (:func:`~pendulum.studies.limits`) takes them as its
-        own arguments instead.
+        Force limit (N) and track half-length (m); None or inf: none.  On another
+        plant, the limits of its input (in its unit: N m for the Furuta arm's torque)
+        and of its track coordinate (rad for the Furuta arm).  A study that sweeps
+        them (:func:`~pendulum.studies.limits`) takes them as its own arguments instead.
     chunk_size : int
         Most runs per chunk (one call of :func:`pendulum.simulate_batch`, and one
         executor task); the result does not depend on it.
@@ -162,7 +181,8 @@ class RunSettings:
     ------
     InputError
         For a value out of range, naming the field (``RunSettings.t_final must be ...``);
-        an :class:`~pendulum.errors.InputTypeError` for a value of the wrong type.
+        an :class:`~pendulum.errors.InputTypeError` for a value of the wrong type, or for a
+        controller written for another plant than ``params`` (the message names both).
 
     Examples
     --------
@@ -171,6 +191,14 @@ class RunSettings:
     (501, True)
     >>> settings.replace(u_max=50.0).u_max
     50.0
+    >>> import pendulum
+    >>> furuta = pendulum.plant("furuta").Params()
+    >>> RunSettings(params=furuta, controller=pendulum.FurutaUnified()).plant.name
+    'furuta'
+    >>> RunSettings(params=furuta)  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    pendulum.errors.InputTypeError: RunSettings.controller 'unified' is written for the 'cartpole' plant, but ...
     >>> RunSettings(t_final=-1.0)
     Traceback (most recent call last):
     ...
@@ -191,8 +219,9 @@ class RunSettings:
 
     def __post_init__(self) -> None:
         owner = "RunSettings"
-        object.__setattr__(self, "params", check_params(self.params, f"{owner}.params"))
+        object.__setattr__(self, "params", check_any_params(self.params, f"{owner}.params"))
         object.__setattr__(self, "controller", check_controller(self.controller, f"{owner}.controller"))
+        _check_same_plant(self.controller, self.params)
         if not isinstance(self.tolerance, Tolerance):
             raise InputTypeError(f"{owner}.tolerance must be a pendulum.Tolerance, got {type(self.tolerance).__name__}")
         if self.method is not None and self.method not in _adaptive_methods():
@@ -212,13 +241,19 @@ class RunSettings:
             value = limit(owner, name, getattr(self, name), unit=unit, allow_inf=True)
             object.__setattr__(self, name, None if value == math.inf else value)  # inf: no limit
         object.__setattr__(self, "chunk_size", count(f"{owner}.chunk_size", self.chunk_size))
-        values = self.chunk_size * self.n_points * 4
+        states = self.plant.n_states
+        values = self.chunk_size * self.n_points * states
         if values > MAX_OUTPUT_VALUES:  # the trajectories of one chunk, held while its metrics are computed
             raise InputError(
-                f"{owner}.chunk_size: {self.chunk_size} runs x {self.n_points} output times x 4 states is "
+                f"{owner}.chunk_size: {self.chunk_size} runs x {self.n_points} output times x {states} states is "
                 f"{values:.3g} numbers, more than the limit of {MAX_OUTPUT_VALUES:.3g}; use a smaller chunk_size "
                 "or a larger output_dt"
             )
+
+    @property
+    def plant(self) -> Plant:
+        """The plant of :attr:`params` (:func:`pendulum.model.plant_of`)."""
+        return plant_of(self.params)
 
     @property
     def n_points(self) -> int:
@@ -261,6 +296,41 @@ class RunSettings:
 
 #: Names of the :class:`RunSettings` fields, in order.
 SETTINGS_FIELDS: tuple[str, ...] = tuple(f.name for f in fields(RunSettings))
+
+
+def check_any_params(value: object, name: str = "params"):
+    """``value`` if it is a plant's parameters (:class:`pendulum.Params` or ``pendulum.plant(name).Params()``),
+    else an InputTypeError naming ``name``.
+
+    Examples
+    --------
+    >>> check_any_params("M=1")
+    Traceback (most recent call last):
+    ...
+    pendulum.errors.InputTypeError: params must be a pendulum.Params or another plant's \
+(pendulum.plant(name).Params()), got str
+    """
+    if isinstance(value, Params):
+        return value
+    try:
+        plant_of(value)
+    except InputTypeError:
+        raise InputTypeError(
+            f"{name} must be a pendulum.Params or another plant's (pendulum.plant(name).Params()), "
+            f"got {type(value).__name__}"
+        ) from None
+    return value
+
+
+def _check_same_plant(controller: Controller, params) -> None:
+    """InputTypeError naming both plants unless ``controller`` is written for the plant of ``params``."""
+    wanted, owner = controller_plant(controller), plant_of(params)
+    if wanted is not owner:
+        raise InputTypeError(
+            f"RunSettings.controller {controller.name!r} is written for the {wanted.name!r} plant, but "
+            f"RunSettings.params are the {owner.name!r} plant's; give a controller of the {owner.name!r} plant "
+            f"(e.g. pendulum.LQR(params=...)) or params=pendulum.plant({wanted.name!r}).Params()"
+        )
 
 
 def check_settings(settings: object, name: str = "settings") -> RunSettings:
@@ -345,7 +415,7 @@ def _numpy_law(controller: Controller):
 
 
 def _force(controller: Controller, states: np.ndarray, gains: np.ndarray, plants: np.ndarray, u_max) -> np.ndarray:
-    """The (saturated) force (B, N) along trajectories (B, N, 4): the controller's own law.
+    """The (saturated) input (B, N) along trajectories (B, N, n): the controller's own law.
 
     Through the generated numpy expressions where the law is an emitted one (0.12 s against 0.66 s
     through ``evaluate_function`` on a (1024, 1501) chunk of law (9)), else through its CasADi
@@ -354,12 +424,13 @@ def _force(controller: Controller, states: np.ndarray, gains: np.ndarray, plants
     law = controller.law()
     expressions = _numpy_law(controller)
     if expressions is not None:  # the generated numpy expressions broadcast over (B, N) at numpy speed
-        state_rows = np.moveaxis(states, -1, 0)  # (4, B, N)
-        (u,) = expressions(state_rows, gains.T[:, :, None], plants.T[:, :, None])[0]
+        columns = np.moveaxis(states, -1, 0)  # (n, B, N)
+        (u,) = expressions(columns, gains.T[:, :, None], plants.T[:, :, None])[0]
         u = np.broadcast_to(u, states.shape[:2]).astype(float)
     else:
         batch, n = states.shape[:2]
-        (u,) = evaluate_function(law, states.reshape(-1, 4), np.repeat(gains, n, axis=0), np.repeat(plants, n, axis=0))
+        rows = states.reshape(-1, states.shape[-1])
+        (u,) = evaluate_function(law, rows, np.repeat(gains, n, axis=0), np.repeat(plants, n, axis=0))
         u = u.reshape(batch, n)
     return u if u_max is None else np.clip(u, -u_max, u_max)
 
@@ -375,10 +446,11 @@ def run_chunk(
     ----------
     settings : RunSettings
         Horizon, controller, plant, tolerances, limits.
-    x0 : numpy.ndarray, shape (B, 4)
-        Initial states.
-    plants : numpy.ndarray, shape (B, 6), optional
-        Per-run plants ``[M, m, l, g, beta, J]`` (default: ``settings.params``).
+    x0 : numpy.ndarray, shape (B, n)
+        Initial states of the plant of ``settings.params`` (``[x, theta, xdot, thetadot]`` on the cart-pole).
+    plants : numpy.ndarray, shape (B, p), optional
+        Per-run parameters of that plant, ordered as its ``parameters`` (``[M, m, l, g, beta, J]`` on the
+        cart-pole; default: ``settings.params``).
     threads : int, optional
         Threads of the adaptive driver (the result does not depend on it).
 
@@ -395,6 +467,8 @@ def run_chunk(
     (['converged', 'converged'], [True, True])
     """
     x0 = np.asarray(x0, dtype=float)
+    owner = settings.plant
+    roles = owner.roles
     kwargs = {
         "controller": settings.controller,
         "method": simulator_method(settings.method)[0],
@@ -407,22 +481,22 @@ def run_chunk(
     }
     if plants is None:
         kwargs["params"] = settings.params
-    else:
-        kwargs["plants"] = plants
+    else:  # the plant's default Params say which plant the rows are of
+        kwargs["params"], kwargs["plants"] = type(settings.params)(), plants
     if settings.x_max is not None:
         kwargs["x_max"] = settings.x_max
     result = simulate_batch(x0, settings.t_final, **kwargs)
     states, t, x_ref = result.states, result.t, result.x_ref
     with np.errstate(all="ignore"):
         u = _force(settings.controller, states, result.gains, result.params, settings.u_max)
-        metrics = metric_arrays(t, states, u, x_ref)
+        metrics = metric_arrays(t, states, u, x_ref, roles=roles)
         # the samples reached, and the final state (for a run stopped at the track's edge: the edge)
         final = result.final[:, None, :]
         u_final = _force(settings.controller, final, result.gains, result.params, settings.u_max)
         samples = np.concatenate([states, final], axis=1)
         forces = np.concatenate([u, u_final], axis=1)
         finite = np.isfinite(samples).all(axis=2)  # the samples reached (NaN after an early stop)
-        peak_x = np.max(np.where(finite, np.abs(samples[:, :, 0]), 0.0), axis=1)
+        peak_x = np.max(np.where(finite, np.abs(samples[:, :, roles.track]), 0.0), axis=1)
         # np.max, not nanmax: a law that returned NaN at a reached state gives a NaN peak, never 0.0
         peak_force = np.max(np.where(finite, np.abs(forces), 0.0), axis=1)
         bad_force = (finite & ~np.isfinite(forces)).any(axis=1)
@@ -736,10 +810,12 @@ def settings_attrs(settings: RunSettings, **extra) -> dict:
     from pendulum import __version__
 
     controller = settings.controller
+    owner = settings.plant
     gains = dict(zip(controller.gain_names, map(float, np.asarray(controller.vector(), dtype=float)), strict=True))
     attrs = {
         "controller": controller.name,
         "gains": json.dumps(gains),
+        "plant_name": owner.name,
         "plant": json.dumps(asdict(settings.params)),
         "t_final": settings.t_final,
         "integrator": simulator_method(settings.method)[1],
@@ -750,9 +826,7 @@ def settings_attrs(settings: RunSettings, **extra) -> dict:
         "u_max": math.inf if settings.u_max is None else settings.u_max,
         "x_max": math.inf if settings.x_max is None else settings.x_max,
         "x_max_applied_by": "simulate_batch",
-        "success_definition": "final status 'converged' (within tolerance of upright at x_ref at t_final) "
-        "and max |x| <= x_max",
-        "final_error_definition": "max(|x - x_ref|, |wrap(theta)|, |xdot|, |thetadot|) at t_final; NaN if stopped",
+        **_definitions(owner),
         "package_version": __version__,
         "statuses": json.dumps([*STATUSES, *(["off-track"] if "off-track" not in STATUSES else [])]),
     }
@@ -760,21 +834,29 @@ def settings_attrs(settings: RunSettings, **extra) -> dict:
     return attrs
 
 
-#: CF-style ``(units, long_name)`` of the coordinates a study sweeps (xarray's own plots label axes with them).
-COORDINATE_ATTRS = {
-    "x0": ("m", "initial cart position"),
-    "theta0": ("rad", "initial pendulum angle (0 upright)"),
-    "xdot0": ("m/s", "initial cart velocity"),
-    "thetadot0": ("rad/s", "initial angular velocity"),
-    "M": ("kg", "cart mass"),
-    "m": ("kg", "pendulum mass"),
-    "l": ("m", "pivot to centre of mass"),
-    "beta": ("N s/m", "cart friction coefficient"),
-    "J": ("kg m2", "pendulum inertia about its centre of mass"),
-    "u_max": ("N", "force limit"),
-    "x_max": ("m", "track half-length"),
-    "sample": ("1", "Monte Carlo sample"),
-}
+def _definitions(owner: Plant) -> dict[str, str]:
+    """attrs ``success_definition`` and ``final_error_definition`` in the plant's own names."""
+    if is_cartpole(owner):
+        return {
+            "success_definition": "final status 'converged' (within tolerance of upright at x_ref at t_final) "
+            "and max |x| <= x_max",
+            "final_error_definition": "max(|x - x_ref|, |wrap(theta)|, |xdot|, |thetadot|) at t_final; NaN if stopped",
+        }
+    names, roles = owner.state_names, owner.roles
+    track, rate = names[roles.track], names[roles.track_rate]
+    angles = ", ".join(f"|wrap({names[i]} - {up:g})|" for i, up in zip(roles.angles, roles.upright, strict=True))
+    rates = ", ".join(f"|{names[i]}|" for i in roles.rates)
+    terms = ", ".join(t for t in (f"|{track} - x_ref|", angles, f"|{rate}|", rates) if t)
+    return {
+        "success_definition": f"final status 'converged' (within tolerance of upright ({owner.upright!r}) with "
+        f"{track} at x_ref at t_final) and max |{track}| <= x_max",
+        "final_error_definition": f"max({terms}) at t_final; NaN if stopped",
+    }
+
+
+#: CF-style ``(units, long_name)`` of the coordinates a cart-pole study sweeps (xarray's own plots label axes
+#: with them; another plant's: :func:`pendulum.studies._plants.coordinate_attrs`).
+COORDINATE_ATTRS = CARTPOLE_COORDINATE_ATTRS
 
 #: CF-style ``long_name`` of the per-run variables (definitions in this module's docstring).
 RUN_LONG_NAMES = {
@@ -790,34 +872,57 @@ RUN_LONG_NAMES = {
 }
 
 
-def add_run_variables(dataset, values: dict[str, np.ndarray], dims: tuple[str, ...], shape: tuple[int, ...]) -> None:
+def add_run_variables(
+    dataset, values: dict[str, np.ndarray], dims: tuple[str, ...], shape: tuple[int, ...], owner: Plant
+) -> None:
     """Put the per-run arrays on ``dataset`` with dims ``dims`` (reshaped to ``shape``), with CF-style ``units``
-    and ``long_name`` on them and on the study's coordinates."""
+    and ``long_name`` on them and on the study's coordinates, in the units of the plant ``owner``."""
+    units_of, long_names, coordinates = run_units(owner), _run_long_names(owner), coordinate_attrs(owner)
     for name, array in values.items():
         dataset[name] = (dims, np.asarray(array).reshape(shape))
-        unit = RUN_VARIABLES.get(name)
+        unit = units_of.get(name)
         if unit:
             dataset[name].attrs["units"] = unit
-        if name in RUN_LONG_NAMES:
-            dataset[name].attrs["long_name"] = RUN_LONG_NAMES[name]
+        if name in long_names:
+            dataset[name].attrs["long_name"] = long_names[name]
     for name in dataset.coords:
-        if name in COORDINATE_ATTRS:
-            units, long_name = COORDINATE_ATTRS[name]
+        if name in coordinates:
+            units, long_name = coordinates[name]
             dataset[name].attrs.setdefault("units", units)
             dataset[name].attrs.setdefault("long_name", long_name)
 
 
-def state_rows(base: Sequence[float], columns: dict[str, np.ndarray]) -> np.ndarray:
-    """(B, 4) initial states: ``base`` with the named columns (``x0``, ``theta0``, ...) replaced."""
+def _run_long_names(owner: Plant) -> dict[str, str]:
+    """:data:`RUN_LONG_NAMES` in the words of the plant ``owner`` (the cart-pole's as they are)."""
+    if is_cartpole(owner):
+        return RUN_LONG_NAMES
+    track = owner.track
+    return {
+        **RUN_LONG_NAMES,
+        "success": f"converged to upright at x_ref and kept |{track}| <= x_max",
+        "swing_up_time": "time after which every pendulum angle stays in the upper half-plane",
+        "settling_time": f"2 % settling time of {track} - x_ref and the wrapped angles",
+        "peak_force": f"largest |{owner.input_name}| (saturated input)",
+        "peak_x": f"largest |{track}| (the track coordinate)",
+    }
+
+
+def state_rows(base: Sequence[float], columns: dict[str, np.ndarray], names: Sequence[str] = ()) -> np.ndarray:
+    """(B, n) initial states: ``base`` with the named columns (``x0``, ``theta0``, ...) replaced.
+
+    ``names`` are the initial-state coordinates in state order (default: the cart-pole's, :data:`STATE_COORDS`).
+    """
+    names = tuple(names) or STATE_COORDS
     size = len(next(iter(columns.values())))
     rows = np.tile(np.asarray(base, dtype=float), (size, 1))
     for name, values in columns.items():
-        rows[:, STATE_COORDS.index(name)] = values
+        rows[:, names.index(name)] = values
     return rows
 
 
-#: Names of the initial-state coordinates, in state order.
-STATE_COORDS: tuple[str, ...] = tuple(f"{name}0" for name in STATE_NAMES)
+#: Names of the cart-pole's initial-state coordinates, in state order (another plant's:
+#: :func:`pendulum.studies._plants.state_coords`).
+STATE_COORDS: tuple[str, ...] = state_coords(plant_of(Params()))
 
-#: Names of the plant coordinates, in parameter order.
+#: Names of the cart-pole's plant coordinates, in parameter order.
 PLANT_COORDS: tuple[str, ...] = PARAM_NAMES
