@@ -230,6 +230,18 @@ def test_a_users_own_plant_is_derived_from_its_file_and_loaded(tmp_path):
     scipy_run = solve_ivp(rhs, (0, 4), [0.1, 0.2, 0, 0], method="DOP853", t_eval=run.t, rtol=1e-12, atol=1e-12)
     np.testing.assert_allclose(run.states, scipy_run.y.T, rtol=0, atol=1e-7)
     assert run.status == "converged" and run.plant is spring
+    # and through a study: each cell of a small basin is what a single run from its start says
+    from pendulum import studies
+
+    basin = studies.basin((3, 3), settings=studies.RunSettings(params=params, controller=lqr, t_final=4.0),
+                          progress=False)  # fmt: skip
+    assert basin.attrs["plant_name"] == "spring_cartpole" and basin.success.dims == ("theta0", "thetadot0")
+    for theta0 in basin.theta0.values:
+        for thetadot0 in basin.thetadot0.values:
+            single = pendulum.simulate([0.0, theta0, 0.0, thetadot0], 4.0, params=params, controller=lqr)
+            cell = basin.sel(theta0=theta0, thetadot0=thetadot0)
+            assert bool(cell.success) == (single.status == "converged"), (theta0, thetadot0, single.status)
+    assert bool(basin.success.sel(theta0=0.0, thetadot0=0.0))
     with pytest.raises(InputError, match="exists already"):
         other = tmp_path / "again"
         other.mkdir()
