@@ -234,10 +234,13 @@ def swing_up(
         opti.set_initial(nodes.path, (x0[:, None] + (xN - x0)[:, None] * nodes.path_times[None, :]))
     else:
         length, path, inputs = _warm_start(initial, owner, nodes.path_times, int(intervals))
+        inputs = np.clip(inputs, -u_max, u_max)
         opti.set_initial(nodes.path, path)
-        opti.set_initial(nodes.U, np.clip(inputs, -u_max, u_max)[None, :])
+        opti.set_initial(nodes.U, inputs[None, :])
         if objective == "time":
             opti.set_initial(horizon, min(length, t_max))
+        elif objective == "force":  # the guess's own peak: a feasible epigraph, not the (loose) bound
+            opti.set_initial(peak, max(float(np.abs(inputs).max()), 1e-6))
     opti.solver("ipopt", {"print_time": False}, {"print_level": 0, "sb": "yes", "max_iter": 3000, "tol": 1e-9})
     started = time.perf_counter()
     try:

@@ -114,9 +114,9 @@ def limits(
 
     Beside the controller's results, the *optimal reference*: on each track, the least peak force with which
     any open-loop input swings the plant up from ``x0`` to upright at rest within ``optimal_horizon``
-    (:func:`pendulum.optimal.swing_up`, objective ``"force"``; IPOPT's local optima, so an upper bound of
-    the least force there is), and the least force limit of the grid under which the controller swings up
-    from ``x0`` within ``settings.t_final``.
+    (:func:`pendulum.optimal.swing_up`, objective ``"force"``, sought below the grid's largest finite
+    ``u_max``; IPOPT's local optima, so an upper bound of the least force there is), and the least force
+    limit of the grid under which the controller swings up from ``x0`` within ``settings.t_final``.
 
     Parameters
     ----------
@@ -193,7 +193,10 @@ def limits(
     values = run_groups(groups, executor=executor, chunk_timeout=chunk_timeout, progress=progress, desc="limits")
     dataset = _dataset(base, u_values, x_values, axes, values, shape, plane, ranges, start)
     if horizon is not None:
-        reference = _optimal_reference(x_values, horizon, intervals, base.params, start, executor, chunk_timeout)
+        finite = u_values[np.isfinite(u_values)]
+        bound = float(finite.max()) if finite.size else max(DEFAULT_U_MAX)  # the forces the study asks about
+        reference = _optimal_reference(x_values, horizon, intervals, bound, base.params, start, executor,
+                                       chunk_timeout)  # fmt: skip
         _add_reference(dataset, reference, horizon, intervals, owner.input_unit)
     return dataset
 
@@ -212,12 +215,13 @@ def _reference_options(horizon, intervals) -> tuple[float | None, int | None]:
     return horizon, int(intervals)
 
 
-def _optimal_reference(x_values, horizon, intervals, params, start, executor, chunk_timeout) -> list[dict]:
-    """The least open-loop force on each track (one task: the tracks warm-start each other, shortest first)."""
+def _optimal_reference(x_values, horizon, intervals, bound, params, start, executor, chunk_timeout) -> list[dict]:
+    """The least open-loop force up to ``bound`` on each track (one task: the tracks warm-start each other,
+    shortest first)."""
     from pendulum.studies._optimal import CELL_TIMEOUT, least_force_row
     from pendulum.studies._runs import _progress_bar, _wait_all, _watch, check_chunk_timeout
 
-    arguments = {"horizon": horizon, "intervals": intervals, "params": params, "start": start}
+    arguments = {"horizon": horizon, "intervals": intervals, "params": params, "start": start, "bound": bound}
     tracks = [float(x) for x in x_values]
     if executor is None:
         return least_force_row(tracks, **arguments)

@@ -55,8 +55,9 @@ DEFAULT_OPTIMAL_X_MAX: tuple[float, ...] = (0.25, 0.5, 1.0, 2.0, math.inf)
 #: Horizons of the straight-line initial guesses tried in turn, s (the second where IPOPT fails from the first).
 T_GUESSES: tuple[float, ...] = (2.0, 5.0)
 
-#: The force bound of the least-force problems, N: far above any force the reference needs, so never active.
-LEAST_FORCE_BOUND = 1e4
+#: The bounds, as fractions of the largest, under which each least-force problem is solved from the straight
+#: line (500, 100 and 20 N for the limits study's default grid).
+BOUND_FRACTIONS: tuple[float, ...] = (1.0, 0.2, 0.04)
 
 #: Fixed horizons, s, of the least-force swing-ups tried as starts where the straight lines fail (IPOPT takes
 #: ~6 s at 5 s and 100 intervals, ~40 s at 10 s and 200).
@@ -134,8 +135,8 @@ def _solve_row(u_max: float, x_values: list[float], intervals: int, transcriptio
         for horizon in FORCE_HORIZONS:
             if horizon > t_max:
                 break
-            try:
-                plan = swing_up(params=params, objective="force", u_max=LEAST_FORCE_BOUND, x_max=x_max,
+            try:  # bounded by the cell's own limit: a plan is a start here only if it keeps it
+                plan = swing_up(params=params, objective="force", u_max=u_max, x_max=x_max,
                                 t_final=horizon, intervals=max(intervals, math.ceil(20 * horizon)))  # fmt: skip
             except InputError:
                 continue
@@ -155,13 +156,17 @@ def _solve_row(u_max: float, x_values: list[float], intervals: int, transcriptio
     return out
 
 
-def least_force_row(x_values: Sequence[float], *, horizon: float, intervals: int, params, start) -> list[dict]:
+def least_force_row(
+    x_values: Sequence[float], *, horizon: float, intervals: int, params, start, bound: float
+) -> list[dict]:
     """The least peak force that swings the plant up within ``horizon`` on each track (open loop; a task).
 
     The ``"force"`` problem of :func:`pendulum.optimal.swing_up` (an epigraph variable bounds ``|u|`` at every
     node) from ``start`` to upright at rest at ``t = horizon``, by Radau collocation, from the straight line
-    and from the shorter track's solution (:func:`_over_tracks`), the least kept.  IPOPT finds local optima of
-    a non-convex problem: each value is the least force found, an upper bound of the least force there is.
+    under the bounds :data:`BOUND_FRACTIONS` of ``bound`` and from the shorter track's solution
+    (:func:`_over_tracks`), the least kept.  IPOPT finds local optima of a non-convex problem, and which one
+    depends on the bound (below): each value is the least force found, an upper bound of the least force there
+    is.
 
     Parameters
     ----------
@@ -175,6 +180,11 @@ def least_force_row(x_values: Sequence[float], *, horizon: float, intervals: int
         The plant.
     start : array_like
         The initial state.
+    bound : float
+        The input limit of the problems, ``|u| <= bound``: the least force is sought below it (NaN where
+        none is found).  IPOPT's path, and so the local optimum it finds, depends on it even where it is not
+        active: from case 1's start in 5 s on +-2 m, 3.90 N under a 20 N bound, 5.90 N under 100 N and 12.0 N
+        under 500 N; so each track is solved under several (:data:`BOUND_FRACTIONS`).
 
     Returns
     -------
@@ -185,12 +195,13 @@ def least_force_row(x_values: Sequence[float], *, horizon: float, intervals: int
     from pendulum.model import plant_of
     from pendulum.optimal import swing_up
 
-    def solve(x_max, **warm):
-        return swing_up(params=params, objective="force", u_max=LEAST_FORCE_BOUND, x_max=x_max, t_final=horizon,
-                        intervals=intervals, start=start, **warm)  # fmt: skip
+    def solve(x_max, bound_fraction: float = 1.0, **warm):
+        return swing_up(params=params, objective="force", u_max=bound * bound_fraction, x_max=x_max,
+                        t_final=horizon, intervals=intervals, start=start, **warm)  # fmt: skip
 
     tracks = [float(x) for x in x_values]
-    found = _over_tracks(tracks, solve, [{}], lambda a, b: a.value < b.value)
+    starts = [{"bound_fraction": fraction} for fraction in BOUND_FRACTIONS]
+    found = _over_tracks(tracks, solve, starts, lambda a, b: a.value < b.value)
     track = plant_of(params).roles.track
     out = []
     for x_max in tracks:
