@@ -166,12 +166,15 @@ PUBLIC = {
         "stable_columns",
     ),
     "pendulum.optimal": (
+        "LAW_OBJECTIVES",
+        "LawGains",
         "MPC",
         "OBJECTIVES",
         "SOLVERS",
         "OptimalTrajectory",
         "TRANSCRIPTIONS",
         "TrajectoryLQR",
+        "best_law_gains",
         "swing_up",
     ),
     "pendulum.paper": (

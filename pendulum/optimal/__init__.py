@@ -4,12 +4,25 @@
 states at rest, under an input limit and a bound on one coordinate, by orthogonal collocation or multiple
 shooting (:data:`TRANSCRIPTIONS`), and returns an :class:`OptimalTrajectory` whose :meth:`~OptimalTrajectory.verify`
 re-integrates it with CVODES; :class:`TrajectoryLQR` tracks it with time-varying LQR and catches it with an LQR
-at the upright; :class:`MPC` re-solves a warm-started optimal-control problem at every sample (nonlinear MPC).
+at the upright; :class:`MPC` re-solves a warm-started optimal-control problem at every sample (nonlinear MPC);
+:func:`best_law_gains` finds law (9)'s gains that swing up under the least force or on the shortest track.
 """
 
+from pendulum.optimal._law_gains import LAW_OBJECTIVES, LawGains, best_law_gains
 from pendulum.optimal._mpc import MPC, SOLVERS
 from pendulum.optimal._swing_up import OBJECTIVES, OptimalTrajectory, swing_up
 from pendulum.optimal._tracking import TrajectoryLQR
 from pendulum.optimal._transcriptions import TRANSCRIPTIONS
 
-__all__ = ["MPC", "OBJECTIVES", "SOLVERS", "TRANSCRIPTIONS", "OptimalTrajectory", "TrajectoryLQR", "swing_up"]
+__all__ = [
+    "LAW_OBJECTIVES",
+    "MPC",
+    "OBJECTIVES",
+    "SOLVERS",
+    "TRANSCRIPTIONS",
+    "LawGains",
+    "OptimalTrajectory",
+    "TrajectoryLQR",
+    "best_law_gains",
+    "swing_up",
+]
