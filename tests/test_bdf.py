@@ -178,7 +178,8 @@ def test_bdf_stops_on_the_track_edge_where_scipy_sees_the_cart_leave_it():
 
 def test_bdf_gives_up_on_a_sliding_mode_where_scipys_bdf_does():
     # u = -20 N sign(xdot + x): the state reaches xdot = -x and chatters on it (a Filippov sliding mode), where no
-    # Newton iteration converges; both give up, with steps below 10 units in the last place of t.
+    # Newton iteration converges; ours gives up, with steps below 10 units in the last place of t, where SciPy's
+    # steps collapse too.
     state, gains, params = ca.SX.sym("state", 4), ca.SX.sym("gains", 1), ca.SX.sym("params", 6)
     law = ca.Function("sliding", [state, gains, params], [ca.if_else(state[2] + state[0] > 0, -gains[0], gains[0])])
     controller = pendulum.CasadiController(law, [20.0], gain_names=("F",))
@@ -194,9 +195,26 @@ def test_bdf_gives_up_on_a_sliding_mode_where_scipys_bdf_does():
     )  # fmt: skip
     assert runs.status.tolist() == ["step_too_small", "step_too_small"]
     for i in range(2):
-        theirs = solve_ivp(rhs, (0.0, 10.0), x0[i], method="BDF", rtol=1e-8, atol=1e-8)
-        assert theirs.status == -1 and "step size is less than spacing" in theirs.message
-        assert runs.t_reached[i] == pytest.approx(theirs.t[-1], rel=1e-6)
+        stalled = scipy_bdf_stall(rhs, x0[i])
+        assert runs.t_reached[i] == pytest.approx(stalled, rel=1e-6)
+
+
+def scipy_bdf_stall(rhs, x0) -> float:
+    """Where SciPy's BDF stalls: the time at which it gives up ("step size is less than spacing"), or where its
+    step first collapses below 1000 units in the last place of t.  SciPy 1.17 no longer gives up on the
+    sliding mode from hanging: it creeps on with steps of 1e-16 to 1e-14 s (2.6 million evaluations and 11
+    minutes to give up at 6.24808e-4 s), having stalled at 6.2480484e-4 s within its first 100 steps."""
+    from scipy.integrate import BDF
+
+    solver = BDF(rhs, 0.0, x0, 10.0, rtol=1e-8, atol=1e-8)
+    for _ in range(1000):
+        solver.step()
+        if solver.status == "failed":
+            assert "step size is less than spacing" in solver.message
+            return solver.t
+        if solver.step_size is not None and solver.step_size < 1000 * np.spacing(solver.t):
+            return solver.t
+    raise AssertionError(f"SciPy's BDF neither gave up nor stalled in 1000 steps (at t = {solver.t})")
 
 
 def test_bdf_batches_equal_single_runs_whatever_the_threads():

@@ -214,8 +214,8 @@ class TrajectoryLQR:
         >>> from pendulum.optimal import TrajectoryLQR, swing_up
         >>> tracker = TrajectoryLQR(swing_up(u_max=20.0, x_max=0.5, intervals=60))
         >>> x_nom, u_nom = tracker.nominal(tracker.t_final)
-        >>> x_nom.round(6).tolist(), u_nom
-        ([0.0, 0.0, 0.0, 0.0], 0.0)
+        >>> float(abs(x_nom).max()) < 1e-9, u_nom
+        (True, 0.0)
         """
         t = float(t)
         if t >= self.t_final:
