@@ -52,6 +52,12 @@ DEFAULT_OPTIMAL_U_MAX: tuple[float, ...] = (5.0, 10.0, 20.0, 40.0, 80.0)
 #: Default track half-lengths of :func:`optimal`, m (inf: no track limit).
 DEFAULT_OPTIMAL_X_MAX: tuple[float, ...] = (0.25, 0.5, 1.0, 2.0, math.inf)
 
+#: Default transcription intervals of :func:`optimal`.  Not for accuracy alone (at 20 N, +-0.5 m the least time
+#: at 60 intervals is within 0.1 % of its value at 150), but for the starts: at 60 intervals the default grid's
+#: 5 N row and its 0.25 m cells at 10 and 40 N ended in local optima 29 % to 180 % longer than at 150 (550 s
+#: for the 25 cells on 2 cores, against 277 s at 60).
+DEFAULT_INTERVALS = 150
+
 #: Horizons of the straight-line initial guesses tried in turn, s (the second where IPOPT fails from the first).
 T_GUESSES: tuple[float, ...] = (2.0, 5.0)
 
@@ -216,7 +222,7 @@ def optimal(
     u_max: Sequence[float] = DEFAULT_OPTIMAL_U_MAX,
     x_max: Sequence[float] = DEFAULT_OPTIMAL_X_MAX,
     *,
-    intervals: int = 60,
+    intervals: int = DEFAULT_INTERVALS,
     transcription: str = "radau",
     settings: RunSettings = RunSettings(),
     executor: Executor | None = None,
@@ -232,8 +238,7 @@ def optimal(
     x_max : sequence of float
         Track half-lengths, m (inf: none); default :data:`DEFAULT_OPTIMAL_X_MAX`.
     intervals : int
-        Intervals of the transcription (default 60: the least time at 20 N, +-0.5 m is within 0.1 % of
-        its value at 100).
+        Intervals of the transcription (default :data:`DEFAULT_INTERVALS`).
     transcription : str
         A name of :data:`pendulum.optimal.TRANSCRIPTIONS` (default Radau collocation).
     settings : RunSettings
@@ -345,7 +350,9 @@ def add_optimal_options(parser: argparse.ArgumentParser) -> None:
     """The options of ``pendulum study optimal``."""
     parser.add_argument("--u-max", default="5,10,20,40,80", help="force limits, N (default: %(default)s)")
     parser.add_argument("--x-max", default="0.25,0.5,1,2,inf", help="track half-lengths, m (default: %(default)s)")
-    parser.add_argument("--intervals", type=int, default=60, help="transcription intervals (default: %(default)s)")
+    parser.add_argument(
+        "--intervals", type=int, default=DEFAULT_INTERVALS, help="transcription intervals (default: %(default)s)"
+    )
     parser.add_argument(
         "--transcription", default="radau", help="radau, legendre or multiple-shooting (default: %(default)s)"
     )
