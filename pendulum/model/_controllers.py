@@ -119,6 +119,8 @@ class SampledController(Protocol):
 
 def is_sampled_only(value: object) -> bool:
     """Whether ``value`` is a :class:`SampledController` and not a :class:`Controller` (it has no law)."""
+    if not callable(getattr(value, "sample", None)):  # most controllers: skip the protocol checks (~40 us a call)
+        return False
     return isinstance(value, SampledController) and not isinstance(value, Controller)
 
 

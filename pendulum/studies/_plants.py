@@ -101,18 +101,6 @@ CARTPOLE_COORDINATE_ATTRS: dict[str, tuple[str, str]] = {
     "sample": ("1", "Monte Carlo sample"),
 }
 
-#: Units of the per-run variables of a cart-pole study (see :data:`pendulum.studies.RUN_VARIABLES`).
-_CARTPOLE_RUN_UNITS = {
-    "status": "",
-    "success": "",
-    "swing_up_time": "s",
-    "settling_time": "s",
-    "peak_force": "N",
-    "peak_x": "m",
-    "final_error": "mixed (m, rad, m/s, rad/s), max norm",
-    "t_stop": "s",
-}
-
 #: Unit of gravity: the environment, not the plant, so a robustness study does not vary it.
 _GRAVITY_UNIT = "m/s^2"
 
@@ -243,11 +231,13 @@ def default_vary(owner: Plant) -> tuple[str, ...]:
 def run_units(owner: Plant) -> dict[str, str]:
     """Units of the per-run variables on ``owner`` (the track's unit for ``peak_x``, the input's for
     ``peak_force``)."""
+    from pendulum.studies._runs import RUN_VARIABLES  # the cart-pole's units (_runs imports this module)
+
     if is_cartpole(owner):
-        return dict(_CARTPOLE_RUN_UNITS)
+        return dict(RUN_VARIABLES)
     unit = track_unit(owner)
     return {
-        **_CARTPOLE_RUN_UNITS,
+        **RUN_VARIABLES,
         "peak_force": owner.input_unit,
         "peak_x": unit,
         "final_error": f"mixed ({unit}, rad, {unit}/s, rad/s), max norm",
