@@ -143,10 +143,11 @@ def test_nominal_between_nodes_is_the_response_to_the_held_input():
 # -- the closed loop ----------------------------------------------------------------------------------------
 
 
-def swing(controller: TrajectoryLQR, params=None, sample_time: float = 0.005, x0=HANGING, **tolerances):
+def swing(controller: TrajectoryLQR, params=None, sample_time: float = 0.005, x0=HANGING, tail=4.0, **tolerances):
+    """A sampled run from ``x0`` to ``tail`` seconds past the end of the plan (the catch's time to settle)."""
     params = pendulum.Params() if params is None else params
     return pendulum.simulate(
-        x0, controller.t_final + 4.0, params=params, controller=controller, sample_time=sample_time,
+        x0, controller.t_final + tail, params=params, controller=controller, sample_time=sample_time,
         u_max=U_MAX, x_max=X_MAX, **tolerances,
     )  # fmt: skip
 
@@ -191,14 +192,14 @@ def test_run_started_on_the_nominal_tracks_it_to_the_transcription_error():
     best, lqr = least_time(), tracker()
     tight = {"rtol": 1e-11, "atol": 1e-11}
     dt = best.t_final / best.inputs.size / 4
-    run = swing(lqr, sample_time=dt, x0=best.states[0], **tight)
+    run = swing(lqr, sample_time=dt, x0=best.states[0], tail=0.05, **tight)  # only the plan is compared
     during = run.t <= best.t_final
     nominal = np.array([lqr.nominal(t)[0] for t in run.t[during]])
     aligned = np.abs(run.states[during] - nominal).max()
     assert aligned < 1e-5, aligned
     assert best.verify()["max_state_deviation"] < 1e-5
     # a sample time not on the nodes holds the input past a switch: a larger deviation, that the feedback bounds
-    off = swing(lqr, sample_time=0.005, x0=best.states[0], **tight)
+    off = swing(lqr, sample_time=0.005, x0=best.states[0], tail=0.05, **tight)
     during = off.t <= best.t_final
     nominal = np.array([lqr.nominal(t)[0] for t in off.t[during]])
     assert 10 * aligned < np.abs(off.states[during] - nominal).max() < 0.5
