@@ -126,16 +126,6 @@ def track_unit(chosen) -> str:
     return "rad" if chosen.track in chosen.angles else "m"
 
 
-def work(traj) -> float:
-    """The integral of ``|u * rate of the track coordinate|`` over the run's output grid (trapezoidal), J: for
-    the cart-pole :func:`pendulum.simulation.energy_used`, for any plant the work its input does either way."""
-    import numpy as np
-
-    rate = traj.states[:, traj.plant.roles.track_rate]
-    power = np.abs(traj.u * rate)
-    return float(np.sum(0.5 * (power[1:] + power[:-1]) * np.diff(traj.t)))
-
-
 # -- the cart-pole under limits (``pendulum compare --u-max U --x-max X``) -------------------------------------
 
 #: The controllers compared under limits, by ``controller.name``, and how tables label them.

@@ -48,7 +48,6 @@ from pendulum.commands._runs import (
     plant_keys,
     run_case,
     track_unit,
-    work,
 )
 from pendulum.errors import InputError
 
@@ -244,7 +243,7 @@ def _failed(message: str) -> dict:
 def compare_plant(chosen, params, *, t_final: float, u_max: float | None = None, x_max: float | None = None) -> dict:
     """The runs of ``pendulum compare --plant``: each controller of :func:`~pendulum.commands._runs.plant_keys`,
     designed for ``params``, from the plant's default start: ``{"x0": ..., "runs": {key: (Trajectory, metrics)}}``."""
-    from pendulum.simulation import simulate
+    from pendulum.simulation import energy_used, simulate
 
     keys = plant_keys(chosen)
     x0 = default_start(chosen, keys[0])  # the plant's controllers all swing up, or all balance
@@ -255,7 +254,7 @@ def compare_plant(chosen, params, *, t_final: float, u_max: float | None = None,
         traj = simulate(x0, t_final, params=params, controller=controller, n_points=n_points, u_max=u_max, x_max=x_max)
         metrics = {"status": traj.status, "message": traj.message, "t_end": float(traj.t[-1])}
         metrics.update(traj.metrics().as_dict())
-        metrics["energy_used"] = work(traj)
+        metrics["energy_used"] = energy_used(traj.t, traj.states, traj.u, roles=chosen.roles)
         runs[key] = (traj, metrics)
     return {"x0": x0, "runs": runs}
 

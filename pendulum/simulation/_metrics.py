@@ -320,7 +320,7 @@ def _overshoot_and_deviation(ex: np.ndarray, after: np.ndarray, i_swing: np.ndar
     return overshoot, np.max(beyond, axis=1)
 
 
-def energy_used(t, states, u) -> float | np.ndarray:
+def energy_used(t, states, u, *, roles: Roles | None = None) -> float | np.ndarray:
     """The mechanical work the force does in either direction, the integral of ``|u xdot|`` over the run, J.
 
     The trapezoidal rule on the output grid (so, like the other metrics, it
@@ -334,6 +334,9 @@ def energy_used(t, states, u) -> float | np.ndarray:
         ``[x, theta, xdot, thetadot]`` of one run or a batch.
     u : array_like, shape (N,) or (B, N)
         Control force, N.
+    roles : Roles, optional
+        The plant's roles, for another plant's states (N, n) or (B, N, n): the work is then the integral of
+        ``|u|`` times the rate of its track coordinate (the cart's, or the Furuta arm's: N m x rad/s = W).
 
     Returns
     -------
@@ -357,12 +360,13 @@ def energy_used(t, states, u) -> float | np.ndarray:
     t = np.asarray(t, dtype=float)
     states = np.asarray(states, dtype=float)
     u = np.asarray(u, dtype=float)
-    if t.ndim != 1 or t.size < 2 or states.shape[-2:] != (t.size, 4) or u.shape != states.shape[:-1]:
+    n, rate = (4, 2) if roles is None else (roles.n, roles.track_rate)
+    if t.ndim != 1 or t.size < 2 or states.shape[-2:] != (t.size, n) or u.shape != states.shape[:-1]:
         raise InputError(
-            f"expected t (N,), states (N, 4) or (B, N, 4), u (N,) or (B, N) with N >= 2; "
+            f"expected t (N,), states (N, {n}) or (B, N, {n}), u (N,) or (B, N) with N >= 2; "
             f"got {t.shape}, {states.shape}, {u.shape}"
         )
-    power = np.abs(u * states[..., 2])
+    power = np.abs(u * states[..., rate])
     work = np.sum(0.5 * (power[..., 1:] + power[..., :-1]) * np.diff(t), axis=-1)
     return float(work) if work.ndim == 0 else work
 
