@@ -55,14 +55,7 @@ def cart_pole_scene(runs: list[tuple[str, Trajectory]], dpi: float) -> tuple[Fig
     artists = []
     for ax, (label, traj), length, w in zip(axes, runs, pole, width, strict=True):
         h = 0.5 * w
-        ax.set_xlim(low, high)
-        ax.set_ylim(-1.15 * reach, 1.15 * reach + h)
-        ax.set_aspect("equal")
-        ax.set_xlabel("cart position x (m)")
-        ax.set_yticks([])
-        ax.set_title(label, loc="left", fontsize=10)
-        ax.axhline(0.0, color="0.4", lw=1.5, zorder=0)  # the track
-        ax.axvline(traj.controller.x_ref, color="k", ls=":", lw=0.8, zorder=0)
+        _track_axes(ax, label, traj, (low, high), (-1.15 * reach, 1.15 * reach + h))
         cart = Rectangle((0.0, -h / 2), w, h, facecolor="C0", edgecolor="k", zorder=2)
         ax.add_patch(cart)
         (rod,) = ax.plot([], [], color="C3", lw=3, solid_capstyle="round", zorder=3)
@@ -106,14 +99,7 @@ def double_cart_pole_scene(runs: list[tuple[str, Trajectory]], dpi: float) -> tu
     artists = []
     for ax, (label, traj), (first, second), w in zip(axes, runs, lengths, width, strict=True):
         h = 0.5 * w
-        ax.set_xlim(low, high)
-        ax.set_ylim(-1.15 * reach, 1.15 * reach + h)
-        ax.set_aspect("equal")
-        ax.set_xlabel("cart position x (m)")
-        ax.set_yticks([])
-        ax.set_title(label, loc="left", fontsize=10)
-        ax.axhline(0.0, color="0.4", lw=1.5, zorder=0)  # the track
-        ax.axvline(traj.controller.x_ref, color="k", ls=":", lw=0.8, zorder=0)
+        _track_axes(ax, label, traj, (low, high), (-1.15 * reach, 1.15 * reach + h))
         if traj.x_max is not None:
             for end in (-traj.x_max, traj.x_max):
                 ax.axvline(end, color="0.2", lw=2.0, zorder=1)  # the track's ends
@@ -267,3 +253,15 @@ SCENES: dict[str, Scene] = {
 def scene_of(runs: list[tuple[str, Trajectory]], dpi: float) -> tuple[Figure, Callable[[int], None]]:
     """The figure and ``draw`` of the runs' plant's scene (:data:`SCENES`, else :func:`generic_scene`)."""
     return SCENES.get(runs[0][1].plant.name, generic_scene)(runs, dpi)
+
+
+def _track_axes(ax, label: str, traj, xlim: tuple[float, float], ylim: tuple[float, float]) -> None:
+    """A cart's row: equal scales, the track along y = 0 and the command x_ref dotted (cart-pole, double)."""
+    ax.set_xlim(*xlim)
+    ax.set_ylim(*ylim)
+    ax.set_aspect("equal")
+    ax.set_xlabel("cart position x (m)")
+    ax.set_yticks([])
+    ax.set_title(label, loc="left", fontsize=10)
+    ax.axhline(0.0, color="0.4", lw=1.5, zorder=0)  # the track
+    ax.axvline(traj.controller.x_ref, color="k", ls=":", lw=0.8, zorder=0)
